@@ -1,0 +1,108 @@
+//! The error-quaternion attitude potential (SPEC §3; the paper's Eqs. 10–15-b).
+
+use glam::{Quat, Vec3};
+
+/// The error quaternion `q_e = q ⊗ q_G⁻¹`, in the world frame.
+///
+/// Both inputs are expected to be unit quaternions; the result is then a unit quaternion
+/// whose rotation takes the goal attitude onto the current one.
+#[must_use]
+pub fn error_quaternion(rotation: Quat, goal: Quat) -> Quat {
+    rotation * goal.conjugate()
+}
+
+/// The error angle `θ ∈ [0, π]` of an error quaternion, taking the short way round
+/// (so `q_e` and `-q_e` give the same angle).
+#[must_use]
+pub fn error_angle(error: Quat) -> f32 {
+    2.0 * error.xyz().length().atan2(error.w.abs())
+}
+
+/// `V_rot = λq |q̄_e|² = λq sin²(θ/2)`, for the gain `λq`.
+///
+/// Invariant under `q_e → -q_e`, bounded by `λq`, and smooth everywhere.
+#[must_use]
+pub fn attitude_potential(gain: f32, error: Quat) -> f32 {
+    gain * error.xyz().length_squared()
+}
+
+/// The gradient of [`attitude_potential`] with respect to a small world-frame rotation of
+/// the body, `λq q4 q̄_e`: the restoring term of the corrected Eq. 15-b.
+///
+/// Its magnitude is `½ λq sin θ` about the error axis. It does not change when
+/// `q_e → -q_e`, so the law always turns the short way, and it is exactly zero at `θ = π`
+/// (an unstable equilibrium) instead of undefined.
+#[must_use]
+pub fn attitude_gradient(gain: f32, error: Quat) -> Vec3 {
+    gain * error.w * error.xyz()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_support::{
+        central_difference_rotation_gradient, random_rotation, rounding_tolerance,
+    };
+    use rand::{SeedableRng, rngs::StdRng};
+
+    /// `λq q4 q̄_e` against central differences of `V_rot` over small world-frame rotations,
+    /// at 1,000 random attitude pairs. Step 1e-2 rad; tolerance 1e-3 λq plus f32 rounding.
+    #[test]
+    fn gradient_matches_central_differences_over_small_rotations() {
+        let mut rng = StdRng::seed_from_u64(3);
+        let gain = 0.7;
+        for _ in 0..1000 {
+            let (q, goal) = (random_rotation(&mut rng), random_rotation(&mut rng));
+            let analytic = attitude_gradient(gain, error_quaternion(q, goal));
+            let h = 1e-2;
+            let numeric = central_difference_rotation_gradient(
+                |q| attitude_potential(gain, error_quaternion(q, goal)),
+                q,
+                h,
+            );
+            let tolerance = 1e-3 * gain + rounding_tolerance(gain, h);
+            assert!(
+                (analytic - numeric).length() <= tolerance,
+                "analytic {analytic}, numeric {numeric}"
+            );
+        }
+    }
+
+    #[test]
+    fn law_is_blind_to_the_double_cover() {
+        let mut rng = StdRng::seed_from_u64(5);
+        for _ in 0..100 {
+            let (q, goal) = (random_rotation(&mut rng), random_rotation(&mut rng));
+            let e = error_quaternion(q, goal);
+            let flipped = error_quaternion(-q, goal);
+            assert_eq!(attitude_gradient(1.0, e), attitude_gradient(1.0, flipped));
+            assert_eq!(attitude_potential(1.0, e), attitude_potential(1.0, flipped));
+            assert_eq!(error_angle(e), error_angle(flipped));
+        }
+    }
+
+    #[test]
+    fn half_turn_is_finite_and_has_no_restoring_term() {
+        let goal = Quat::IDENTITY;
+        let q = Quat::from_axis_angle(Vec3::Y, std::f32::consts::PI);
+        let e = error_quaternion(q, goal);
+        let g = attitude_gradient(2.0, e);
+        assert!(g.is_finite() && g.length() < 1e-6, "gradient at θ = π: {g}");
+        assert!((attitude_potential(2.0, e) - 2.0).abs() < 1e-6);
+        assert!((error_angle(e) - std::f32::consts::PI).abs() < 1e-6);
+    }
+
+    #[test]
+    fn restoring_magnitude_is_half_sine_of_the_angle() {
+        for degrees in [1.0f32, 30.0, 90.0, 150.0, 179.0] {
+            let theta = degrees.to_radians();
+            let e = error_quaternion(Quat::from_axis_angle(Vec3::X, theta), Quat::IDENTITY);
+            let g = attitude_gradient(1.0, e);
+            assert!(
+                (g.length() - 0.5 * theta.sin()).abs() < 1e-6,
+                "θ = {degrees}°"
+            );
+            assert!(g.x > 0.0, "points along the error axis");
+        }
+    }
+}

@@ -1,0 +1,20 @@
+//! # hyperguide
+//!
+//! Collision-free guidance of rigid bodies to goal poses with artificial potential fields:
+//! a hyperbolic attractive well (bounded control far away, smooth at the goal), an
+//! error-quaternion attitude potential, and pair barriers that couple translation and
+//! rotation (Badawy & McInnes, *Robot Motion Planning using Hyperboloid Potential
+//! Functions*, WCE 2007, with the errata of the project's `SPEC.md`).
+//!
+//! This facade re-exports the member crates:
+//!
+//! | module | crate | what |
+//! |---|---|---|
+//! | [`field`] | `hyperguide_field` | the potential-field math, on plain glam |
+
+pub use hyperguide_field as field;
+
+/// The README's examples, compiled and run as doctests so that they cannot drift.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
