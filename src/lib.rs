@@ -11,8 +11,11 @@
 //! | module | crate | what |
 //! |---|---|---|
 //! | [`field`] | `hyperguide_field` | the potential-field math, on plain glam |
+//! | [`rapier`] | `hyperguide_rapier` | guidance of rapier bodies, scenarios (feature `rapier`, default) |
 
 pub use hyperguide_field as field;
+#[cfg(feature = "rapier")]
+pub use hyperguide_rapier as rapier;
 
 /// The README's examples, compiled and run as doctests so that they cannot drift.
 #[cfg(doctest)]

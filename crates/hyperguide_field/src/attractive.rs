@@ -5,6 +5,11 @@ use glam::Vec3;
 use crate::error::{ParameterError, positive};
 
 /// The shape of the translational well `V(e)`, with `e = r - r_G`.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(rename_all = "snake_case", deny_unknown_fields)
+)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum AttractiveShape {
     /// `V = ½ λp |e|²` (Eq. 1). The force grows without bound with distance.

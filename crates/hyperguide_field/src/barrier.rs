@@ -15,6 +15,11 @@ pub const MIN_DISTANCE_FRACTION: f32 = 1e-3;
 ///
 /// Every variant is decreasing on `[0, d0)`, zero beyond `d0`, and C¹ at `d0`
 /// (`φ(d0) = φ'(d0) = 0`), so the field switches on without a jolt.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(rename_all = "snake_case", deny_unknown_fields)
+)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Barrier {
     /// `φ(d) = ½ k (1/d - 1/d0)²`, the FIRAS barrier of Khatib. The default.

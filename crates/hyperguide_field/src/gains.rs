@@ -4,6 +4,11 @@ use crate::attractive::AttractiveShape;
 use crate::error::{ParameterError, positive};
 
 /// The weight `λω` of the rotational kinetic term `½ ωᵀ λω ω`.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(rename_all = "snake_case", deny_unknown_fields)
+)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum AngularWeight {
     /// A scalar `λω`, as printed in the paper (dimensionless when `λv = 1`).
@@ -25,6 +30,8 @@ pub enum AngularWeight {
 /// | `attitude_gain` | `λq` | m²/s² (scalar `λω`: 1/s²) | depth of the attitude well |
 /// | `angular_weight` | `λω` | m² or 1 | weight of `½ ωᵀλω ω` in `W` |
 /// | `angular_damping` | `κ` | 1/s | rotational damping (erratum 15-b) |
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gains {
     /// `λp`.
@@ -105,6 +112,8 @@ impl Gains {
 /// With `λω = I/m`, `α_max` holds about an axis whose specific inertia is `Λref`; axes with
 /// less specific inertia turn faster and are less damped. Pass the body's largest
 /// principal `I/m`.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tuning {
     /// `a_max`, m/s².

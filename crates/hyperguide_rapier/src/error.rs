@@ -1,0 +1,41 @@
+//! Typed errors of the adapter: registration, goals, and bodies it cannot guide.
+
+use hyperguide_field::ParameterError;
+use rapier3d::prelude::{RigidBodyHandle, RigidBodyType};
+
+/// Why a body cannot be registered, or its goal or settings cannot be used.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum GuidanceError {
+    /// The handle is not in the `RigidBodySet`.
+    #[error("rigid body {0:?} does not exist in the RigidBodySet")]
+    UnknownBody(RigidBodyHandle),
+    /// Only dynamic bodies can be guided by forces.
+    #[error("rigid body {handle:?} is {body_type:?}; only dynamic bodies can be guided")]
+    NotDynamic {
+        /// The body.
+        handle: RigidBodyHandle,
+        /// Its type.
+        body_type: RigidBodyType,
+    },
+    /// The body has no mass (no collider with density, and no additional mass).
+    #[error("rigid body {handle:?} has mass {mass}; guidance needs a positive, finite mass")]
+    NoMass {
+        /// The body.
+        handle: RigidBodyHandle,
+        /// Its mass.
+        mass: f32,
+    },
+    /// The body is not registered.
+    #[error("rigid body {0:?} is not guided")]
+    NotGuided(RigidBodyHandle),
+    /// A goal, gain, limit or barrier parameter is invalid.
+    #[error("invalid {context} for rigid body {handle:?}: {source}")]
+    Parameter {
+        /// The body, or `RigidBodyHandle::invalid()` for guidance-wide settings.
+        handle: RigidBodyHandle,
+        /// `"goal"`, `"gains"`, `"limits"` or `"barrier"`.
+        context: &'static str,
+        /// The field and value.
+        source: ParameterError,
+    },
+}

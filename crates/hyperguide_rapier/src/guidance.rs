@@ -1,0 +1,760 @@
+//! The guidance object: guided bodies, and one call per physics step that turns the field
+//! into rapier forces and torques.
+
+use std::collections::HashMap;
+
+use glam::{Mat3, Vec3};
+use hyperguide_field::{
+    ActuatorLimits, Barrier, BodyState, Gains, Goal, MassProperties, ObstacleWrench, Wrench,
+    error_angle, error_quaternion,
+};
+use rapier3d::dynamics::{IntegrationParameters, RigidBody, RigidBodyHandle, RigidBodySet};
+use rapier3d::geometry::{BroadPhaseBvh, Collider, ColliderHandle, ColliderSet, NarrowPhase};
+use rapier3d::parry::bounding_volume::BoundingVolume;
+use rapier3d::parry::partitioning::{Bvh, BvhBuildStrategy};
+use rapier3d::parry::utils::SdpMatrix3;
+use rapier3d::pipeline::{PhysicsWorld, QueryFilter, QueryFilterFlags, QueryPipeline};
+
+use crate::error::GuidanceError;
+use crate::report::{BodyReport, ColliderPair, DropReason, DroppedBody, StepReport};
+use crate::separation::ObstacleModel;
+
+/// When a body counts as arrived, at rest, or stalled.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Tolerances {
+    /// Position error below which a body is at its goal, m.
+    pub position: f32,
+    /// Attitude error below which a body is at its goal, degrees.
+    pub attitude_deg: f32,
+    /// Speed relative to the goal below which a body is at rest, m/s.
+    pub speed: f32,
+    /// Angular speed below which a body is at rest, rad/s.
+    pub angular_speed: f32,
+    /// How long a body away from its goal may go without progress before it is reported
+    /// stalled, s. Progress is a drop of its position or attitude error by the smaller of
+    /// its tolerance and a tenth of the error.
+    pub stall_time: f32,
+}
+
+impl Default for Tolerances {
+    /// 1 cm and 0.5° (the truss criterion), at rest below 1 mm/s and 1 mrad/s, stalled
+    /// after 5 s.
+    fn default() -> Self {
+        Self {
+            position: 0.01,
+            attitude_deg: 0.5,
+            speed: 1e-3,
+            angular_speed: 1e-3,
+            stall_time: 5.0,
+        }
+    }
+}
+
+/// Per-body settings. [`Guidance::register`] uses the guidance's defaults.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BodySettings {
+    /// The field's gains for this body.
+    pub gains: Gains,
+    /// Its actuator limits.
+    pub limits: ActuatorLimits,
+    /// Cancel gravity with `-m g · gravity_scale`, so the body does not fall (counted
+    /// against `max_force`). Off by default.
+    pub gravity_compensation: bool,
+}
+
+/// Guidance-wide settings.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GuidanceConfig {
+    /// The pair barrier; its influence distance `d0` decides which colliders are obstacles.
+    pub barrier: Barrier,
+    /// How separations are measured.
+    pub obstacle_model: ObstacleModel,
+    /// Arrival, rest and stall criteria.
+    pub tolerances: Tolerances,
+    /// The settings [`Guidance::register`] gives a body.
+    pub default_settings: BodySettings,
+}
+
+/// A user filter on obstacle colliders: return `false` to ignore a collider.
+pub type ObstacleFilter = dyn Fn(ColliderHandle, &Collider) -> bool + Send + Sync;
+
+/// The predicate type of rapier's `QueryFilter`.
+type RapierPredicate = dyn Fn(ColliderHandle, &Collider) -> bool;
+
+struct GuidedBody {
+    handle: RigidBodyHandle,
+    goal: Goal,
+    settings: BodySettings,
+    /// What this guidance added to the body's force and torque accumulators last step.
+    applied: Wrench,
+    /// The errors at the last progress, and the time since, for stall detection.
+    progress: Progress,
+}
+
+/// Tracks whether a body is still getting closer to its goal.
+#[derive(Clone, Copy, Debug)]
+struct Progress {
+    position_error: f32,
+    attitude_error_deg: f32,
+    time_since: f32,
+}
+
+impl Progress {
+    const START: Self = Self {
+        position_error: f32::INFINITY,
+        attitude_error_deg: f32::INFINITY,
+        time_since: 0.0,
+    };
+
+    /// Records this step's errors; returns how long the body has gone without progress.
+    fn update(
+        &mut self,
+        position_error: f32,
+        attitude_error_deg: f32,
+        tolerances: &Tolerances,
+        dt: f32,
+    ) -> f32 {
+        let step = |best: f32, tolerance: f32| tolerance.min(0.1 * best);
+        let closer = position_error
+            < self.position_error - step(self.position_error, tolerances.position)
+            || attitude_error_deg
+                < self.attitude_error_deg - step(self.attitude_error_deg, tolerances.attitude_deg);
+        if closer {
+            *self = Self {
+                position_error,
+                attitude_error_deg,
+                time_since: 0.0,
+            };
+        } else {
+            self.time_since += dt;
+        }
+        self.time_since
+    }
+}
+
+/// The state of one guided body this step, read from rapier.
+#[derive(Clone, Copy)]
+struct Snapshot {
+    state: BodyState,
+    mass: MassProperties,
+}
+
+/// Guides dynamic rapier bodies to goal poses, without collisions.
+///
+/// Call [`Guidance::step`] (or [`Guidance::step_world`]) once per physics step, *before*
+/// `PhysicsPipeline::step`. It measures every pair within the barrier's influence distance
+/// `d0` through rapier's broad-phase BVH and parry, computes the corrected Eq. 15 for each
+/// body, and replaces last step's guidance force and torque with the new ones. Forces the
+/// user added stay on the body.
+///
+/// # Interaction with rapier
+///
+/// - **Forces.** rapier keeps user forces until `reset_forces`. The guidance removes its
+///   own previous contribution and adds the new one; if you call `reset_forces` or
+///   `reset_torques` on a guided body, call [`Guidance::forget_applied`] for it too.
+/// - **Sleeping.** A guided body that has not converged, or that an obstacle is pressing
+///   on, is woken every step; a converged one is allowed to sleep, and is woken when its
+///   goal changes.
+/// - **Speed caps.** rapier caps linear speed (400 m/s by default) and, unless
+///   `allow_fast_rotation` is set, rotation to about 45° per step. The guidance's commands
+///   are far below both for sensible gains; if a cap binds, `W` may stop decreasing.
+/// - **Gyroscopic forces.** The torque includes `ω × Iω` when the body integrates
+///   gyroscopic forces (rapier's default), so it follows `ω̇` exactly.
+pub struct Guidance {
+    config: GuidanceConfig,
+    filter: Option<Box<ObstacleFilter>>,
+    bodies: Vec<GuidedBody>,
+    index: HashMap<RigidBodyHandle, usize>,
+    // Per-step scratch, reused so that steady-state steps do not allocate.
+    snapshots: Vec<Snapshot>,
+    wrenches: Vec<ObstacleWrench>,
+    fresh_tree: Bvh,
+    report: StepReport,
+    /// Simulated time of the next step's state, s.
+    elapsed: f64,
+}
+
+impl Guidance {
+    /// A guidance with the given settings and no bodies.
+    ///
+    /// # Errors
+    /// [`GuidanceError::Parameter`] when the barrier, the default gains or the default
+    /// limits are invalid.
+    pub fn new(config: GuidanceConfig) -> Result<Self, GuidanceError> {
+        let global = RigidBodyHandle::invalid();
+        config
+            .barrier
+            .validate()
+            .map_err(|source| GuidanceError::Parameter {
+                handle: global,
+                context: "barrier",
+                source,
+            })?;
+        validate_settings(global, &config.default_settings)?;
+        Ok(Self {
+            config,
+            filter: None,
+            bodies: Vec::new(),
+            index: HashMap::new(),
+            snapshots: Vec::new(),
+            wrenches: Vec::new(),
+            fresh_tree: Bvh::new(),
+            report: StepReport::default(),
+            elapsed: 0.0,
+        })
+    }
+
+    /// Ignores every obstacle collider for which `filter` returns `false`, in addition to
+    /// sensors and to colliders that rapier's collision groups keep apart.
+    #[must_use]
+    pub fn with_filter(
+        mut self,
+        filter: impl Fn(ColliderHandle, &Collider) -> bool + Send + Sync + 'static,
+    ) -> Self {
+        self.filter = Some(Box::new(filter));
+        self
+    }
+
+    /// The guidance-wide settings.
+    #[must_use]
+    pub fn config(&self) -> &GuidanceConfig {
+        &self.config
+    }
+
+    /// Guides `handle` to `goal` with the default settings. Registering a guided body
+    /// again replaces its goal and settings.
+    ///
+    /// # Errors
+    /// As [`Guidance::register_with`].
+    pub fn register(
+        &mut self,
+        bodies: &RigidBodySet,
+        handle: RigidBodyHandle,
+        goal: Goal,
+    ) -> Result<(), GuidanceError> {
+        self.register_with(bodies, handle, goal, self.config.default_settings)
+    }
+
+    /// Guides `handle` to `goal` with its own settings.
+    ///
+    /// # Errors
+    /// [`GuidanceError::UnknownBody`], [`GuidanceError::NotDynamic`] (fixed and kinematic
+    /// bodies cannot be pushed), [`GuidanceError::NoMass`], or
+    /// [`GuidanceError::Parameter`] for a non-finite goal or invalid gains or limits.
+    pub fn register_with(
+        &mut self,
+        bodies: &RigidBodySet,
+        handle: RigidBodyHandle,
+        goal: Goal,
+        settings: BodySettings,
+    ) -> Result<(), GuidanceError> {
+        let body = bodies
+            .get(handle)
+            .ok_or(GuidanceError::UnknownBody(handle))?;
+        if !body.is_dynamic() {
+            return Err(GuidanceError::NotDynamic {
+                handle,
+                body_type: body.body_type(),
+            });
+        }
+        if !has_usable_mass(body) {
+            return Err(GuidanceError::NoMass {
+                handle,
+                mass: body.mass(),
+            });
+        }
+        let goal = validate_goal(handle, &goal)?;
+        validate_settings(handle, &settings)?;
+        if let Some(&i) = self.index.get(&handle) {
+            let guided = &mut self.bodies[i];
+            guided.goal = goal;
+            guided.settings = settings;
+        } else {
+            self.index.insert(handle, self.bodies.len());
+            self.bodies.push(GuidedBody {
+                handle,
+                goal,
+                settings,
+                applied: Wrench::default(),
+                progress: Progress::START,
+            });
+        }
+        Ok(())
+    }
+
+    /// Changes the goal of a guided body. It takes effect at the next step, which also
+    /// wakes the body if it was asleep.
+    ///
+    /// # Errors
+    /// [`GuidanceError::NotGuided`], or [`GuidanceError::Parameter`] for a bad goal.
+    pub fn set_goal(&mut self, handle: RigidBodyHandle, goal: Goal) -> Result<(), GuidanceError> {
+        let goal = validate_goal(handle, &goal)?;
+        let i = *self
+            .index
+            .get(&handle)
+            .ok_or(GuidanceError::NotGuided(handle))?;
+        self.bodies[i].goal = goal;
+        self.bodies[i].progress = Progress::START;
+        Ok(())
+    }
+
+    /// The goal of a guided body.
+    #[must_use]
+    pub fn goal(&self, handle: RigidBodyHandle) -> Option<&Goal> {
+        self.index.get(&handle).map(|&i| &self.bodies[i].goal)
+    }
+
+    /// Whether `handle` is guided.
+    #[must_use]
+    pub fn is_guided(&self, handle: RigidBodyHandle) -> bool {
+        self.index.contains_key(&handle)
+    }
+
+    /// The guided bodies, in registration order.
+    pub fn handles(&self) -> impl ExactSizeIterator<Item = RigidBodyHandle> + '_ {
+        self.bodies.iter().map(|b| b.handle)
+    }
+
+    /// Stops guiding `handle` and takes the guidance's force and torque off the body.
+    ///
+    /// # Errors
+    /// [`GuidanceError::NotGuided`].
+    pub fn remove(
+        &mut self,
+        bodies: &mut RigidBodySet,
+        handle: RigidBodyHandle,
+    ) -> Result<(), GuidanceError> {
+        let i = self
+            .index
+            .remove(&handle)
+            .ok_or(GuidanceError::NotGuided(handle))?;
+        let guided = self.bodies.remove(i);
+        if let Some(body) = bodies.get_mut(handle) {
+            replace_applied(body, guided.applied, Wrench::default(), false);
+        }
+        self.reindex();
+        Ok(())
+    }
+
+    /// Tells the guidance that the body's force accumulators were reset by the user, so
+    /// that it does not subtract its previous contribution from them next step.
+    pub fn forget_applied(&mut self, handle: RigidBodyHandle) {
+        if let Some(&i) = self.index.get(&handle) {
+            self.bodies[i].applied = Wrench::default();
+        }
+    }
+
+    /// The report of the last step.
+    #[must_use]
+    pub fn report(&self) -> &StepReport {
+        &self.report
+    }
+
+    /// [`Guidance::step`] on a rapier [`PhysicsWorld`].
+    pub fn step_world(&mut self, world: &mut PhysicsWorld) -> &StepReport {
+        self.step(
+            &world.integration_parameters,
+            world.gravity,
+            &mut world.bodies,
+            &world.colliders,
+            &world.broad_phase,
+            &world.narrow_phase,
+        )
+    }
+
+    /// Computes and applies this step's guidance forces and torques. Call it once per
+    /// physics step, before `PhysicsPipeline::step`, with the same sets.
+    ///
+    /// # Returns
+    /// The step report: `W`, the closest pair, the largest commands, saturation, and per
+    /// body its errors, convergence and stall; bodies dropped because they were removed,
+    /// became non-finite, or stopped being dynamic are listed in `dropped`.
+    pub fn step(
+        &mut self,
+        params: &IntegrationParameters,
+        gravity: Vec3,
+        bodies: &mut RigidBodySet,
+        colliders: &ColliderSet,
+        broad_phase: &BroadPhaseBvh,
+        narrow_phase: &NarrowPhase,
+    ) -> &StepReport {
+        let dt = params.dt;
+        self.report.bodies.clear();
+        self.report.dropped.clear();
+        self.drop_unguidable(bodies);
+        self.snapshots.clear();
+        self.snapshots
+            .extend(self.bodies.iter().map(|b| snapshot(&bodies[b.handle])));
+        let pair_energy = self.measure_obstacles(dt, bodies, colliders, broad_phase, narrow_phase);
+        let body_energy = self.command(dt, gravity, bodies);
+        let report = &mut self.report;
+        report.time = self.elapsed;
+        self.elapsed += f64::from(dt);
+        report.w = body_energy + pair_energy;
+        report.converged = !report.bodies.is_empty() && report.bodies.iter().all(|b| b.converged);
+        report.stalled = report.bodies.iter().any(|b| b.stalled);
+        &self.report
+    }
+
+    /// Drops bodies that were removed, became non-finite or stopped being dynamic.
+    fn drop_unguidable(&mut self, bodies: &mut RigidBodySet) {
+        let before = self.bodies.len();
+        let dropped = &mut self.report.dropped;
+        self.bodies.retain(|guided| {
+            let Some(body) = bodies.get_mut(guided.handle) else {
+                dropped.push(DroppedBody {
+                    handle: guided.handle,
+                    reason: DropReason::Removed,
+                });
+                return false;
+            };
+            let reason = if !is_finite(body) {
+                DropReason::NonFinite
+            } else if !(body.is_dynamic() && has_usable_mass(body)) {
+                DropReason::NotGuidable
+            } else {
+                return true;
+            };
+            replace_applied(body, guided.applied, Wrench::default(), false);
+            dropped.push(DroppedBody {
+                handle: guided.handle,
+                reason,
+            });
+            false
+        });
+        if self.bodies.len() != before {
+            self.reindex();
+        }
+    }
+
+    fn reindex(&mut self) {
+        self.index.clear();
+        self.index
+            .extend(self.bodies.iter().enumerate().map(|(i, b)| (b.handle, i)));
+    }
+
+    /// Measures every pair within `d0` of a guided collider, accumulates the obstacle
+    /// wrenches, and returns `Σ φ(d)` over the pairs.
+    fn measure_obstacles(
+        &mut self,
+        dt: f32,
+        bodies: &RigidBodySet,
+        colliders: &ColliderSet,
+        broad_phase: &BroadPhaseBvh,
+        narrow_phase: &NarrowPhase,
+    ) -> f64 {
+        let barrier = self.config.barrier;
+        let d0 = barrier.influence();
+        let dispatcher = narrow_phase.query_dispatcher();
+        let report = &mut self.report;
+        report.min_separation = f32::INFINITY;
+        report.min_separation_pair = None;
+        report.pairs_evaluated = 0;
+        report.overlapping_pairs = 0;
+        report.unsupported_pairs = 0;
+        self.wrenches.clear();
+        self.wrenches
+            .resize(self.bodies.len(), ObstacleWrench::default());
+
+        let rapier_tree = broad_phase
+            .as_query_pipeline(dispatcher, bodies, colliders, QueryFilter::default())
+            .bvh;
+        report.rebuilt_search_tree = !tree_holds_every_collider(rapier_tree, colliders);
+        let tree = if report.rebuilt_search_tree {
+            self.fresh_tree = Bvh::from_iter(
+                BvhBuildStrategy::default(),
+                colliders
+                    .iter()
+                    .filter(|(_, c)| c.is_enabled())
+                    .map(|(h, c)| (h.into_raw_parts().0 as usize, c.compute_aabb())),
+            );
+            &self.fresh_tree
+        } else {
+            rapier_tree
+        };
+        // The BVH holds each collider's AABB from the start of the last physics step;
+        // search wider by what any collider can have moved since.
+        let search = d0 + stale_margin(dt, bodies, colliders, report.rebuilt_search_tree);
+        let user_filter = self.filter.as_deref().map(|f| f as &RapierPredicate);
+
+        let mut pair_energy = 0.0f64;
+        for (i, guided) in self.bodies.iter().enumerate() {
+            let body = &bodies[guided.handle];
+            for &handle1 in body.colliders() {
+                let Some(collider1) = colliders.get(handle1) else {
+                    continue;
+                };
+                if collider1.is_sensor() || !collider1.is_enabled() {
+                    continue;
+                }
+                let query = QueryPipeline {
+                    dispatcher,
+                    bvh: tree,
+                    bodies,
+                    colliders,
+                    filter: QueryFilter {
+                        flags: QueryFilterFlags::EXCLUDE_SENSORS,
+                        groups: Some(collider1.collision_groups()),
+                        exclude_collider: None,
+                        exclude_rigid_body: Some(guided.handle),
+                        predicate: user_filter,
+                    },
+                };
+                let aabb = collider1.compute_aabb().loosened(search);
+                for (handle2, collider2) in query.intersect_aabb_conservative(aabb) {
+                    if !collider2.is_enabled() {
+                        continue;
+                    }
+                    let body2 = collider2.parent();
+                    let other = body2.and_then(|h| self.index.get(&h).copied());
+                    // A guided–guided pair is evaluated once, from its lower collider index.
+                    if other.is_some() && handle2.into_raw_parts().0 < handle1.into_raw_parts().0 {
+                        continue;
+                    }
+                    let separation = match self
+                        .config
+                        .obstacle_model
+                        .separation(dispatcher, collider1, collider2, d0)
+                    {
+                        Ok(Some(separation)) => separation,
+                        Ok(None) => continue,
+                        Err(_) => {
+                            report.unsupported_pairs += 1;
+                            continue;
+                        }
+                    };
+                    report.pairs_evaluated += 1;
+                    if separation.distance <= 0.0 {
+                        report.overlapping_pairs += 1;
+                    }
+                    if separation.distance < report.min_separation {
+                        report.min_separation = separation.distance;
+                        report.min_separation_pair = Some(ColliderPair {
+                            collider1: handle1,
+                            collider2: handle2,
+                            body1: guided.handle,
+                            body2,
+                        });
+                    }
+                    pair_energy += f64::from(barrier.value(separation.distance));
+                    let force = barrier.pair_force(separation.distance, separation.normal);
+                    let centre = self.snapshots[i].state.position;
+                    self.wrenches[i].add(force, separation.witness1, centre);
+                    if let Some(j) = other {
+                        let centre = self.snapshots[j].state.position;
+                        self.wrenches[j].add(-force, separation.witness2, centre);
+                    }
+                }
+            }
+        }
+        pair_energy
+    }
+
+    /// Computes each body's command, applies it, fills the per-body reports, and returns
+    /// the bodies' part of `W`.
+    fn command(&mut self, dt: f32, gravity: Vec3, bodies: &mut RigidBodySet) -> f64 {
+        let tolerances = self.config.tolerances;
+        let report = &mut self.report;
+        report.max_accel = 0.0;
+        report.max_angular_accel = 0.0;
+        report.saturated = 0;
+        let mut energy = 0.0f64;
+        for ((guided, snap), obstacle) in self
+            .bodies
+            .iter_mut()
+            .zip(&self.snapshots)
+            .zip(&self.wrenches)
+        {
+            let body = &mut bodies[guided.handle];
+            let (state, mass, goal) = (&snap.state, &snap.mass, &guided.goal);
+            let gains = &guided.settings.gains;
+            let gyroscopic = body.gyroscopic_forces_enabled();
+            let command = gains.command(state, mass, goal, obstacle);
+            let mut wrench = command.wrench(state, mass, gyroscopic);
+            let weight = mass.mass * body.gravity_scale() * gravity;
+            if guided.settings.gravity_compensation {
+                wrench.force -= weight;
+            }
+            let actuation = guided.settings.limits.apply(wrench);
+            let saturated = actuation.force_saturated || actuation.torque_saturated;
+
+            // What the body will actually do under the (possibly scaled) wrench.
+            let mut net_force = actuation.wrench.force;
+            if guided.settings.gravity_compensation {
+                net_force += weight;
+            }
+            let mut net_torque = actuation.wrench.torque;
+            if gyroscopic {
+                net_torque -= state
+                    .angular_velocity
+                    .cross(mass.world_inertia * state.angular_velocity);
+            }
+            let commanded_accel = net_force / mass.mass;
+            let commanded_angular_accel = mass.world_inverse_inertia * net_torque;
+
+            let position_error = state.position.distance(goal.position);
+            let attitude_error_deg =
+                error_angle(error_quaternion(state.rotation, goal.rotation)).to_degrees();
+            let speed = (state.velocity - goal.velocity).length();
+            let angular_speed = state.angular_velocity.length();
+            let at_goal = position_error <= tolerances.position
+                && attitude_error_deg <= tolerances.attitude_deg;
+            let at_rest = speed <= tolerances.speed && angular_speed <= tolerances.angular_speed;
+            let converged = at_goal && at_rest;
+            let without_progress =
+                guided
+                    .progress
+                    .update(position_error, attitude_error_deg, &tolerances, dt);
+            let stalled = !at_goal && without_progress >= tolerances.stall_time;
+
+            // A converged body may sleep, unless an obstacle is pressing on it: it must be
+            // awake to make way.
+            let pressed = obstacle.force != Vec3::ZERO;
+            replace_applied(
+                body,
+                guided.applied,
+                actuation.wrench,
+                !converged || pressed,
+            );
+            guided.applied = actuation.wrench;
+
+            let body_energy = gains.energy(state, mass, goal);
+            energy += f64::from(body_energy);
+            report.max_accel = report.max_accel.max(commanded_accel.length());
+            report.max_angular_accel = report
+                .max_angular_accel
+                .max(commanded_angular_accel.length());
+            report.saturated += usize::from(saturated);
+            report.bodies.push(BodyReport {
+                handle: guided.handle,
+                position_error,
+                attitude_error_deg,
+                speed,
+                angular_speed,
+                commanded_accel,
+                commanded_angular_accel,
+                energy: body_energy,
+                saturated,
+                converged,
+                stalled,
+            });
+        }
+        energy
+    }
+}
+
+fn validate_goal(handle: RigidBodyHandle, goal: &Goal) -> Result<Goal, GuidanceError> {
+    goal.validate().map_err(|source| GuidanceError::Parameter {
+        handle,
+        context: "goal",
+        source,
+    })
+}
+
+fn validate_settings(
+    handle: RigidBodyHandle,
+    settings: &BodySettings,
+) -> Result<(), GuidanceError> {
+    settings
+        .gains
+        .validate()
+        .map_err(|source| GuidanceError::Parameter {
+            handle,
+            context: "gains",
+            source,
+        })?;
+    settings
+        .limits
+        .validate()
+        .map_err(|source| GuidanceError::Parameter {
+            handle,
+            context: "limits",
+            source,
+        })
+}
+
+/// Swaps the guidance's previous contribution to the body's force and torque accumulators
+/// for the new one, leaving the user's own forces in place.
+fn replace_applied(body: &mut RigidBody, previous: Wrench, next: Wrench, wake: bool) {
+    let user_force = body.user_force() - previous.force;
+    let user_torque = body.user_torque() - previous.torque;
+    body.reset_forces(false);
+    body.reset_torques(false);
+    body.add_force(user_force + next.force, wake);
+    body.add_torque(user_torque + next.torque, wake);
+    if wake && body.is_sleeping() {
+        body.wake_up(true);
+    }
+}
+
+fn has_usable_mass(body: &RigidBody) -> bool {
+    body.mass().is_finite() && body.mass() > 0.0
+}
+
+fn is_finite(body: &RigidBody) -> bool {
+    body.translation().is_finite()
+        && body.rotation().is_finite()
+        && body.linvel().is_finite()
+        && body.angvel().is_finite()
+}
+
+fn snapshot(body: &RigidBody) -> Snapshot {
+    let props = body.mass_properties();
+    Snapshot {
+        state: BodyState {
+            position: body.center_of_mass(),
+            velocity: body.linvel(),
+            rotation: *body.rotation(),
+            angular_velocity: body.angvel(),
+        },
+        mass: MassProperties {
+            mass: body.mass(),
+            world_inertia: sdp_to_mat3(props.effective_angular_inertia()),
+            world_inverse_inertia: sdp_to_mat3(props.effective_world_inv_inertia),
+        },
+    }
+}
+
+fn sdp_to_mat3(m: SdpMatrix3<f32>) -> Mat3 {
+    Mat3::from_cols(
+        Vec3::new(m.m11, m.m12, m.m13),
+        Vec3::new(m.m12, m.m22, m.m23),
+        Vec3::new(m.m13, m.m23, m.m33),
+    )
+}
+
+/// Whether rapier's broad phase has a leaf for every enabled collider (it has none before
+/// the first physics step, or for colliders inserted since the last one).
+fn tree_holds_every_collider(tree: &Bvh, colliders: &ColliderSet) -> bool {
+    colliders
+        .iter()
+        .all(|(h, c)| !c.is_enabled() || tree.leaf_node(h.into_raw_parts().0).is_some())
+}
+
+/// How far any collider can have moved since the broad phase last stored its AABB: one
+/// step at its body's current linear and angular speed, doubled for safety, plus 1 mm.
+/// Zero extra when the tree was just built from current AABBs.
+fn stale_margin(dt: f32, bodies: &RigidBodySet, colliders: &ColliderSet, fresh: bool) -> f32 {
+    if fresh {
+        return 1e-3;
+    }
+    let mut fastest = 0.0f32;
+    for (_, collider) in colliders.iter() {
+        let Some(body) = collider.parent().and_then(|h| bodies.get(h)) else {
+            continue;
+        };
+        if body.is_fixed() {
+            continue;
+        }
+        let reach = (collider.position().translation - body.center_of_mass()).length()
+            + collider.shape().compute_local_bounding_sphere().radius
+            + collider
+                .shape()
+                .compute_local_bounding_sphere()
+                .center
+                .length();
+        fastest = fastest.max(body.linvel().length() + body.angvel().length() * reach);
+    }
+    2.0 * dt * fastest + 1e-3
+}

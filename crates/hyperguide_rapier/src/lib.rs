@@ -1,0 +1,44 @@
+//! # hyperguide_rapier
+//!
+//! Collision-free potential-field guidance for rapier 0.35 rigid bodies.
+//!
+//! A [`Guidance`] holds the guided bodies (handle → goal, gains, limits). Once per
+//! physics step, before `PhysicsPipeline::step`, [`Guidance::step`] finds every collider
+//! within the barrier's influence distance `d0` of a guided body through rapier's
+//! broad-phase BVH, measures each pair exactly with parry, and applies the corrected
+//! Eq. 15 of the paper as a force and a torque. The repulsion acts at the witness points,
+//! so obstacles turn bodies as well as push them.
+//!
+//! ```
+//! use glam::{Quat, Vec3};
+//! use hyperguide_field::Goal;
+//! use hyperguide_rapier::{Guidance, GuidanceConfig};
+//! use rapier3d::prelude::*;
+//!
+//! let mut world = PhysicsWorld::new();
+//! world.gravity = Vec3::ZERO;
+//! let (beam, _) = world.insert(RigidBodyBuilder::dynamic(), ColliderBuilder::cuboid(1.5, 0.1, 0.1));
+//! let mut guidance = Guidance::new(GuidanceConfig::default())?;
+//! guidance.register(&world.bodies, beam, Goal::at(Vec3::new(3.0, 0.0, 0.0), Quat::IDENTITY))?;
+//! for _ in 0..60 * 60 {
+//!     guidance.step_world(&mut world);
+//!     world.step();
+//! }
+//! assert!(guidance.report().max_position_error() < 0.01);
+//! # Ok::<(), hyperguide_rapier::GuidanceError>(())
+//! ```
+//!
+//! The [`scenario`] module describes whole scenes (bodies, goals, obstacles, gains) in
+//! JSON or RON, builds them into a rapier world and runs them headless; the seven-beam
+//! truss of the paper is built in.
+
+mod error;
+mod guidance;
+mod report;
+pub mod scenario;
+mod separation;
+
+pub use error::GuidanceError;
+pub use guidance::{BodySettings, Guidance, GuidanceConfig, ObstacleFilter, Tolerances};
+pub use report::{BodyReport, ColliderPair, DropReason, DroppedBody, StepReport};
+pub use separation::{ObstacleModel, Separation};

@@ -1,0 +1,127 @@
+//! What one guidance step did: the step report.
+
+use rapier3d::prelude::{ColliderHandle, RigidBodyHandle};
+
+/// Why a body left guidance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DropReason {
+    /// It is no longer in the `RigidBodySet`.
+    Removed,
+    /// Its state became non-finite (rapier quarantines such bodies).
+    NonFinite,
+    /// It is no longer dynamic, or lost its mass.
+    NotGuidable,
+}
+
+/// A body that guidance dropped during the step, and why. It is never forgotten silently.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DroppedBody {
+    /// The body.
+    pub handle: RigidBodyHandle,
+    /// Why it was dropped.
+    pub reason: DropReason,
+}
+
+/// A pair of colliders and the bodies they belong to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ColliderPair {
+    /// The guided body's collider.
+    pub collider1: ColliderHandle,
+    /// The other collider.
+    pub collider2: ColliderHandle,
+    /// The guided body.
+    pub body1: RigidBodyHandle,
+    /// The other body, if the collider has one.
+    pub body2: Option<RigidBodyHandle>,
+}
+
+/// One guided body after the step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyReport {
+    /// The body.
+    pub handle: RigidBodyHandle,
+    /// `|r - r_G|`, m.
+    pub position_error: f32,
+    /// The error angle, degrees.
+    pub attitude_error_deg: f32,
+    /// `|ṙ - ṙ_G|`, m/s.
+    pub speed: f32,
+    /// `|ω|`, rad/s.
+    pub angular_speed: f32,
+    /// The commanded linear acceleration after actuator limits, m/s² (world frame).
+    pub commanded_accel: glam::Vec3,
+    /// The commanded angular acceleration after actuator limits, rad/s² (world frame).
+    pub commanded_angular_accel: glam::Vec3,
+    /// This body's part of `W` (without its pairs).
+    pub energy: f32,
+    /// The force or the torque was scaled down to the actuator limit.
+    pub saturated: bool,
+    /// Within tolerance of its goal and at rest.
+    pub converged: bool,
+    /// Away from its goal and without progress toward it for longer than the stall time:
+    /// at rest (or jittering) in a local minimum of the field.
+    pub stalled: bool,
+}
+
+/// The result of one [`Guidance::step`](crate::Guidance::step).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StepReport {
+    /// Simulated time of the state this step read, s (the sum of the earlier steps' `dt`).
+    pub time: f64,
+    /// The Lyapunov function `W = Σ bodies + Σ pairs φ(d)`.
+    pub w: f64,
+    /// The smallest separation over every pair the guidance evaluated, m
+    /// (`f32::INFINITY` when no pair was within the search distance).
+    pub min_separation: f32,
+    /// The pair at `min_separation`.
+    pub min_separation_pair: Option<ColliderPair>,
+    /// Pairs evaluated this step.
+    pub pairs_evaluated: usize,
+    /// Pairs at or below zero separation (touching or overlapping) this step.
+    pub overlapping_pairs: usize,
+    /// Pairs whose shapes parry cannot measure (skipped, and counted so that it shows).
+    pub unsupported_pairs: usize,
+    /// The largest commanded linear acceleration over the bodies, m/s².
+    pub max_accel: f32,
+    /// The largest commanded angular acceleration over the bodies, rad/s².
+    pub max_angular_accel: f32,
+    /// Bodies whose command was scaled down to their actuator limits.
+    pub saturated: usize,
+    /// Every body within tolerance of its goal and at rest (false with no bodies).
+    pub converged: bool,
+    /// Some body is stalled (see [`BodyReport::stalled`]).
+    pub stalled: bool,
+    /// Per guided body, in registration order.
+    pub bodies: Vec<BodyReport>,
+    /// Bodies dropped from guidance during this step.
+    pub dropped: Vec<DroppedBody>,
+    /// The broad phase did not yet hold every collider (e.g. before the first physics
+    /// step), so this step searched a freshly built tree instead.
+    pub rebuilt_search_tree: bool,
+}
+
+impl StepReport {
+    /// The report of a guided body, if it is guided.
+    #[must_use]
+    pub fn body(&self, handle: RigidBodyHandle) -> Option<&BodyReport> {
+        self.bodies.iter().find(|b| b.handle == handle)
+    }
+
+    /// The largest position error over the bodies, m.
+    #[must_use]
+    pub fn max_position_error(&self) -> f32 {
+        self.bodies
+            .iter()
+            .map(|b| b.position_error)
+            .fold(0.0, f32::max)
+    }
+
+    /// The largest attitude error over the bodies, degrees.
+    #[must_use]
+    pub fn max_attitude_error_deg(&self) -> f32 {
+        self.bodies
+            .iter()
+            .map(|b| b.attitude_error_deg)
+            .fold(0.0, f32::max)
+    }
+}

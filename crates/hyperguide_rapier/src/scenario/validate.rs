@@ -1,0 +1,113 @@
+//! Field validators run while a scenario is read, so that an error carries the line,
+//! the column and the field path of the offending value.
+
+use std::collections::HashSet;
+use std::fmt::Display;
+
+use glam::{Quat, Vec3};
+use hyperguide_field::Barrier;
+use rapier3d::parry::shape::ConvexPolyhedron;
+use serde::de::{Deserialize, Deserializer, Error};
+
+use super::{BodySpec, GainsSpec, LimitsSpec};
+
+fn check<'de, D: Deserializer<'de>, T>(
+    value: T,
+    ok: bool,
+    message: impl Display,
+) -> Result<T, D::Error> {
+    if ok {
+        Ok(value)
+    } else {
+        Err(D::Error::custom(message))
+    }
+}
+
+pub(super) fn positive<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error> {
+    let v = f32::deserialize(d)?;
+    check::<D, _>(
+        v,
+        v.is_finite() && v > 0.0,
+        format!("must be finite and > 0, got {v}"),
+    )
+}
+
+pub(super) fn finite_vec3<'de, D: Deserializer<'de>>(d: D) -> Result<Vec3, D::Error> {
+    let v = Vec3::deserialize(d)?;
+    check::<D, _>(v, v.is_finite(), format!("must be finite, got {v}"))
+}
+
+pub(super) fn positive_vec3<'de, D: Deserializer<'de>>(d: D) -> Result<Vec3, D::Error> {
+    let v = Vec3::deserialize(d)?;
+    check::<D, _>(
+        v,
+        v.is_finite() && v.min_element() > 0.0,
+        format!("every component must be finite and > 0, got {v}"),
+    )
+}
+
+pub(super) fn unit_quat<'de, D: Deserializer<'de>>(d: D) -> Result<Quat, D::Error> {
+    let q = Quat::deserialize(d)?;
+    let norm = q.length();
+    check::<D, _>(
+        q / norm,
+        q.is_finite() && (norm - 1.0).abs() <= 1e-3,
+        format!("must be a unit quaternion [x, y, z, w], got {q} (norm {norm})"),
+    )
+}
+
+pub(super) fn hull_points<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vec3>, D::Error> {
+    let points = Vec::<Vec3>::deserialize(d)?;
+    let finite = points.iter().all(|p| p.is_finite());
+    let solid =
+        finite && points.len() >= 4 && ConvexPolyhedron::from_convex_hull(&points).is_some();
+    check::<D, _>(
+        points,
+        solid,
+        "must hold at least four finite points that are not all in one plane",
+    )
+}
+
+pub(super) fn gains<'de, D: Deserializer<'de>>(d: D) -> Result<GainsSpec, D::Error> {
+    let spec = GainsSpec::deserialize(d)?;
+    spec.gains().map_err(D::Error::custom)?;
+    Ok(spec)
+}
+
+pub(super) fn optional_gains<'de, D: Deserializer<'de>>(
+    d: D,
+) -> Result<Option<GainsSpec>, D::Error> {
+    gains(d).map(Some)
+}
+
+pub(super) fn limits<'de, D: Deserializer<'de>>(d: D) -> Result<LimitsSpec, D::Error> {
+    let spec = LimitsSpec::deserialize(d)?;
+    spec.limits().validate().map_err(D::Error::custom)?;
+    Ok(spec)
+}
+
+pub(super) fn optional_limits<'de, D: Deserializer<'de>>(
+    d: D,
+) -> Result<Option<LimitsSpec>, D::Error> {
+    limits(d).map(Some)
+}
+
+pub(super) fn barrier<'de, D: Deserializer<'de>>(d: D) -> Result<Barrier, D::Error> {
+    let barrier = Barrier::deserialize(d)?;
+    barrier.validate().map_err(D::Error::custom)?;
+    Ok(barrier)
+}
+
+pub(super) fn unique_bodies<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<BodySpec>, D::Error> {
+    let bodies = Vec::<BodySpec>::deserialize(d)?;
+    let mut seen = HashSet::new();
+    for (i, body) in bodies.iter().enumerate() {
+        if !seen.insert(body.name.as_str()) {
+            return Err(D::Error::custom(format!(
+                "bodies[{i}]: duplicate body name `{}`",
+                body.name
+            )));
+        }
+    }
+    Ok(bodies)
+}
