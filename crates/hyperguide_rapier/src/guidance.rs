@@ -35,11 +35,14 @@ pub struct Tolerances {
     /// stalled, s. Progress is a drop of its position or attitude error by the smaller of
     /// its tolerance and a tenth of the error.
     pub stall_time: f32,
+    /// Only a body slower than this can be stalled, m/s: a body detouring around an
+    /// obstacle makes no progress for a while but keeps moving.
+    pub stall_speed: f32,
 }
 
 impl Default for Tolerances {
     /// 1 cm and 0.5° (the truss criterion), at rest below 1 mm/s and 1 mrad/s, stalled
-    /// after 5 s.
+    /// after 5 s without progress below 1 cm/s.
     fn default() -> Self {
         Self {
             position: 0.01,
@@ -47,6 +50,7 @@ impl Default for Tolerances {
             speed: 1e-3,
             angular_speed: 1e-3,
             stall_time: 5.0,
+            stall_speed: 0.01,
         }
     }
 }
@@ -606,7 +610,9 @@ impl Guidance {
                 guided
                     .progress
                     .update(position_error, attitude_error_deg, &tolerances, dt);
-            let stalled = !at_goal && without_progress >= tolerances.stall_time;
+            let stalled = !at_goal
+                && speed <= tolerances.stall_speed
+                && without_progress >= tolerances.stall_time;
 
             // A converged body may sleep, unless an obstacle is pressing on it: it must be
             // awake to make way.

@@ -58,8 +58,8 @@ pub struct BodyReport {
     pub saturated: bool,
     /// Within tolerance of its goal and at rest.
     pub converged: bool,
-    /// Away from its goal and without progress toward it for longer than the stall time:
-    /// at rest (or jittering) in a local minimum of the field.
+    /// Away from its goal, slow, and without progress toward it for longer than the stall
+    /// time: at rest (or jittering) in a local minimum of the field.
     pub stalled: bool,
 }
 
