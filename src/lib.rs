@@ -12,7 +12,10 @@
 //! |---|---|---|
 //! | [`field`] | `hyperguide_field` | the potential-field math, on plain glam |
 //! | [`rapier`] | `hyperguide_rapier` | guidance of rapier bodies, scenarios (feature `rapier`, default) |
+//! | [`bevy`] | `bevy_hyperguide` | the bevy plugin (feature `bevy`, default) |
 
+#[cfg(feature = "bevy")]
+pub use bevy_hyperguide as bevy;
 pub use hyperguide_field as field;
 #[cfg(feature = "rapier")]
 pub use hyperguide_rapier as rapier;

@@ -19,6 +19,9 @@ use crate::error::GuidanceError;
 use crate::report::{BodyReport, ColliderPair, DropReason, DroppedBody, StepReport};
 use crate::separation::ObstacleModel;
 
+/// A body may fall asleep once its errors are below this fraction of its tolerances.
+const SETTLED_FRACTION: f32 = 0.1;
+
 /// When a body counts as arrived, at rest, or stalled.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -157,9 +160,9 @@ struct Snapshot {
 /// - **Forces.** rapier keeps user forces until `reset_forces`. The guidance removes its
 ///   own previous contribution and adds the new one; if you call `reset_forces` or
 ///   `reset_torques` on a guided body, call [`Guidance::forget_applied`] for it too.
-/// - **Sleeping.** A guided body that has not converged, or that an obstacle is pressing
-///   on, is woken every step; a converged one is allowed to sleep, and is woken when its
-///   goal changes.
+/// - **Sleeping.** A guided body is woken every step until it has settled within a tenth
+///   of its tolerances, and whenever an obstacle presses on it; a settled one is allowed to
+///   sleep, and is woken when its goal changes.
 /// - **Speed caps.** rapier caps linear speed (400 m/s by default) and, unless
 ///   `allow_fast_rotation` is set, rotation to about 45° per step. The guidance's commands
 ///   are far below both for sensible gains; if a cap binds, `W` may stop decreasing.
@@ -274,6 +277,7 @@ impl Guidance {
             let guided = &mut self.bodies[i];
             guided.goal = goal;
             guided.settings = settings;
+            guided.progress = Progress::START;
         } else {
             self.index.insert(handle, self.bodies.len());
             self.bodies.push(GuidedBody {
@@ -539,6 +543,8 @@ impl Guidance {
                             collider2: handle2,
                             body1: guided.handle,
                             body2,
+                            witness1: separation.witness1,
+                            witness2: separation.witness2,
                         });
                     }
                     pair_energy += f64::from(barrier.value(separation.distance));
@@ -614,15 +620,14 @@ impl Guidance {
                 && speed <= tolerances.stall_speed
                 && without_progress >= tolerances.stall_time;
 
-            // A converged body may sleep, unless an obstacle is pressing on it: it must be
-            // awake to make way.
+            // A body may sleep once settled well inside its tolerances (rapier would
+            // otherwise freeze it at the tolerance's edge), unless an obstacle is pressing on
+            // it: it must be awake to make way.
+            let settled = at_rest
+                && position_error <= SETTLED_FRACTION * tolerances.position
+                && attitude_error_deg <= SETTLED_FRACTION * tolerances.attitude_deg;
             let pressed = obstacle.force != Vec3::ZERO;
-            replace_applied(
-                body,
-                guided.applied,
-                actuation.wrench,
-                !converged || pressed,
-            );
+            replace_applied(body, guided.applied, actuation.wrench, !settled || pressed);
             guided.applied = actuation.wrench;
 
             let body_energy = gains.energy(state, mass, goal);
@@ -647,6 +652,19 @@ impl Guidance {
             });
         }
         energy
+    }
+}
+
+/// The goal of a body's centre of mass, from a goal for its frame (the pose a user places
+/// a body by). The guidance steers centres of mass; the two differ for off-centre shapes.
+#[must_use]
+pub fn centre_of_mass_goal(body: &RigidBody, frame_goal: Goal) -> Goal {
+    let local_com = body.mass_properties().local_mprops.local_com;
+    Goal {
+        position: frame_goal.position + frame_goal.rotation * local_com,
+        velocity: frame_goal.velocity,
+        acceleration: frame_goal.acceleration,
+        rotation: frame_goal.rotation,
     }
 }
 
@@ -753,13 +771,10 @@ fn stale_margin(dt: f32, bodies: &RigidBodySet, colliders: &ColliderSet, fresh: 
         if body.is_fixed() {
             continue;
         }
+        let sphere = collider.shape().compute_local_bounding_sphere();
         let reach = (collider.position().translation - body.center_of_mass()).length()
-            + collider.shape().compute_local_bounding_sphere().radius
-            + collider
-                .shape()
-                .compute_local_bounding_sphere()
-                .center
-                .length();
+            + sphere.center.length()
+            + sphere.radius;
         fastest = fastest.max(body.linvel().length() + body.angvel().length() * reach);
     }
     2.0 * dt * fastest + 1e-3

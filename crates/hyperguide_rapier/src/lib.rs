@@ -39,6 +39,8 @@ pub mod scenario;
 mod separation;
 
 pub use error::GuidanceError;
-pub use guidance::{BodySettings, Guidance, GuidanceConfig, ObstacleFilter, Tolerances};
+pub use guidance::{
+    BodySettings, Guidance, GuidanceConfig, ObstacleFilter, Tolerances, centre_of_mass_goal,
+};
 pub use report::{BodyReport, ColliderPair, DropReason, DroppedBody, StepReport};
 pub use separation::{ObstacleModel, Separation};

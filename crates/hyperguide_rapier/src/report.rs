@@ -22,8 +22,8 @@ pub struct DroppedBody {
     pub reason: DropReason,
 }
 
-/// A pair of colliders and the bodies they belong to.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// A pair of colliders, the bodies they belong to, and their witness points.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ColliderPair {
     /// The guided body's collider.
     pub collider1: ColliderHandle,
@@ -33,6 +33,10 @@ pub struct ColliderPair {
     pub body1: RigidBodyHandle,
     /// The other body, if the collider has one.
     pub body2: Option<RigidBodyHandle>,
+    /// The closest point on the first collider, world frame.
+    pub witness1: glam::Vec3,
+    /// The closest point on the second collider, world frame.
+    pub witness2: glam::Vec3,
 }
 
 /// One guided body after the step.

@@ -8,7 +8,7 @@ use rapier3d::prelude::{
 };
 
 use super::{MassSpec, Scenario, ScenarioError, ShapeSpec};
-use crate::guidance::{BodySettings, Guidance, GuidanceConfig};
+use crate::guidance::{BodySettings, Guidance, GuidanceConfig, centre_of_mass_goal};
 use crate::report::StepReport;
 
 /// One body at one step.
@@ -56,15 +56,7 @@ pub struct ScenarioWorld {
 }
 
 fn collider(shape: &ShapeSpec) -> Option<ColliderBuilder> {
-    Some(match shape {
-        ShapeSpec::Cuboid { half_extents: h } => ColliderBuilder::cuboid(h.x, h.y, h.z),
-        ShapeSpec::Ball { radius } => ColliderBuilder::ball(*radius),
-        ShapeSpec::Capsule {
-            half_height,
-            radius,
-        } => ColliderBuilder::capsule_y(*half_height, *radius),
-        ShapeSpec::ConvexHull { points } => ColliderBuilder::convex_hull(points)?,
-    })
+    shape.shared_shape().map(ColliderBuilder::new)
 }
 
 impl Scenario {
@@ -117,13 +109,9 @@ impl Scenario {
                 .linvel(spec.velocity)
                 .angvel(spec.angular_velocity);
             let (handle, collider) = world.insert(body, builder);
-            let local_com = world.bodies[handle]
-                .mass_properties()
-                .local_mprops
-                .local_com;
-            let goal = Goal::at(
-                spec.goal.position + spec.goal.rotation * local_com,
-                spec.goal.rotation,
+            let goal = centre_of_mass_goal(
+                &world.bodies[handle],
+                Goal::at(spec.goal.position, spec.goal.rotation),
             );
             let settings = BodySettings {
                 gains: match &spec.gains {

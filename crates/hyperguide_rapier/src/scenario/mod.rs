@@ -162,6 +162,23 @@ pub enum ShapeSpec {
     },
 }
 
+impl ShapeSpec {
+    /// The parry shape, or `None` for a convex hull parry cannot build.
+    #[must_use]
+    pub fn shared_shape(&self) -> Option<rapier3d::geometry::SharedShape> {
+        use rapier3d::geometry::SharedShape;
+        Some(match self {
+            Self::Cuboid { half_extents: h } => SharedShape::cuboid(h.x, h.y, h.z),
+            Self::Ball { radius } => SharedShape::ball(*radius),
+            Self::Capsule {
+                half_height,
+                radius,
+            } => SharedShape::capsule_y(*half_height, *radius),
+            Self::ConvexHull { points } => SharedShape::convex_hull(points)?,
+        })
+    }
+}
+
 /// The body's mass: total, or from the shape's volume and a density.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]

@@ -1,0 +1,75 @@
+//! The components a user puts on a guided entity.
+
+use bevy::prelude::*;
+use hyperguide_field::{ActuatorLimits, Gains, Goal};
+
+/// Guides this entity's dynamic rigid body to a goal pose. Adding it marks the entity
+/// guided; removing it stops the guidance and takes its force off the body.
+///
+/// The pose is that of the entity's frame (its `Transform`); the guidance steers the
+/// body's centre of mass to where it sits in that frame.
+#[derive(Component, Reflect, Clone, Copy, Debug, PartialEq)]
+#[reflect(Component, Debug, PartialEq, Clone)]
+pub struct GuidanceGoal {
+    /// Goal position of the entity's frame, m.
+    pub position: Vec3,
+    /// Goal attitude, body to world. Normalised when read; rejected (with an error
+    /// message) when its norm is off by more than 1e-3.
+    pub rotation: Quat,
+    /// Feed-forward goal velocity, m/s (zero for a static goal).
+    pub velocity: Vec3,
+    /// Feed-forward goal acceleration, m/s² (zero for a static goal).
+    pub acceleration: Vec3,
+}
+
+impl GuidanceGoal {
+    /// A static goal pose.
+    #[must_use]
+    pub fn new(position: Vec3, rotation: Quat) -> Self {
+        Self {
+            position,
+            rotation,
+            velocity: Vec3::ZERO,
+            acceleration: Vec3::ZERO,
+        }
+    }
+
+    /// A static goal at the pose of `transform`.
+    #[must_use]
+    pub fn from_transform(transform: &Transform) -> Self {
+        Self::new(transform.translation, transform.rotation)
+    }
+
+    /// The same goal, moving at `velocity`.
+    #[must_use]
+    pub fn with_velocity(self, velocity: Vec3) -> Self {
+        Self { velocity, ..self }
+    }
+
+    pub(crate) fn as_goal(&self) -> Goal {
+        Goal {
+            position: self.position,
+            velocity: self.velocity,
+            acceleration: self.acceleration,
+            rotation: self.rotation,
+        }
+    }
+}
+
+/// This entity's own gains, replacing the plugin's defaults.
+#[derive(Component, Reflect, Clone, Copy, Debug, PartialEq)]
+#[reflect(opaque)]
+#[reflect(Component, Debug, PartialEq, Clone)]
+pub struct GuidanceGains(pub Gains);
+
+/// This entity's own actuator limits, replacing the plugin's defaults.
+#[derive(Component, Reflect, Clone, Copy, Debug, PartialEq)]
+#[reflect(opaque)]
+#[reflect(Component, Debug, PartialEq, Clone)]
+pub struct GuidanceLimits(pub ActuatorLimits);
+
+/// Cancel gravity on this guided body (`-m g · gravity_scale`, counted against its force
+/// limit), so that it hovers instead of falling.
+#[derive(Component, Reflect, Clone, Copy, Debug, Default, PartialEq)]
+#[reflect(Component, Debug, Default, PartialEq, Clone)]
+pub struct GravityCompensation;

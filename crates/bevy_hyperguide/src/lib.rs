@@ -1,0 +1,38 @@
+//! # bevy_hyperguide
+//!
+//! Collision-free potential-field guidance for bevy 0.19 and bevy_rapier3d 0.36: the
+//! hyperbolic well, the attitude potential and the pair barriers of
+//! [hyperguide](https://github.com/hyperguide/hyperguide), as a plugin.
+//!
+//! | item | what |
+//! |---|---|
+//! | [`HyperguidePlugin`] | builder-style: schedule, default gains, limits, barrier |
+//! | [`HyperguideSystems`] | `Register → Guide → Publish`, between rapier's sync and step |
+//! | [`GuidanceGoal`] | marks an entity guided, with its goal pose and velocity |
+//! | [`GuidanceGains`], [`GuidanceLimits`], [`GravityCompensation`] | optional per entity |
+//! | [`GuidanceTelemetry`] | the latest step report, with entities |
+//! | [`BodyConverged`], [`BodyStalled`], [`GuidanceDropped`], [`GuidanceRejected`] | messages |
+//! | [`HyperguideDebugPlugin`] | goal ghosts, force and torque arrows, the closest pair |
+//!
+//! The plugin calls the rapier adapter's `Guidance::step` on bevy_rapier's own rapier
+//! sets, after `PhysicsSet::SyncBackend` (so after bevy_rapier has applied `ExternalForce`)
+//! and before `PhysicsSet::StepSimulation`: one implementation of the physics for bevy and
+//! pure-rapier users. It works with every `TimestepMode` and headless under
+//! `MinimalPlugins`.
+
+mod components;
+mod debug;
+mod plugin;
+mod scenario;
+mod telemetry;
+
+pub use components::{GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits};
+pub use debug::{HyperguideDebugPlugin, HyperguideGizmos};
+pub use plugin::{GuidanceState, HyperguidePlugin, HyperguideSystems};
+pub use scenario::{
+    ScenarioEntities, ScenarioPlugin, ScenarioResource, plugin_for, rapier_plugin_for,
+    spawn_scenario, timestep_for,
+};
+pub use telemetry::{
+    BodyConverged, BodyStalled, GuidanceDropped, GuidanceRejected, GuidanceTelemetry,
+};

@@ -1,0 +1,58 @@
+//! What the plugin publishes: the latest step report, and messages when bodies converge,
+//! stall, or leave guidance.
+
+use bevy::prelude::*;
+use hyperguide_rapier::{BodyReport, DropReason, StepReport};
+
+/// The latest guidance step, with rapier handles translated to entities.
+#[derive(Resource, Clone, Debug, Default)]
+pub struct GuidanceTelemetry {
+    /// The adapter's report of the latest step (rapier handles).
+    pub report: StepReport,
+    /// Per guided entity, its report, in the same order as `report.bodies`.
+    pub bodies: Vec<(Entity, BodyReport)>,
+    /// The entities of the closest pair, when both are known (an obstacle collider without
+    /// an entity is `None`).
+    pub closest_pair: Option<(Entity, Option<Entity>)>,
+    /// Physics steps guided so far.
+    pub steps: u64,
+}
+
+impl GuidanceTelemetry {
+    /// The report of one guided entity.
+    #[must_use]
+    pub fn body(&self, entity: Entity) -> Option<&BodyReport> {
+        self.bodies
+            .iter()
+            .find(|(e, _)| *e == entity)
+            .map(|(_, r)| r)
+    }
+}
+
+/// A guided body reached its goal (within tolerance and at rest).
+#[derive(Message, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BodyConverged(pub Entity);
+
+/// A guided body stalled in a local minimum of the field, away from its goal.
+#[derive(Message, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BodyStalled(pub Entity);
+
+/// A guided entity left guidance without the user removing its goal: despawned, its rigid
+/// body removed, non-finite, or no longer dynamic.
+#[derive(Message, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GuidanceDropped {
+    /// The entity.
+    pub entity: Entity,
+    /// Why.
+    pub reason: DropReason,
+}
+
+/// A `GuidanceGoal` could not be used: the entity has no dynamic rigid body, or the goal,
+/// gains or limits are invalid. The entity is not guided until the cause is fixed.
+#[derive(Message, Clone, Debug, PartialEq)]
+pub struct GuidanceRejected {
+    /// The entity.
+    pub entity: Entity,
+    /// What is wrong, naming the field and value.
+    pub error: String,
+}

@@ -1,0 +1,339 @@
+//! What the demo records and writes: summary.json, trajectory.csv, steps.csv and
+//! profile.png, and the headless progress bar.
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::Path;
+
+use bevy::ecs::schedule::SystemSet;
+use bevy::prelude::*;
+use bevy_rapier3d::plugin::context::{DefaultRapierContext, RapierRigidBodySet};
+use hyperguide::bevy::{GuidanceState, GuidanceTelemetry, ScenarioResource};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+
+use super::{Args, Clock, PhysicsStep};
+
+/// The recorder's set, after the guidance publishes and before rapier steps.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Record;
+
+pub struct OutputPlugin;
+
+impl Plugin for OutputPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<Recording>()
+            .add_systems(PhysicsStep, record.in_set(Record))
+            .add_systems(Startup, start_progress_bar)
+            .add_systems(Update, update_progress_bar.after(super::advance));
+    }
+}
+
+/// One body at one recorded step (the trajectory.csv row).
+#[derive(Serialize, Clone, Debug)]
+struct Row {
+    t: f64,
+    body: String,
+    x: f32,
+    y: f32,
+    z: f32,
+    qx: f32,
+    qy: f32,
+    qz: f32,
+    qw: f32,
+    vx: f32,
+    vy: f32,
+    vz: f32,
+    wx: f32,
+    wy: f32,
+    wz: f32,
+    ax: f32,
+    ay: f32,
+    az: f32,
+}
+
+/// One recorded step (the steps.csv row).
+#[derive(Serialize, Clone, Copy, Debug)]
+struct StepRow {
+    t: f64,
+    w: f64,
+    min_separation_m: f32,
+    max_accel_mps2: f32,
+}
+
+/// Everything measured since the (re)start.
+#[derive(Resource, Default)]
+pub struct Recording {
+    rows: Vec<Row>,
+    steps: Vec<StepRow>,
+    step: u64,
+    w0: Option<f64>,
+    previous_w: Option<f64>,
+    max_w_rise: f64,
+    min_separation: Option<(f32, String, String)>,
+    max_accel: f32,
+    max_angular_accel: f32,
+    time_to_assemble: Option<f64>,
+    assembled: bool,
+    stalled: Vec<String>,
+    written: bool,
+}
+
+impl Recording {
+    /// The simulated time of the last recorded state, s.
+    pub fn time(&self, dt: f64) -> f64 {
+        self.step.saturating_sub(1) as f64 * dt
+    }
+
+    pub fn assembled(&self) -> bool {
+        self.assembled
+    }
+
+    pub fn stalled(&self) -> &[String] {
+        &self.stalled
+    }
+}
+
+fn name_of(names: &Query<&Name>, entity: Option<Entity>) -> String {
+    entity
+        .and_then(|e| names.get(e).ok())
+        .map_or_else(|| "?".to_owned(), |n| n.as_str().to_owned())
+}
+
+fn record(
+    mut recording: ResMut<Recording>,
+    telemetry: Res<GuidanceTelemetry>,
+    state: Res<GuidanceState>,
+    scenario: Res<ScenarioResource>,
+    args: Res<Args>,
+    context: Query<&RapierRigidBodySet, With<DefaultRapierContext>>,
+    names: Query<&Name>,
+) {
+    let Ok(set) = context.single() else { return };
+    let r = &mut *recording;
+    let report = &telemetry.report;
+    let t = r.step as f64 * f64::from(scenario.0.dt);
+    let w0 = *r.w0.get_or_insert(report.w);
+    if let Some(previous) = r.previous_w
+        && w0 > 0.0
+    {
+        r.max_w_rise = r.max_w_rise.max((report.w - previous) / w0);
+    }
+    r.previous_w = Some(report.w);
+    if report.min_separation < r.min_separation.as_ref().map_or(f32::INFINITY, |m| m.0) {
+        let (first, second) = telemetry
+            .closest_pair
+            .map_or((None, None), |(a, b)| (Some(a), b));
+        r.min_separation = Some((
+            report.min_separation,
+            name_of(&names, first),
+            name_of(&names, second),
+        ));
+    }
+    r.max_accel = r.max_accel.max(report.max_accel);
+    r.max_angular_accel = r.max_angular_accel.max(report.max_angular_accel);
+    if report.converged && !r.assembled {
+        r.assembled = true;
+        r.time_to_assemble = Some(t);
+    }
+    for (entity, body) in &telemetry.bodies {
+        if body.stalled {
+            let name = name_of(&names, Some(*entity));
+            if !r.stalled.contains(&name) {
+                r.stalled.push(name);
+            }
+        }
+    }
+    if r.step.is_multiple_of(args.record_every) {
+        r.steps.push(StepRow {
+            t,
+            w: report.w,
+            min_separation_m: report.min_separation,
+            max_accel_mps2: report.max_accel,
+        });
+        for (entity, report) in &telemetry.bodies {
+            let Some(body) = state.handle(*entity).and_then(|h| set.bodies.get(h)) else {
+                continue;
+            };
+            let (p, q, v, w, a) = (
+                body.center_of_mass(),
+                *body.rotation(),
+                body.linvel(),
+                body.angvel(),
+                report.commanded_accel,
+            );
+            r.rows.push(Row {
+                t,
+                body: name_of(&names, Some(*entity)),
+                x: p.x,
+                y: p.y,
+                z: p.z,
+                qx: q.x,
+                qy: q.y,
+                qz: q.z,
+                qw: q.w,
+                vx: v.x,
+                vy: v.y,
+                vz: v.z,
+                wx: w.x,
+                wy: w.y,
+                wz: w.z,
+                ax: a.x,
+                ay: a.y,
+                az: a.z,
+            });
+        }
+    }
+    r.step += 1;
+}
+
+#[derive(Serialize)]
+struct Summary<'a> {
+    scenario: &'a str,
+    assembled: bool,
+    time_to_assemble_s: Option<f64>,
+    min_separation_m: Option<f32>,
+    min_separation_pair: Option<[&'a str; 2]>,
+    max_accel_mps2: f32,
+    max_angular_accel_radps2: f32,
+    final_max_position_error_m: f32,
+    final_max_attitude_error_deg: f32,
+    max_w_rise: f64,
+    stalled: &'a [String],
+    steps: u64,
+}
+
+/// Writes the outputs once, prints the summary, and in headless mode exits.
+pub fn finish(world: &mut World) {
+    if world.resource::<Recording>().written {
+        return;
+    }
+    let args = world.resource::<Args>().clone();
+    let result = write_outputs(world, &args.out);
+    world.resource_mut::<Recording>().written = true;
+    if let Some(bar) = world.get_resource::<Progress>() {
+        bar.0.finish_and_clear();
+    }
+    let code = match result {
+        Ok(summary) => {
+            println!("{summary}");
+            println!("outputs written to {}", args.out.display());
+            AppExit::Success
+        }
+        Err(error) => {
+            eprintln!(
+                "error: could not write outputs to {}: {error}",
+                args.out.display()
+            );
+            AppExit::error()
+        }
+    };
+    if args.headless {
+        world.write_message(code);
+    }
+}
+
+fn write_outputs(world: &mut World, out: &Path) -> Result<String, Box<dyn std::error::Error>> {
+    std::fs::create_dir_all(out)?;
+    let scenario = world.resource::<ScenarioResource>().0.clone();
+    let telemetry = world.resource::<GuidanceTelemetry>().clone();
+    let steps = world.resource::<Clock>().steps;
+    let recording = world.resource::<Recording>();
+    let summary = Summary {
+        scenario: &scenario.name,
+        assembled: recording.assembled,
+        time_to_assemble_s: recording.time_to_assemble,
+        min_separation_m: recording.min_separation.as_ref().map(|m| m.0),
+        min_separation_pair: recording
+            .min_separation
+            .as_ref()
+            .map(|m| [m.1.as_str(), m.2.as_str()]),
+        max_accel_mps2: recording.max_accel,
+        max_angular_accel_radps2: recording.max_angular_accel,
+        final_max_position_error_m: telemetry.report.max_position_error(),
+        final_max_attitude_error_deg: telemetry.report.max_attitude_error_deg(),
+        max_w_rise: recording.max_w_rise,
+        stalled: &recording.stalled,
+        steps,
+    };
+    serde_json::to_writer_pretty(
+        BufWriter::new(File::create(out.join("summary.json"))?),
+        &summary,
+    )?;
+    let mut csv = csv::Writer::from_path(out.join("trajectory.csv"))?;
+    for row in &recording.rows {
+        csv.serialize(row)?;
+    }
+    csv.flush()?;
+    let mut csv = csv::Writer::from_path(out.join("steps.csv"))?;
+    for row in &recording.steps {
+        csv.serialize(row)?;
+    }
+    csv.flush()?;
+    let profile: Vec<super::plot::Sample> = recording
+        .rows
+        .iter()
+        .map(|r| super::plot::Sample {
+            t: r.t,
+            body: &r.body,
+            speed: Vec3::new(r.vx, r.vy, r.vz).length(),
+            accel: Vec3::new(r.ax, r.ay, r.az).length(),
+        })
+        .collect();
+    super::plot::profile(&profile, scenario.duration, &out.join("profile.png"))?;
+    let text = format!(
+        "{}: {} at {} | closest pass {} | peak accel {:.4} m/s² | final errors {:.4} m, {:.3}° | max W rise {:.2e} | {} steps",
+        summary.scenario,
+        if summary.assembled {
+            "assembled"
+        } else {
+            "NOT assembled"
+        },
+        summary
+            .time_to_assemble_s
+            .map_or("-".into(), |t| format!("{t:.1} s")),
+        summary
+            .min_separation_m
+            .map_or("-".into(), |d| format!("{d:.3} m")),
+        summary.max_accel_mps2,
+        summary.final_max_position_error_m,
+        summary.final_max_attitude_error_deg,
+        summary.max_w_rise,
+        summary.steps,
+    );
+    Ok(if summary.stalled.is_empty() {
+        text
+    } else {
+        format!("{text} | stalled: {}", summary.stalled.join(", "))
+    })
+}
+
+/// The headless progress bar.
+#[derive(Resource)]
+struct Progress(ProgressBar);
+
+fn start_progress_bar(mut commands: Commands, args: Res<Args>, clock: Res<Clock>) {
+    if !args.headless {
+        return;
+    }
+    let bar = ProgressBar::new(clock.total);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} steps ({per_sec}, eta {eta}) {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    commands.insert_resource(Progress(bar));
+}
+
+fn update_progress_bar(bar: Option<Res<Progress>>, clock: Res<Clock>, recording: Res<Recording>) {
+    if let Some(bar) = bar {
+        bar.0.set_position(clock.steps);
+        if recording.assembled() {
+            bar.0.set_message("assembled");
+        }
+    }
+}
+
+/// Starts the recording over (the restart key).
+pub fn restart(recording: &mut Recording) {
+    *recording = Recording::default();
+}

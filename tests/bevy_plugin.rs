@@ -1,0 +1,193 @@
+//! The bevy plugin on a small headless scene: goals changed at run time, an entity
+//! despawned while guided, and entities that cannot be guided; in every timestep mode.
+
+use std::time::Duration;
+
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use bevy_rapier3d::prelude::*;
+use hyperguide::bevy::{
+    BodyConverged, GuidanceDropped, GuidanceGoal, GuidanceRejected, GuidanceTelemetry,
+    HyperguidePlugin,
+};
+use hyperguide::field::{Barrier, Tuning};
+use hyperguide::rapier::DropReason;
+
+#[derive(Resource, Default)]
+struct Seen {
+    converged: Vec<Entity>,
+    dropped: Vec<GuidanceDropped>,
+    rejected: Vec<GuidanceRejected>,
+}
+
+fn collect(
+    mut seen: ResMut<Seen>,
+    mut converged: MessageReader<BodyConverged>,
+    mut dropped: MessageReader<GuidanceDropped>,
+    mut rejected: MessageReader<GuidanceRejected>,
+) {
+    seen.converged.extend(converged.read().map(|m| m.0));
+    seen.dropped.extend(dropped.read().copied());
+    seen.rejected.extend(rejected.read().cloned());
+}
+
+enum Schedule {
+    PostUpdate(TimestepMode),
+    Fixed,
+}
+
+fn app(schedule: Schedule) -> App {
+    let gains = Tuning {
+        max_accel: 0.5,
+        coast_speed: 0.5,
+        smoothing_length: 2.0,
+        ..Tuning::default()
+    }
+    .gains()
+    .unwrap();
+    let barrier = Barrier::Firas {
+        strength: 0.01,
+        influence: 0.5,
+    };
+    let (rapier, guidance) = (
+        RapierPhysicsPlugin::<NoUserData>::default(),
+        HyperguidePlugin::default()
+            .with_default_gains(gains)
+            .with_barrier(barrier),
+    );
+    let mut app = App::new();
+    app.add_plugins((MinimalPlugins, TransformPlugin));
+    match schedule {
+        Schedule::PostUpdate(mode) => {
+            app.add_plugins((rapier, guidance)).insert_resource(mode);
+        }
+        Schedule::Fixed => {
+            app.add_plugins((rapier.in_fixed_schedule(), guidance.in_fixed_schedule()))
+                .insert_resource(TimestepMode::Fixed {
+                    dt: 1.0 / 64.0,
+                    substeps: 1,
+                });
+        }
+    }
+    app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(
+        1.0 / 60.0,
+    )))
+    .init_resource::<Seen>()
+    .add_systems(Last, collect);
+    // The first update creates rapier's context; free space from then on.
+    app.update();
+    let world = app.world_mut();
+    world
+        .query::<&mut RapierConfiguration>()
+        .single_mut(world)
+        .unwrap()
+        .gravity = Vec3::ZERO;
+    app
+}
+
+fn run(app: &mut App, seconds: f32) {
+    for _ in 0..(seconds * 60.0) as usize {
+        app.update();
+    }
+}
+
+fn scene(schedule: Schedule) {
+    let mut app = app(schedule);
+    let world = app.world_mut();
+    let ball = |world: &mut World, at: Vec3, goal: Vec3| {
+        world
+            .spawn((
+                RigidBody::Dynamic,
+                Collider::ball(0.25),
+                Transform::from_translation(at),
+                GuidanceGoal::new(goal, Quat::IDENTITY),
+            ))
+            .id()
+    };
+    let mover = ball(world, Vec3::ZERO, Vec3::new(3.0, 0.0, 0.0));
+    let doomed = ball(world, Vec3::new(-3.0, 3.0, 0.0), Vec3::new(3.0, 3.0, 0.0));
+    // Other bodies cross the mover's path: a guided ball coming the other way.
+    let crosser = ball(world, Vec3::new(3.0, 0.1, 0.0), Vec3::new(0.0, 0.1, 0.0));
+    let bodyless = world
+        .spawn(GuidanceGoal::new(Vec3::ONE, Quat::IDENTITY))
+        .id();
+    let fixed = world
+        .spawn((
+            RigidBody::Fixed,
+            Collider::ball(0.2),
+            Transform::from_xyz(0.0, -3.0, 0.0),
+            GuidanceGoal::new(Vec3::ONE, Quat::IDENTITY),
+        ))
+        .id();
+
+    run(&mut app, 3.0);
+    app.world_mut().despawn(doomed);
+    run(&mut app, 3.0);
+    {
+        let seen = app.world().resource::<Seen>();
+        assert_eq!(
+            seen.dropped,
+            vec![GuidanceDropped {
+                entity: doomed,
+                reason: DropReason::Removed
+            }]
+        );
+        let rejected: Vec<Entity> = seen.rejected.iter().map(|r| r.entity).collect();
+        assert!(
+            rejected.contains(&bodyless) && rejected.contains(&fixed),
+            "{rejected:?}"
+        );
+        let telemetry = app.world().resource::<GuidanceTelemetry>();
+        assert!(telemetry.body(doomed).is_none());
+        assert_eq!(telemetry.bodies.len(), 2);
+    }
+
+    // A new goal at run time.
+    app.world_mut()
+        .entity_mut(mover)
+        .insert(GuidanceGoal::new(Vec3::new(3.0, 2.0, 0.0), Quat::IDENTITY));
+    run(&mut app, 40.0);
+    let telemetry = app.world().resource::<GuidanceTelemetry>();
+    let report = telemetry.body(mover).unwrap();
+    assert!(report.converged, "{report:?}");
+    assert!(telemetry.report.min_separation > 0.0);
+    let transform = app.world().get::<Transform>(mover).unwrap();
+    assert!(transform.translation.distance(Vec3::new(3.0, 2.0, 0.0)) < 0.01);
+    let seen = app.world().resource::<Seen>();
+    assert!(seen.converged.contains(&mover) && seen.converged.contains(&crosser));
+}
+
+#[test]
+fn plugin_guides_with_variable_timestep() {
+    scene(Schedule::PostUpdate(TimestepMode::Variable {
+        max_dt: 1.0 / 60.0,
+        time_scale: 1.0,
+        substeps: 1,
+    }));
+}
+
+#[test]
+fn plugin_guides_with_fixed_timestep() {
+    scene(Schedule::PostUpdate(TimestepMode::Fixed {
+        dt: 1.0 / 60.0,
+        substeps: 2,
+    }));
+}
+
+#[test]
+fn plugin_guides_in_fixed_update() {
+    scene(Schedule::Fixed);
+}
+
+#[test]
+fn invalid_configuration_is_an_error_before_build() {
+    let plugin = HyperguidePlugin::default().with_barrier(Barrier::Firas {
+        strength: -1.0,
+        influence: 0.5,
+    });
+    let error = plugin.validate().unwrap_err().to_string();
+    assert!(
+        error.contains("strength") && error.contains("-1"),
+        "{error}"
+    );
+}
