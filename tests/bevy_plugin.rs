@@ -1,6 +1,8 @@
 //! The bevy plugin on a small headless scene: goals changed at run time, an entity
 //! despawned while guided, and entities that cannot be guided; in every timestep mode.
 
+mod common;
+
 use std::time::Duration;
 
 use bevy::prelude::*;
@@ -10,7 +12,7 @@ use hyperguide::bevy::{
     BodyConverged, GuidanceDropped, GuidanceGoal, GuidanceRejected, GuidanceTelemetry,
     HyperguidePlugin,
 };
-use hyperguide::field::{Barrier, Tuning};
+use hyperguide::field::Barrier;
 use hyperguide::rapier::DropReason;
 
 #[derive(Resource, Default)]
@@ -37,23 +39,10 @@ enum Schedule {
 }
 
 fn app(schedule: Schedule) -> App {
-    let gains = Tuning {
-        max_accel: 0.5,
-        coast_speed: 0.5,
-        smoothing_length: 2.0,
-        ..Tuning::default()
-    }
-    .gains()
-    .unwrap();
-    let barrier = Barrier::Firas {
-        strength: 0.01,
-        influence: 0.5,
-    };
+    let config = common::small_scene_config();
     let (rapier, guidance) = (
         RapierPhysicsPlugin::<NoUserData>::default(),
-        HyperguidePlugin::default()
-            .with_default_gains(gains)
-            .with_barrier(barrier),
+        HyperguidePlugin::default().with_config(config),
     );
     let mut app = App::new();
     app.add_plugins((MinimalPlugins, TransformPlugin));

@@ -2,32 +2,16 @@
 //! bodies that disappear.
 
 use glam::{Quat, Vec3};
-use hyperguide::field::{Barrier, Goal, Tuning};
+use hyperguide::field::Goal;
 use hyperguide::rapier::{
     BodySettings, DropReason, Guidance, GuidanceConfig, GuidanceError, ObstacleModel,
 };
 use rapier3d::prelude::*;
 
+mod common;
+
 fn config() -> GuidanceConfig {
-    let gains = Tuning {
-        max_accel: 0.5,
-        coast_speed: 0.5,
-        smoothing_length: 2.0,
-        ..Tuning::default()
-    }
-    .gains()
-    .unwrap();
-    GuidanceConfig {
-        barrier: Barrier::Firas {
-            strength: 0.01,
-            influence: 0.5,
-        },
-        default_settings: BodySettings {
-            gains,
-            ..BodySettings::default()
-        },
-        ..GuidanceConfig::default()
-    }
+    common::small_scene_config()
 }
 
 fn free_space() -> PhysicsWorld {

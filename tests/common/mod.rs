@@ -61,3 +61,29 @@ pub fn min_distance_near_pairs(world: &PhysicsWorld, margin: f32) -> f32 {
     }
     best
 }
+
+/// The small-scene guidance settings the adapter and plugin tests share: 0.5 m/s² at most,
+/// coasting at 0.5 m/s, critically damped; a FIRAS barrier within 0.5 m.
+pub fn small_scene_config() -> hyperguide::rapier::GuidanceConfig {
+    use hyperguide::field::{Barrier, Tuning};
+    use hyperguide::rapier::{BodySettings, GuidanceConfig};
+    let gains = Tuning {
+        max_accel: 0.5,
+        coast_speed: 0.5,
+        smoothing_length: 2.0,
+        ..Tuning::default()
+    }
+    .gains_without_overshoot()
+    .expect("a critically damped tuning");
+    GuidanceConfig {
+        barrier: Barrier::Firas {
+            strength: 0.01,
+            influence: 0.5,
+        },
+        default_settings: BodySettings {
+            gains,
+            ..BodySettings::default()
+        },
+        ..GuidanceConfig::default()
+    }
+}
