@@ -203,6 +203,9 @@ impl AccelerationCommand {
     ///
     /// Pass `gyroscopic = true` when the integrator applies gyroscopic forces (rapier's
     /// default); the `ω × Iω` term then cancels them, so the body follows `ω̇` exactly.
+    ///
+    /// About a world axis whose inverse inertia is zero (a locked rotation, as rapier
+    /// represents it), the torque is exactly zero.
     #[must_use]
     pub fn wrench(&self, state: &BodyState, mass: &MassProperties, gyroscopic: bool) -> Wrench {
         let w = state.angular_velocity;
@@ -210,9 +213,12 @@ impl AccelerationCommand {
         if gyroscopic {
             torque += w.cross(mass.world_inertia * w);
         }
+        let inverse = &mass.world_inverse_inertia;
+        let free =
+            Vec3::new(inverse.x_axis.x, inverse.y_axis.y, inverse.z_axis.z).cmpne(Vec3::ZERO);
         Wrench {
             force: mass.mass * self.linear,
-            torque,
+            torque: Vec3::select(free, torque, Vec3::ZERO),
         }
     }
 }
