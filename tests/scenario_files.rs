@@ -138,3 +138,21 @@ fn errors_name_the_file() {
     ));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Degenerate shapes: a zero half-extent, an empty hull and a flat hull are rejected with
+/// the field.
+#[test]
+fn degenerate_shapes_are_rejected() {
+    let cuboid = r#""shape": { "cuboid": { "half_extents": [0.5, 0.0, 0.5] } }"#;
+    let (_, _, field, message) =
+        parse_error(&MINIMAL.replacen(r#""shape": { "ball": { "radius": 0.3 } }"#, cuboid, 1));
+    assert_eq!(field, "bodies[0].shape.cuboid.half_extents");
+    assert!(message.contains("> 0"), "{message}");
+    for points in ["[]", "[[0,0,0],[1,0,0],[0,1,0],[1,1,0]]"] {
+        let hull = format!(r#""shape": {{ "convex_hull": {{ "points": {points} }} }}"#);
+        let (_, _, field, message) =
+            parse_error(&MINIMAL.replacen(r#""shape": { "ball": { "radius": 0.3 } }"#, &hull, 1));
+        assert_eq!(field, "bodies[0].shape.convex_hull.points");
+        assert!(message.contains("not all in one plane"), "{message}");
+    }
+}

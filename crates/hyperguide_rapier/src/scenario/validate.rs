@@ -60,12 +60,34 @@ pub(super) fn hull_points<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vec3>, 
     let points = Vec::<Vec3>::deserialize(d)?;
     let finite = points.iter().all(|p| p.is_finite());
     let solid =
-        finite && points.len() >= 4 && ConvexPolyhedron::from_convex_hull(&points).is_some();
+        finite && spans_a_volume(&points) && ConvexPolyhedron::from_convex_hull(&points).is_some();
     check::<D, _>(
         points,
         solid,
         "must hold at least four finite points that are not all in one plane",
     )
+}
+
+/// Whether the points are not all on one plane (parry builds flat hulls without
+/// complaint): the farthest point from the first, then from their line, then from their
+/// plane, must stand clear of it by more than a millionth of the points' extent.
+fn spans_a_volume(points: &[Vec3]) -> bool {
+    let Some(&a) = points.first() else {
+        return false;
+    };
+    let farthest = |score: &dyn Fn(Vec3) -> f32| {
+        points
+            .iter()
+            .copied()
+            .max_by(|p, q| score(*p).total_cmp(&score(*q)))
+            .unwrap_or(a)
+    };
+    let b = farthest(&|p| p.distance_squared(a));
+    let c = farthest(&|p| (p - a).cross(b - a).length_squared());
+    let normal = (b - a).cross(c - a);
+    let d = farthest(&|p| (p - a).dot(normal).abs());
+    let extent = a.distance(b);
+    extent > 0.0 && (d - a).dot(normal).abs() > 1e-6 * extent * extent * extent
 }
 
 pub(super) fn gains<'de, D: Deserializer<'de>>(d: D) -> Result<GainsSpec, D::Error> {
