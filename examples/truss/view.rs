@@ -104,11 +104,11 @@ fn setup(mut commands: Commands, args: Res<Args>) {
 /// obstacles.
 fn add_meshes(
     mut commands: Commands,
-    new: Query<(Entity, &Collider, Has<GuidanceGoal>, &RigidBody), Without<Mesh3d>>,
+    new: Query<(Entity, &Collider, Has<GuidanceGoal>), (With<RigidBody>, Without<Mesh3d>)>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
 ) {
-    for (entity, collider, guided, _) in &new {
+    for (entity, collider, guided) in &new {
         let mesh = match collider.raw.as_typed_shape() {
             TypedShape::Cuboid(c) => meshes.add(Cuboid::from_size(2.0 * c.half_extents)),
             TypedShape::Ball(b) => meshes.add(Sphere::new(b.radius)),
