@@ -100,11 +100,14 @@ fn setup(mut commands: Commands, args: Res<Args>) {
     ));
 }
 
+/// Rigid bodies that have no mesh yet.
+type Unmeshed = (With<RigidBody>, Without<Mesh3d>);
+
 /// Gives every new collider a mesh of its shape: orange for guided bodies, grey for
 /// obstacles.
 fn add_meshes(
     mut commands: Commands,
-    new: Query<(Entity, &Collider, Has<GuidanceGoal>), (With<RigidBody>, Without<Mesh3d>)>,
+    new: Query<(Entity, &Collider, Has<GuidanceGoal>), Unmeshed>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
 ) {
