@@ -3,20 +3,12 @@
 
 mod common;
 
+use common::{free_space, goal};
+
 use glam::{Quat, Vec3};
 use hyperguide::field::{ActuatorLimits, Barrier, Goal, ParameterError};
 use hyperguide::rapier::{BodySettings, DropReason, Guidance, GuidanceConfig, GuidanceError};
 use rapier3d::prelude::*;
-
-fn free_space() -> PhysicsWorld {
-    let mut world = PhysicsWorld::new();
-    world.gravity = Vec3::ZERO;
-    world
-}
-
-fn goal(x: f32, y: f32, z: f32) -> Goal {
-    Goal::at(Vec3::new(x, y, z), Quat::IDENTITY)
-}
 
 fn all_forces_finite(world: &PhysicsWorld) -> bool {
     world

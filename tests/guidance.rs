@@ -1,8 +1,7 @@
 //! The rapier adapter's contract: forces, sleeping, gravity, obstacles, bad input, and
 //! bodies that disappear.
 
-use glam::{Quat, Vec3};
-use hyperguide::field::Goal;
+use glam::Vec3;
 use hyperguide::rapier::{
     BodySettings, DropReason, Guidance, GuidanceConfig, GuidanceError, ObstacleModel,
 };
@@ -10,14 +9,10 @@ use rapier3d::prelude::*;
 
 mod common;
 
+use common::{free_space, goal};
+
 fn config() -> GuidanceConfig {
     common::small_scene_config()
-}
-
-fn free_space() -> PhysicsWorld {
-    let mut world = PhysicsWorld::new();
-    world.gravity = Vec3::ZERO;
-    world
 }
 
 fn ball(world: &mut PhysicsWorld, at: Vec3) -> RigidBodyHandle {
@@ -27,10 +22,6 @@ fn ball(world: &mut PhysicsWorld, at: Vec3) -> RigidBodyHandle {
             ColliderBuilder::ball(0.25),
         )
         .0
-}
-
-fn goal(x: f32, y: f32, z: f32) -> Goal {
-    Goal::at(Vec3::new(x, y, z), Quat::IDENTITY)
 }
 
 fn run(world: &mut PhysicsWorld, guidance: &mut Guidance, seconds: f32) {

@@ -87,3 +87,15 @@ pub fn small_scene_config() -> hyperguide::rapier::GuidanceConfig {
         ..GuidanceConfig::default()
     }
 }
+
+/// A rapier world without gravity.
+pub fn free_space() -> PhysicsWorld {
+    let mut world = PhysicsWorld::new();
+    world.gravity = glam::Vec3::ZERO;
+    world
+}
+
+/// A static goal at `(x, y, z)` with the identity attitude.
+pub fn goal(x: f32, y: f32, z: f32) -> hyperguide::field::Goal {
+    hyperguide::field::Goal::at(glam::Vec3::new(x, y, z), glam::Quat::IDENTITY)
+}
