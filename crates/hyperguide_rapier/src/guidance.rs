@@ -468,7 +468,8 @@ impl Guidance {
         let rapier_tree = broad_phase
             .as_query_pipeline(dispatcher, bodies, colliders, QueryFilter::default())
             .bvh;
-        report.rebuilt_search_tree = !tree_holds_every_collider(rapier_tree, colliders);
+        let (complete, stale_margin) = scan_colliders(dt, rapier_tree, bodies, colliders);
+        report.rebuilt_search_tree = !complete;
         let tree = if report.rebuilt_search_tree {
             self.fresh_tree = Bvh::from_iter(
                 BvhBuildStrategy::default(),
@@ -481,9 +482,10 @@ impl Guidance {
         } else {
             rapier_tree
         };
-        // The BVH holds each collider's AABB from the start of the last physics step;
-        // search wider by what any collider can have moved since.
-        let search = d0 + stale_margin(dt, bodies, colliders, report.rebuilt_search_tree);
+        // rapier's BVH holds each collider's AABB from the start of the last physics step,
+        // so search wider by what any collider can have moved since; a fresh tree is
+        // current, and needs only the 1 mm of slack.
+        let search = d0 + if complete { stale_margin } else { 1e-3 };
         let user_filter = self.filter.as_deref().map(|f| f as &RapierPredicate);
 
         let mut pair_energy = 0.0f64;
@@ -748,23 +750,21 @@ fn sdp_to_mat3(m: SdpMatrix3<f32>) -> Mat3 {
     )
 }
 
-/// Whether rapier's broad phase has a leaf for every enabled collider (it has none before
-/// the first physics step, or for colliders inserted since the last one).
-fn tree_holds_every_collider(tree: &Bvh, colliders: &ColliderSet) -> bool {
-    colliders
-        .iter()
-        .all(|(h, c)| !c.is_enabled() || tree.leaf_node(h.into_raw_parts().0).is_some())
-}
-
-/// How far any collider can have moved since the broad phase last stored its AABB: one
-/// step at its body's current linear and angular speed, doubled for safety, plus 1 mm.
-/// Zero extra when the tree was just built from current AABBs.
-fn stale_margin(dt: f32, bodies: &RigidBodySet, colliders: &ColliderSet, fresh: bool) -> f32 {
-    if fresh {
-        return 1e-3;
-    }
+/// One pass over every collider, for the candidate search:
+/// - whether rapier's broad phase has a leaf for each enabled collider (it has none before
+///   the first physics step, or for colliders inserted since the last one);
+/// - how far any collider can have moved since the broad phase stored its AABB: one step
+///   at its body's current linear and angular speed, doubled for safety, plus 1 mm.
+fn scan_colliders(
+    dt: f32,
+    tree: &Bvh,
+    bodies: &RigidBodySet,
+    colliders: &ColliderSet,
+) -> (bool, f32) {
+    let mut complete = true;
     let mut fastest = 0.0f32;
-    for (_, collider) in colliders.iter() {
+    for (handle, collider) in colliders.iter() {
+        complete &= !collider.is_enabled() || tree.leaf_node(handle.into_raw_parts().0).is_some();
         let Some(body) = collider.parent().and_then(|h| bodies.get(h)) else {
             continue;
         };
@@ -777,5 +777,5 @@ fn stale_margin(dt: f32, bodies: &RigidBodySet, colliders: &ColliderSet, fresh: 
             + sphere.radius;
         fastest = fastest.max(body.linvel().length() + body.angvel().length() * reach);
     }
-    2.0 * dt * fastest + 1e-3
+    (complete, 2.0 * dt * fastest + 1e-3)
 }
