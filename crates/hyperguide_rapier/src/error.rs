@@ -33,9 +33,12 @@ pub enum GuidanceError {
     Parameter {
         /// The body, or `RigidBodyHandle::invalid()` for guidance-wide settings.
         handle: RigidBodyHandle,
-        /// `"goal"`, `"gains"`, `"limits"` or `"barrier"`.
+        /// `"goal"`, `"gains"`, `"limits"`, `"barrier"` or `"candidate_search"`.
         context: &'static str,
         /// The field and value.
         source: ParameterError,
     },
+    /// `parallel` was asked for, but the crate was built without its `parallel` feature.
+    #[error("parallel evaluation needs hyperguide_rapier's `parallel` cargo feature")]
+    ParallelUnavailable,
 }

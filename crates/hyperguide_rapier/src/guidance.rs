@@ -5,19 +5,21 @@ use std::collections::HashMap;
 
 use glam::{Mat3, Vec3};
 use hyperguide_field::{
-    ActuatorLimits, Barrier, BodyState, Gains, Goal, MassProperties, ObstacleWrench, Wrench,
-    error_angle, error_quaternion,
+    ActuatorLimits, Barrier, BodyState, Gains, Goal, MassProperties, ObstacleWrench,
+    ParameterError, Wrench, error_angle, error_quaternion,
 };
 use rapier3d::dynamics::{IntegrationParameters, RigidBody, RigidBodyHandle, RigidBodySet};
 use rapier3d::geometry::{BroadPhaseBvh, Collider, ColliderHandle, ColliderSet, NarrowPhase};
-use rapier3d::parry::bounding_volume::BoundingVolume;
 use rapier3d::parry::partitioning::{Bvh, BvhBuildStrategy};
+use rapier3d::parry::query::QueryDispatcher;
 use rapier3d::parry::utils::SdpMatrix3;
-use rapier3d::pipeline::{PhysicsWorld, QueryFilter, QueryFilterFlags, QueryPipeline};
+use rapier3d::pipeline::{PhysicsWorld, QueryFilter};
 
 use crate::error::GuidanceError;
+use crate::neighbours::{CandidatePair, CandidateSearch, Neighbours};
+use crate::parallel::fill;
 use crate::report::{BodyReport, ColliderPair, DropReason, DroppedBody, StepReport};
-use crate::separation::ObstacleModel;
+use crate::separation::{ObstacleModel, Separation};
 
 /// A body may fall asleep once its errors are below this fraction of its tolerances.
 const SETTLED_FRACTION: f32 = 0.1;
@@ -81,13 +83,15 @@ pub struct GuidanceConfig {
     pub tolerances: Tolerances,
     /// The settings [`Guidance::register`] gives a body.
     pub default_settings: BodySettings,
+    /// How the pairs within `d0` are found.
+    pub candidate_search: CandidateSearch,
+    /// Measure pairs and evaluate bodies on rayon's thread pool. Needs the `parallel`
+    /// feature; the results are the serial ones, bit for bit.
+    pub parallel: bool,
 }
 
 /// A user filter on obstacle colliders: return `false` to ignore a collider.
 pub type ObstacleFilter = dyn Fn(ColliderHandle, &Collider) -> bool + Send + Sync;
-
-/// The predicate type of rapier's `QueryFilter`.
-type RapierPredicate = dyn Fn(ColliderHandle, &Collider) -> bool;
 
 struct GuidedBody {
     handle: RigidBodyHandle,
@@ -145,15 +149,89 @@ impl Progress {
 struct Snapshot {
     state: BodyState,
     mass: MassProperties,
+    gyroscopic: bool,
+    gravity_scale: f32,
+}
+
+impl Snapshot {
+    /// A placeholder for scratch space, overwritten before use.
+    const EMPTY: Self = Self {
+        state: BodyState {
+            position: Vec3::ZERO,
+            velocity: Vec3::ZERO,
+            rotation: glam::Quat::IDENTITY,
+            angular_velocity: Vec3::ZERO,
+        },
+        mass: MassProperties {
+            mass: 1.0,
+            world_inertia: Mat3::IDENTITY,
+            world_inverse_inertia: Mat3::IDENTITY,
+        },
+        gyroscopic: false,
+        gravity_scale: 1.0,
+    };
+}
+
+/// One measured candidate pair.
+#[derive(Clone, Copy, Debug)]
+enum PairOutcome {
+    /// Farther apart than `d0`.
+    Apart,
+    Within(Separation),
+    /// parry cannot measure this pair of shapes.
+    Unsupported,
+}
+
+/// One body's command this step, before it is applied.
+#[derive(Clone, Copy, Debug)]
+struct BodyStep {
+    applied: Wrench,
+    /// The report, but for `stalled`, which needs the body's progress.
+    report: BodyReport,
+    /// Within a tenth of its tolerances and at rest: it may sleep.
+    settled: bool,
+    /// Some obstacle pushes on it.
+    pressed: bool,
+}
+
+impl BodyStep {
+    /// A placeholder for scratch space, overwritten before use.
+    fn empty() -> Self {
+        Self {
+            applied: Wrench::default(),
+            report: BodyReport {
+                handle: RigidBodyHandle::invalid(),
+                position_error: 0.0,
+                attitude_error_deg: 0.0,
+                speed: 0.0,
+                angular_speed: 0.0,
+                commanded_accel: Vec3::ZERO,
+                commanded_angular_accel: Vec3::ZERO,
+                energy: 0.0,
+                saturated: false,
+                converged: false,
+                stalled: false,
+            },
+            settled: false,
+            pressed: false,
+        }
+    }
 }
 
 /// Guides dynamic rapier bodies to goal poses, without collisions.
 ///
 /// Call [`Guidance::step`] (or [`Guidance::step_world`]) once per physics step, *before*
 /// `PhysicsPipeline::step`. It measures every pair within the barrier's influence distance
-/// `d0` through rapier's broad-phase BVH and parry, computes the corrected Eq. 15 for each
-/// body, and replaces last step's guidance force and torque with the new ones. Forces the
-/// user added stay on the body.
+/// `d0` with parry, computes the corrected Eq. 15 for each body, and replaces last step's
+/// guidance force and torque with the new ones. Forces the user added stay on the body.
+///
+/// # Cost
+///
+/// The pairs come from a neighbour list built from rapier's broad-phase BVH and reused
+/// until something has moved half its skin ([`CandidateSearch`]); a bounding-sphere test
+/// skips listed pairs beyond `d0`. Steady-state steps do not allocate. With the `parallel`
+/// feature and [`GuidanceConfig::parallel`], pairs and bodies are evaluated on rayon's pool,
+/// with the serial results. `BENCHMARKS.md` has the measurements.
 ///
 /// # Interaction with rapier
 ///
@@ -173,9 +251,12 @@ pub struct Guidance {
     filter: Option<Box<ObstacleFilter>>,
     bodies: Vec<GuidedBody>,
     index: HashMap<RigidBodyHandle, usize>,
+    neighbours: Neighbours,
     // Per-step scratch, reused so that steady-state steps do not allocate.
     snapshots: Vec<Snapshot>,
+    outcomes: Vec<PairOutcome>,
     wrenches: Vec<ObstacleWrench>,
+    body_steps: Vec<BodyStep>,
     fresh_tree: Bvh,
     report: StepReport,
     /// Simulated time of the next step's state, s.
@@ -199,13 +280,20 @@ impl Guidance {
                 source,
             })?;
         validate_settings(global, &config.default_settings)?;
+        validate_search(config.candidate_search)?;
+        if config.parallel && !cfg!(feature = "parallel") {
+            return Err(GuidanceError::ParallelUnavailable);
+        }
         Ok(Self {
             config,
             filter: None,
             bodies: Vec::new(),
             index: HashMap::new(),
+            neighbours: Neighbours::default(),
             snapshots: Vec::new(),
+            outcomes: Vec::new(),
             wrenches: Vec::new(),
+            body_steps: Vec::new(),
             fresh_tree: Bvh::new(),
             report: StepReport::default(),
             elapsed: 0.0,
@@ -227,6 +315,30 @@ impl Guidance {
     #[must_use]
     pub fn config(&self) -> &GuidanceConfig {
         &self.config
+    }
+
+    /// Changes how the pairs within `d0` are found, from the next step on.
+    ///
+    /// # Errors
+    /// [`GuidanceError::Parameter`] for a negative or non-finite skin.
+    pub fn set_candidate_search(&mut self, search: CandidateSearch) -> Result<(), GuidanceError> {
+        validate_search(search)?;
+        self.config.candidate_search = search;
+        self.neighbours.invalidate();
+        Ok(())
+    }
+
+    /// Turns the parallel evaluation on or off, from the next step on.
+    ///
+    /// # Errors
+    /// [`GuidanceError::ParallelUnavailable`] when turning it on without the `parallel`
+    /// feature.
+    pub fn set_parallel(&mut self, parallel: bool) -> Result<(), GuidanceError> {
+        if parallel && !cfg!(feature = "parallel") {
+            return Err(GuidanceError::ParallelUnavailable);
+        }
+        self.config.parallel = parallel;
+        Ok(())
     }
 
     /// Guides `handle` to `goal` with the default settings. Registering a guided body
@@ -279,6 +391,7 @@ impl Guidance {
             guided.settings = settings;
             guided.progress = Progress::START;
         } else {
+            self.neighbours.invalidate();
             self.index.insert(handle, self.bodies.len());
             self.bodies.push(GuidedBody {
                 handle,
@@ -359,6 +472,17 @@ impl Guidance {
         &self.report
     }
 
+    /// The candidate pairs of the last step, as (collider of a guided body, obstacle
+    /// collider): every pair that can be within `d0`, and more (see [`CandidateSearch`]).
+    pub fn candidate_pairs(
+        &self,
+    ) -> impl ExactSizeIterator<Item = (ColliderHandle, ColliderHandle)> + '_ {
+        self.neighbours
+            .pairs
+            .iter()
+            .map(|pair| (pair.collider1, pair.collider2))
+    }
+
     /// [`Guidance::step`] on a rapier [`PhysicsWorld`].
     pub fn step_world(&mut self, world: &mut PhysicsWorld) -> &StepReport {
         self.step(
@@ -391,9 +515,12 @@ impl Guidance {
         self.report.bodies.clear();
         self.report.dropped.clear();
         self.drop_unguidable(bodies);
-        self.snapshots.clear();
-        self.snapshots
-            .extend(self.bodies.iter().map(|b| snapshot(&bodies[b.handle])));
+        let guided = &self.bodies;
+        let rigid_bodies = &*bodies;
+        self.snapshots.resize(guided.len(), Snapshot::EMPTY);
+        fill(self.config.parallel, &mut self.snapshots, |i| {
+            snapshot(&rigid_bodies[guided[i].handle])
+        });
         let pair_energy = self.measure_obstacles(dt, bodies, colliders, broad_phase, narrow_phase);
         let body_energy = self.command(dt, gravity, bodies);
         let report = &mut self.report;
@@ -410,7 +537,7 @@ impl Guidance {
         let before = self.bodies.len();
         let dropped = &mut self.report.dropped;
         self.bodies.retain(|guided| {
-            let Some(body) = bodies.get_mut(guided.handle) else {
+            let Some(body) = bodies.get(guided.handle) else {
                 dropped.push(DroppedBody {
                     handle: guided.handle,
                     reason: DropReason::Removed,
@@ -424,7 +551,12 @@ impl Guidance {
             } else {
                 return true;
             };
-            replace_applied(body, guided.applied, Wrench::default(), false);
+            replace_applied(
+                &mut bodies[guided.handle],
+                guided.applied,
+                Wrench::default(),
+                false,
+            );
             dropped.push(DroppedBody {
                 handle: guided.handle,
                 reason,
@@ -437,6 +569,7 @@ impl Guidance {
     }
 
     fn reindex(&mut self) {
+        self.neighbours.invalidate();
         self.index.clear();
         self.index
             .extend(self.bodies.iter().enumerate().map(|(i, b)| (b.handle, i)));
@@ -455,7 +588,32 @@ impl Guidance {
         let barrier = self.config.barrier;
         let d0 = barrier.influence();
         let dispatcher = narrow_phase.query_dispatcher();
+        let search = self.config.candidate_search;
+        let current = match search {
+            CandidateSearch::NeighbourList { skin } => self.neighbours.refresh(colliders, skin),
+            CandidateSearch::AllPairs => false,
+        };
+        self.report.candidates_rebuilt = !current;
+        self.report.rebuilt_search_tree = false;
+        if !current {
+            self.rebuild_candidates(dt, bodies, colliders, broad_phase, dispatcher);
+        }
+
+        // Measure every candidate (in parallel if asked), then add them up in order.
+        let (neighbours, model) = (&self.neighbours, self.config.obstacle_model);
+        let prefilter = search != CandidateSearch::AllPairs;
+        self.outcomes
+            .resize(neighbours.pairs.len(), PairOutcome::Apart);
+        fill(self.config.parallel, &mut self.outcomes, |k| {
+            let pair = &neighbours.pairs[k];
+            if prefilter && neighbours.clearly_apart(pair, d0) {
+                return PairOutcome::Apart;
+            }
+            measure(dispatcher, model, colliders, pair, d0)
+        });
+
         let report = &mut self.report;
+        report.candidate_pairs = neighbours.pairs.len();
         report.min_separation = f32::INFINITY;
         report.min_separation_pair = None;
         report.pairs_evaluated = 0;
@@ -464,196 +622,232 @@ impl Guidance {
         self.wrenches.clear();
         self.wrenches
             .resize(self.bodies.len(), ObstacleWrench::default());
-
-        let rapier_tree = broad_phase
-            .as_query_pipeline(dispatcher, bodies, colliders, QueryFilter::default())
-            .bvh;
-        let (complete, stale_margin) = scan_colliders(dt, rapier_tree, bodies, colliders);
-        report.rebuilt_search_tree = !complete;
-        let tree = if report.rebuilt_search_tree {
-            self.fresh_tree = Bvh::from_iter(
-                BvhBuildStrategy::default(),
-                colliders
-                    .iter()
-                    .filter(|(_, c)| c.is_enabled())
-                    .map(|(h, c)| (h.into_raw_parts().0 as usize, c.compute_aabb())),
-            );
-            &self.fresh_tree
-        } else {
-            rapier_tree
-        };
-        // rapier's BVH holds each collider's AABB from the start of the last physics step,
-        // so search wider by what any collider can have moved since; a fresh tree is
-        // current, and needs only the 1 mm of slack.
-        let search = d0 + if complete { stale_margin } else { 1e-3 };
-        let user_filter = self.filter.as_deref().map(|f| f as &RapierPredicate);
-
         let mut pair_energy = 0.0f64;
-        for (i, guided) in self.bodies.iter().enumerate() {
-            let body = &bodies[guided.handle];
-            for &handle1 in body.colliders() {
-                let Some(collider1) = colliders.get(handle1) else {
-                    continue;
-                };
-                if collider1.is_sensor() || !collider1.is_enabled() {
+        for (pair, outcome) in neighbours.pairs.iter().zip(&self.outcomes) {
+            let separation = match *outcome {
+                PairOutcome::Apart => continue,
+                PairOutcome::Unsupported => {
+                    report.unsupported_pairs += 1;
                     continue;
                 }
-                let query = QueryPipeline {
-                    dispatcher,
-                    bvh: tree,
-                    bodies,
-                    colliders,
-                    filter: QueryFilter {
-                        flags: QueryFilterFlags::EXCLUDE_SENSORS,
-                        groups: Some(collider1.collision_groups()),
-                        exclude_collider: None,
-                        exclude_rigid_body: Some(guided.handle),
-                        predicate: user_filter,
-                    },
-                };
-                let aabb = collider1.compute_aabb().loosened(search);
-                for (handle2, collider2) in query.intersect_aabb_conservative(aabb) {
-                    if !collider2.is_enabled() {
-                        continue;
-                    }
-                    let body2 = collider2.parent();
-                    let other = body2.and_then(|h| self.index.get(&h).copied());
-                    // A guided–guided pair is evaluated once, from its lower collider index.
-                    if other.is_some() && handle2.into_raw_parts().0 < handle1.into_raw_parts().0 {
-                        continue;
-                    }
-                    let separation = match self
-                        .config
-                        .obstacle_model
-                        .separation(dispatcher, collider1, collider2, d0)
-                    {
-                        Ok(Some(separation)) => separation,
-                        Ok(None) => continue,
-                        Err(_) => {
-                            report.unsupported_pairs += 1;
-                            continue;
-                        }
-                    };
-                    report.pairs_evaluated += 1;
-                    if separation.distance <= 0.0 {
-                        report.overlapping_pairs += 1;
-                    }
-                    if separation.distance < report.min_separation {
-                        report.min_separation = separation.distance;
-                        report.min_separation_pair = Some(ColliderPair {
-                            collider1: handle1,
-                            collider2: handle2,
-                            body1: guided.handle,
-                            body2,
-                            witness1: separation.witness1,
-                            witness2: separation.witness2,
-                        });
-                    }
-                    pair_energy += f64::from(barrier.value(separation.distance));
-                    let force = barrier.pair_force(separation.distance, separation.normal);
-                    let centre = self.snapshots[i].state.position;
-                    self.wrenches[i].add(force, separation.witness1, centre);
-                    if let Some(j) = other {
-                        let centre = self.snapshots[j].state.position;
-                        self.wrenches[j].add(-force, separation.witness2, centre);
-                    }
-                }
+                PairOutcome::Within(separation) => separation,
+            };
+            report.pairs_evaluated += 1;
+            if separation.distance <= 0.0 {
+                report.overlapping_pairs += 1;
+            }
+            let (i, body1) = (pair.body1, self.bodies[pair.body1].handle);
+            if separation.distance < report.min_separation {
+                report.min_separation = separation.distance;
+                report.min_separation_pair = Some(ColliderPair {
+                    collider1: pair.collider1,
+                    collider2: pair.collider2,
+                    body1,
+                    body2: colliders.get(pair.collider2).and_then(Collider::parent),
+                    witness1: separation.witness1,
+                    witness2: separation.witness2,
+                });
+            }
+            pair_energy += f64::from(barrier.value(separation.distance));
+            let force = barrier.pair_force(separation.distance, separation.normal);
+            let centre = self.snapshots[i].state.position;
+            self.wrenches[i].add(force, separation.witness1, centre);
+            if let Some(j) = pair.body2 {
+                let centre = self.snapshots[j].state.position;
+                self.wrenches[j].add(-force, separation.witness2, centre);
             }
         }
         pair_energy
+    }
+
+    /// Lists the candidate pairs afresh: from rapier's broad-phase BVH (or a fresh tree
+    /// when rapier's does not hold every collider yet), or every pair.
+    fn rebuild_candidates(
+        &mut self,
+        dt: f32,
+        bodies: &RigidBodySet,
+        colliders: &ColliderSet,
+        broad_phase: &BroadPhaseBvh,
+        dispatcher: &dyn QueryDispatcher,
+    ) {
+        let d0 = self.config.barrier.influence();
+        let (tree, search) = match self.config.candidate_search {
+            CandidateSearch::AllPairs => (None, 0.0),
+            CandidateSearch::NeighbourList { skin } => {
+                let rapier_tree = broad_phase
+                    .as_query_pipeline(dispatcher, bodies, colliders, QueryFilter::default())
+                    .bvh;
+                let (complete, stale_margin) = scan_colliders(dt, rapier_tree, bodies, colliders);
+                self.report.rebuilt_search_tree = !complete;
+                if complete {
+                    // rapier's BVH holds each collider's AABB from the start of the last
+                    // physics step: search wider by what any collider can have moved since.
+                    (Some(rapier_tree), d0 + skin + stale_margin)
+                } else {
+                    self.fresh_tree = Bvh::from_iter(
+                        BvhBuildStrategy::default(),
+                        colliders
+                            .iter()
+                            .filter(|(_, c)| c.is_enabled())
+                            .map(|(h, c)| (h.into_raw_parts().0 as usize, c.compute_aabb())),
+                    );
+                    (Some(&self.fresh_tree), d0 + skin + 1e-3)
+                }
+            }
+        };
+        let index = &self.index;
+        let filter = self.filter.as_deref();
+        self.neighbours.rebuild(
+            colliders,
+            tree,
+            search,
+            self.bodies
+                .iter()
+                .map(|guided| (guided.handle, bodies[guided.handle].colliders())),
+            |handle| index.get(&handle).copied(),
+            |handle, collider| filter.is_none_or(|accept| accept(handle, collider)),
+        );
     }
 
     /// Computes each body's command, applies it, fills the per-body reports, and returns
     /// the bodies' part of `W`.
     fn command(&mut self, dt: f32, gravity: Vec3, bodies: &mut RigidBodySet) -> f64 {
         let tolerances = self.config.tolerances;
+        let (guided, snapshots, wrenches) = (&self.bodies, &self.snapshots, &self.wrenches);
+        self.body_steps.resize(guided.len(), BodyStep::empty());
+        fill(self.config.parallel, &mut self.body_steps, |i| {
+            evaluate(
+                &guided[i],
+                &snapshots[i],
+                &wrenches[i],
+                gravity,
+                &tolerances,
+            )
+        });
+
         let report = &mut self.report;
         report.max_accel = 0.0;
         report.max_angular_accel = 0.0;
         report.saturated = 0;
         let mut energy = 0.0f64;
-        for ((guided, snap), obstacle) in self
-            .bodies
-            .iter_mut()
-            .zip(&self.snapshots)
-            .zip(&self.wrenches)
-        {
-            let body = &mut bodies[guided.handle];
-            let (state, mass, goal) = (&snap.state, &snap.mass, &guided.goal);
-            let gains = &guided.settings.gains;
-            let gyroscopic = body.gyroscopic_forces_enabled();
-            let command = gains.command(state, mass, goal, obstacle);
-            let mut wrench = command.wrench(state, mass, gyroscopic);
-            let weight = mass.mass * body.gravity_scale() * gravity;
-            if guided.settings.gravity_compensation {
-                wrench.force -= weight;
-            }
-            let actuation = guided.settings.limits.apply(wrench);
-            let saturated = actuation.force_saturated || actuation.torque_saturated;
-
-            // What the body will actually do under the (possibly scaled) wrench.
-            let mut net_force = actuation.wrench.force;
-            if guided.settings.gravity_compensation {
-                net_force += weight;
-            }
-            let mut net_torque = actuation.wrench.torque;
-            if gyroscopic {
-                net_torque -= state
-                    .angular_velocity
-                    .cross(mass.world_inertia * state.angular_velocity);
-            }
-            let commanded_accel = net_force / mass.mass;
-            let commanded_angular_accel = mass.world_inverse_inertia * net_torque;
-
-            let position_error = state.position.distance(goal.position);
-            let attitude_error_deg =
-                error_angle(error_quaternion(state.rotation, goal.rotation)).to_degrees();
-            let speed = (state.velocity - goal.velocity).length();
-            let angular_speed = state.angular_velocity.length();
-            let at_goal = position_error <= tolerances.position
-                && attitude_error_deg <= tolerances.attitude_deg;
-            let at_rest = speed <= tolerances.speed && angular_speed <= tolerances.angular_speed;
-            let converged = at_goal && at_rest;
-            let without_progress =
-                guided
-                    .progress
-                    .update(position_error, attitude_error_deg, &tolerances, dt);
-            let stalled = !at_goal
-                && speed <= tolerances.stall_speed
+        for (guided, step) in self.bodies.iter_mut().zip(&self.body_steps) {
+            let mut body_report = step.report;
+            let without_progress = guided.progress.update(
+                body_report.position_error,
+                body_report.attitude_error_deg,
+                &tolerances,
+                dt,
+            );
+            let at_goal = body_report.position_error <= tolerances.position
+                && body_report.attitude_error_deg <= tolerances.attitude_deg;
+            body_report.stalled = !at_goal
+                && body_report.speed <= tolerances.stall_speed
                 && without_progress >= tolerances.stall_time;
 
-            // A body may sleep once settled well inside its tolerances (rapier would
-            // otherwise freeze it at the tolerance's edge), unless an obstacle is pressing on
-            // it: it must be awake to make way.
-            let settled = at_rest
-                && position_error <= SETTLED_FRACTION * tolerances.position
-                && attitude_error_deg <= SETTLED_FRACTION * tolerances.attitude_deg;
-            let pressed = obstacle.force != Vec3::ZERO;
-            replace_applied(body, guided.applied, actuation.wrench, !settled || pressed);
-            guided.applied = actuation.wrench;
+            // A settled body may sleep, unless an obstacle presses on it: it must be awake
+            // to make way.
+            let body = &mut bodies[guided.handle];
+            replace_applied(
+                body,
+                guided.applied,
+                step.applied,
+                !step.settled || step.pressed,
+            );
+            guided.applied = step.applied;
 
-            let body_energy = gains.energy(state, mass, goal);
-            energy += f64::from(body_energy);
-            report.max_accel = report.max_accel.max(commanded_accel.length());
+            energy += f64::from(body_report.energy);
+            report.max_accel = report.max_accel.max(body_report.commanded_accel.length());
             report.max_angular_accel = report
                 .max_angular_accel
-                .max(commanded_angular_accel.length());
-            report.saturated += usize::from(saturated);
-            report.bodies.push(BodyReport {
-                handle: guided.handle,
-                position_error,
-                attitude_error_deg,
-                speed,
-                angular_speed,
-                commanded_accel,
-                commanded_angular_accel,
-                energy: body_energy,
-                saturated,
-                converged,
-                stalled,
-            });
+                .max(body_report.commanded_angular_accel.length());
+            report.saturated += usize::from(body_report.saturated);
+            report.bodies.push(body_report);
         }
         energy
+    }
+}
+
+/// The exact (or superquadric) separation of one candidate pair.
+fn measure(
+    dispatcher: &dyn QueryDispatcher,
+    model: ObstacleModel,
+    colliders: &ColliderSet,
+    pair: &CandidatePair,
+    d0: f32,
+) -> PairOutcome {
+    let (Some(first), Some(second)) =
+        (colliders.get(pair.collider1), colliders.get(pair.collider2))
+    else {
+        return PairOutcome::Apart;
+    };
+    match model.separation(dispatcher, first, second, d0) {
+        Ok(Some(separation)) => PairOutcome::Within(separation),
+        Ok(None) => PairOutcome::Apart,
+        Err(_) => PairOutcome::Unsupported,
+    }
+}
+
+/// One body's command from its state and the obstacles' push: the corrected Eq. 15, the
+/// actuator limits, and the report.
+fn evaluate(
+    guided: &GuidedBody,
+    snap: &Snapshot,
+    obstacle: &ObstacleWrench,
+    gravity: Vec3,
+    tolerances: &Tolerances,
+) -> BodyStep {
+    let (state, mass, goal) = (&snap.state, &snap.mass, &guided.goal);
+    let settings = &guided.settings;
+    let command = settings.gains.command(state, mass, goal, obstacle);
+    let mut wrench = command.wrench(state, mass, snap.gyroscopic);
+    let weight = mass.mass * snap.gravity_scale * gravity;
+    if settings.gravity_compensation {
+        wrench.force -= weight;
+    }
+    let actuation = settings.limits.apply(wrench);
+
+    // What the body will actually do under the (possibly scaled) wrench.
+    let mut net_force = actuation.wrench.force;
+    if settings.gravity_compensation {
+        net_force += weight;
+    }
+    let mut net_torque = actuation.wrench.torque;
+    if snap.gyroscopic {
+        net_torque -= state
+            .angular_velocity
+            .cross(mass.world_inertia * state.angular_velocity);
+    }
+
+    let position_error = state.position.distance(goal.position);
+    let attitude_error_deg =
+        error_angle(error_quaternion(state.rotation, goal.rotation)).to_degrees();
+    let speed = (state.velocity - goal.velocity).length();
+    let angular_speed = state.angular_velocity.length();
+    let at_rest = speed <= tolerances.speed && angular_speed <= tolerances.angular_speed;
+    let converged = at_rest
+        && position_error <= tolerances.position
+        && attitude_error_deg <= tolerances.attitude_deg;
+    // rapier would otherwise freeze a body asleep at the edge of its tolerances.
+    let settled = at_rest
+        && position_error <= SETTLED_FRACTION * tolerances.position
+        && attitude_error_deg <= SETTLED_FRACTION * tolerances.attitude_deg;
+    BodyStep {
+        applied: actuation.wrench,
+        report: BodyReport {
+            handle: guided.handle,
+            position_error,
+            attitude_error_deg,
+            speed,
+            angular_speed,
+            commanded_accel: net_force / mass.mass,
+            commanded_angular_accel: mass.world_inverse_inertia * net_torque,
+            energy: settings.gains.energy(state, mass, goal),
+            saturated: actuation.force_saturated || actuation.torque_saturated,
+            converged,
+            stalled: false,
+        },
+        settled,
+        pressed: obstacle.force != Vec3::ZERO,
     }
 }
 
@@ -674,6 +868,31 @@ fn validate_goal(handle: RigidBodyHandle, goal: &Goal) -> Result<Goal, GuidanceE
     goal.validate().map_err(|source| GuidanceError::Parameter {
         handle,
         context: "goal",
+        source,
+    })
+}
+
+fn validate_search(search: CandidateSearch) -> Result<(), GuidanceError> {
+    let CandidateSearch::NeighbourList { skin } = search else {
+        return Ok(());
+    };
+    let source = if !skin.is_finite() {
+        ParameterError::NotFinite {
+            field: "skin",
+            value: skin,
+        }
+    } else if skin < 0.0 {
+        ParameterError::OutOfRange {
+            field: "skin",
+            value: skin,
+            range: "[0, ∞)",
+        }
+    } else {
+        return Ok(());
+    };
+    Err(GuidanceError::Parameter {
+        handle: RigidBodyHandle::invalid(),
+        context: "candidate_search",
         source,
     })
 }
@@ -739,6 +958,8 @@ fn snapshot(body: &RigidBody) -> Snapshot {
             world_inertia: sdp_to_mat3(props.effective_angular_inertia()),
             world_inverse_inertia: sdp_to_mat3(props.effective_world_inv_inertia),
         },
+        gyroscopic: body.gyroscopic_forces_enabled(),
+        gravity_scale: body.gravity_scale(),
     }
 }
 

@@ -4,8 +4,8 @@
 //!
 //! A [`Guidance`] holds the guided bodies (handle → goal, gains, limits). Once per
 //! physics step, before `PhysicsPipeline::step`, [`Guidance::step`] finds every collider
-//! within the barrier's influence distance `d0` of a guided body through rapier's
-//! broad-phase BVH, measures each pair exactly with parry, and applies the corrected
+//! within the barrier's influence distance `d0` of a guided body (through a neighbour list
+//! built from rapier's broad-phase BVH), measures each pair exactly with parry, and applies the corrected
 //! Eq. 15 of the paper as a force and a torque. The repulsion acts at the witness points,
 //! so obstacles turn bodies as well as push them.
 //!
@@ -34,6 +34,8 @@
 
 mod error;
 mod guidance;
+mod neighbours;
+mod parallel;
 mod report;
 pub mod scenario;
 mod separation;
@@ -42,5 +44,6 @@ pub use error::GuidanceError;
 pub use guidance::{
     BodySettings, Guidance, GuidanceConfig, ObstacleFilter, Tolerances, centre_of_mass_goal,
 };
+pub use neighbours::CandidateSearch;
 pub use report::{BodyReport, ColliderPair, DropReason, DroppedBody, StepReport};
 pub use separation::{ObstacleModel, Separation};

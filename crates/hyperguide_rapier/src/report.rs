@@ -102,6 +102,11 @@ pub struct StepReport {
     /// The broad phase did not yet hold every collider (e.g. before the first physics
     /// step), so this step searched a freshly built tree instead.
     pub rebuilt_search_tree: bool,
+    /// The candidate pairs were listed afresh this step (see
+    /// [`CandidateSearch`](crate::CandidateSearch)).
+    pub candidates_rebuilt: bool,
+    /// How many candidate pairs there are; `pairs_evaluated` of them were within `d0`.
+    pub candidate_pairs: usize,
 }
 
 impl StepReport {

@@ -87,6 +87,7 @@ impl Scenario {
             obstacle_model: self.obstacle_model,
             tolerances: self.tolerances,
             default_settings: defaults,
+            ..GuidanceConfig::default()
         };
         let mut guidance =
             Guidance::new(config).map_err(|e| fail("guidance".into(), e.to_string()))?;

@@ -27,6 +27,7 @@
 //! ```
 
 mod build;
+mod lattice;
 mod load;
 mod truss;
 mod validate;
@@ -39,6 +40,7 @@ use crate::guidance::Tolerances;
 use crate::separation::ObstacleModel;
 
 pub use build::{Run, ScenarioWorld, TrajectoryPoint};
+pub use lattice::{LATTICE_SPACING, LatticeShapes, lattice};
 pub use load::ScenarioError;
 pub use truss::{TRUSS_CLOSEST_GOAL_SEPARATION, truss};
 

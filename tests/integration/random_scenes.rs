@@ -2,7 +2,7 @@
 //! through each other's paths and past static obstacles: no contact at any step, and every
 //! scene either converges or reports a stall.
 
-mod common;
+use crate::common;
 
 use glam::{Quat, Vec3};
 use hyperguide::field::{Barrier, Tuning};

@@ -1,9 +1,7 @@
 //! Bad input and faults at run time: typed errors, finite forces, nothing lost.
 //! Each test names the class of fault it covers.
 
-mod common;
-
-use common::{free_space, goal};
+use crate::common::{self, free_space, goal};
 
 use glam::{Quat, Vec3};
 use hyperguide::field::{ActuatorLimits, Barrier, Goal, ParameterError};

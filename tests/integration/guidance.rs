@@ -7,9 +7,7 @@ use hyperguide::rapier::{
 };
 use rapier3d::prelude::*;
 
-mod common;
-
-use common::{free_space, goal};
+use crate::common::{self, free_space, goal};
 
 fn config() -> GuidanceConfig {
     common::small_scene_config()

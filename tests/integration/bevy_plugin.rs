@@ -1,7 +1,7 @@
 //! The bevy plugin on a small headless scene: goals changed at run time, an entity
 //! despawned while guided, and entities that cannot be guided; in every timestep mode.
 
-mod common;
+use crate::common;
 
 use std::time::Duration;
 

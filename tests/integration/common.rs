@@ -1,7 +1,5 @@
 //! Helpers shared by the integration tests: independent contact checks on a rapier world.
 
-#![allow(dead_code, reason = "each test binary uses a different subset")]
-
 use rapier3d::parry::query;
 use rapier3d::prelude::{ColliderHandle, PhysicsWorld};
 

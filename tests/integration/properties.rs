@@ -2,7 +2,7 @@
 //! goals, gains and limits, run for a few seconds. Every force is finite, within the
 //! limits, and nothing panics.
 
-mod common;
+use crate::common;
 
 use glam::{Quat, Vec3};
 use hyperguide::field::{ActuatorLimits, Goal, Tuning};

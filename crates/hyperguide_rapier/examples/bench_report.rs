@@ -1,0 +1,157 @@
+//! Runs the benchmark scenes in one process and prints the tables of `BENCHMARKS.md`, in
+//! markdown.
+//!
+//! ```text
+//! cargo run --release -p hyperguide_rapier --features parallel --example bench-report
+//! ```
+//!
+//! `--quick` stops at N = 1,000 and times fewer steps.
+
+#[path = "../benches/support/mod.rs"]
+mod support;
+
+use std::hint::black_box;
+
+use hyperguide_rapier::scenario::LatticeShapes;
+use rapier3d::parry::query::DefaultQueryDispatcher;
+use support::{Variant, lockstep, median, time_per_call};
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|info| {
+            info.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_owned())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    println!("Machine: {cores} cores, {cpu}. Times are medians unless marked mean.\n");
+
+    let sizes: &[usize] = if quick {
+        &[7, 100, 1000]
+    } else {
+        &[7, 100, 1000, 10_000]
+    };
+    println!(
+        "## Guidance step against a rapier step (lattice of mixed shapes; N = 7 is the truss)\n"
+    );
+    println!(
+        "| N | candidate pairs / body | pairs within d0 / body | list rebuilds | rapier step (ms) | guidance (ms) | guidance / rapier | guidance mean / rapier mean | parallel (ms) | parallel speed-up | all pairs (ms) | all pairs / list | max force difference (N) |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut serial_at = Vec::new();
+    for &n in sizes {
+        let all_pairs = n <= 1000;
+        let variants: &[Variant] = if all_pairs {
+            &[Variant::Serial, Variant::Parallel, Variant::AllPairs]
+        } else {
+            &[Variant::Serial, Variant::Parallel]
+        };
+        let steps = match (n, quick) {
+            (..=100, false) => 300,
+            (..=1000, false) => 100,
+            (_, false) => 40,
+            (_, true) => 20,
+        };
+        let t = lockstep(n, LatticeShapes::Mixed, variants, 60, steps);
+        let rapier = median(&t.rapier);
+        let rapier_mean = mean(&t.rapier);
+        let of = |v: Variant| &t.guidance.iter().find(|(w, _)| *w == v).expect("timed").1;
+        let serial = median(of(Variant::Serial));
+        let serial_mean = mean(of(Variant::Serial));
+        let parallel = median(of(Variant::Parallel));
+        serial_at.push((n, serial, serial_mean));
+        let (naive, naive_ratio) = if all_pairs {
+            let naive = median(of(Variant::AllPairs));
+            (ms(naive), format!("{:.0}", naive / serial))
+        } else {
+            ("not run (O(N²))".into(), "–".into())
+        };
+        println!(
+            "| {n} | {:.2} | {:.2} | {} of {steps} | {} | {} | {:.2} | {:.2} | {} | {:.2}× | {naive} | {naive_ratio} | {:.1e} |",
+            t.candidates_per_body,
+            t.within_per_body,
+            t.rebuilds,
+            ms(rapier),
+            ms(serial),
+            serial / rapier,
+            serial_mean / rapier_mean,
+            ms(parallel),
+            serial / parallel,
+            t.max_force_difference,
+        );
+    }
+    if let (Some(&(_, small, small_mean)), Some(&(_, large, large_mean))) = (
+        serial_at.iter().find(|(n, ..)| *n == 1000),
+        serial_at.iter().find(|(n, ..)| *n == 10_000),
+    ) {
+        println!(
+            "\nScaling, guidance at N = 10,000 / N = 1,000: {:.2} (median), {:.2} (mean).",
+            large / small,
+            large_mean / small_mean
+        );
+    }
+
+    println!("\n## Peer: dodgy_3d (ORCA), sphere agents, the same neighbour sets\n");
+    println!(
+        "| N | neighbours / agent | ours (ns / body) | dodgy_3d (ns / agent) | ours / dodgy_3d |"
+    );
+    println!("|---|---|---|---|---|");
+    let peer_sizes: &[usize] = if quick { &[1000] } else { &[1000, 10_000] };
+    for &n in peer_sizes {
+        let mut world = support::scene(n, LatticeShapes::Balls);
+        for _ in 0..60 {
+            world.step();
+        }
+        let ours: Vec<f64> = (0..if quick { 20 } else { 60 })
+            .map(|_| {
+                let start = std::time::Instant::now();
+                world.guidance.step_world(&mut world.world);
+                let elapsed = start.elapsed().as_secs_f64() * 1e9;
+                world.world.step();
+                elapsed
+            })
+            .collect();
+        // The neighbour sets: the pairs the guidance listed at its last step.
+        world.guidance.step_world(&mut world.world);
+        let peer = support::Peer::from_world(&world);
+        let dt = world.scenario.dt;
+        let per_agent = time_per_call(if quick { 5 } else { 15 }, 1, || {
+            black_box(peer.step(dt));
+        }) / n as f64;
+        let per_body = median(&ours) / n as f64;
+        println!(
+            "| {n} | {:.2} | {per_body:.0} | {per_agent:.0} | {:.2} |",
+            peer.neighbours_per_agent(),
+            per_body / per_agent
+        );
+    }
+
+    println!("\n## Microbenchmarks\n");
+    println!("| what | ns |");
+    println!("|---|---|");
+    let gains = support::field_gains();
+    let inputs = support::field_inputs();
+    let field = time_per_call(31, 20_000, || {
+        black_box(support::evaluate_field(&gains, black_box(&inputs)));
+    });
+    println!("| field evaluation, per body | {field:.1} |");
+    let dispatcher = DefaultQueryDispatcher;
+    for pair in support::shape_pairs() {
+        let ns = time_per_call(31, 20_000, || {
+            black_box(support::separation(&dispatcher, &pair));
+        });
+        println!("| separation, {} | {ns:.1} |", pair.name);
+    }
+}
+
+fn mean(samples: &[f64]) -> f64 {
+    samples.iter().sum::<f64>() / samples.len() as f64
+}
+
+fn ms(ns: f64) -> String {
+    format!("{:.3}", ns * 1e-6)
+}

@@ -1,0 +1,274 @@
+//! Which collider pairs the guidance measures each step.
+//!
+//! The default is a neighbour (Verlet) list. It holds every pair whose AABBs, loosened by
+//! `d0 + skin`, overlap in the broad-phase BVH, and it is reused until some collider has
+//! moved more than half the skin since the list was built: two colliders that were farther
+//! apart than `d0 + skin` cannot have come within `d0` before then. Each step, a bounding
+//! sphere test skips listed pairs that are clearly beyond `d0` before the exact query.
+
+use glam::Vec3;
+use rapier3d::dynamics::RigidBodyHandle;
+use rapier3d::geometry::{Collider, ColliderHandle, ColliderSet, InteractionGroups};
+use rapier3d::math::Pose;
+use rapier3d::parry::bounding_volume::BoundingVolume;
+use rapier3d::parry::partitioning::Bvh;
+
+/// How the guidance finds the pairs within the influence distance `d0`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum CandidateSearch {
+    /// A neighbour list from rapier's broad-phase BVH, with AABBs loosened by `d0 + skin`
+    /// (m), rebuilt only when some collider has moved more than `skin / 2`. A larger skin
+    /// means fewer rebuilds and more listed pairs; `0` queries the BVH every step that
+    /// anything moved.
+    NeighbourList {
+        /// m, finite and `≥ 0`.
+        skin: f32,
+    },
+    /// Every pair of colliders, each measured exactly, every step: O(N²). The naive
+    /// baseline that the neighbour list is tested and benchmarked against.
+    AllPairs,
+}
+
+impl CandidateSearch {
+    /// The default skin, m: at 1 m/s and 60 Hz the list lasts about three steps.
+    pub const DEFAULT_SKIN: f32 = 0.1;
+}
+
+impl Default for CandidateSearch {
+    fn default() -> Self {
+        Self::NeighbourList {
+            skin: Self::DEFAULT_SKIN,
+        }
+    }
+}
+
+/// A pair to measure: a collider of guided body `body1` and an obstacle collider, which
+/// may belong to guided body `body2`. Body numbers index the guidance's bodies.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct CandidatePair {
+    pub collider1: ColliderHandle,
+    pub collider2: ColliderHandle,
+    pub body1: usize,
+    pub body2: Option<usize>,
+}
+
+/// What decides whether two colliders are a pair; any change forces a rebuild.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Signature {
+    handle: ColliderHandle,
+    parent: Option<RigidBodyHandle>,
+    /// The address of the collider's shared shape: a new shape is a new address.
+    shape: usize,
+    groups: InteractionGroups,
+    enabled: bool,
+    sensor: bool,
+}
+
+impl Signature {
+    fn of(handle: ColliderHandle, collider: &Collider) -> Self {
+        Self {
+            handle,
+            parent: collider.parent(),
+            shape: std::sync::Arc::as_ptr(&collider.shared_shape().0).cast::<u8>() as usize,
+            groups: collider.collision_groups(),
+            enabled: collider.is_enabled(),
+            sensor: collider.is_sensor(),
+        }
+    }
+}
+
+/// One collider as the list last saw it.
+#[derive(Clone, Copy, Debug)]
+struct Tracked {
+    signature: Signature,
+    /// Its pose when the list was built.
+    built_at: Pose,
+    /// The farthest any point of its shape is from its origin, m.
+    reach: f32,
+    /// Its bounding sphere: the centre in its own frame, and this step in the world.
+    local_centre: Vec3,
+    centre: Vec3,
+    radius: f32,
+}
+
+/// The neighbour list, and what it needs to know when it went stale.
+#[derive(Default)]
+pub(crate) struct Neighbours {
+    pub pairs: Vec<CandidatePair>,
+    /// By collider index; `None` for an index with no collider.
+    tracked: Vec<Option<Tracked>>,
+    tracked_count: usize,
+    /// Cleared when the guided bodies change.
+    valid: bool,
+}
+
+impl Neighbours {
+    /// Forces a rebuild at the next step (the guided bodies changed).
+    pub fn invalidate(&mut self) {
+        self.valid = false;
+    }
+
+    /// Updates each collider's bounding sphere and returns whether the list still holds
+    /// every pair within `d0`: nothing was added, removed or changed, and no collider moved
+    /// more than `skin / 2` since the build.
+    pub fn refresh(&mut self, colliders: &ColliderSet, skin: f32) -> bool {
+        let mut valid = self.valid && colliders.len() == self.tracked_count;
+        for (handle, collider) in colliders.iter() {
+            let Some(Some(tracked)) = self.tracked.get_mut(index(handle)) else {
+                valid = false;
+                continue;
+            };
+            let pose = collider.position();
+            tracked.centre = pose * tracked.local_centre;
+            valid = valid
+                && tracked.signature == Signature::of(handle, collider)
+                && displacement(&tracked.built_at, pose, tracked.reach) <= 0.5 * skin;
+        }
+        valid
+    }
+
+    /// Rebuilds the list. `guided` gives, for each guided body, its handle and colliders;
+    /// `guided_index` maps a body handle to its number. With a `tree`, candidates are the
+    /// leaves whose AABBs meet each guided collider's AABB loosened by `search`; without
+    /// one, every collider is a candidate.
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "one call site, all inputs distinct"
+    )]
+    pub fn rebuild<'a>(
+        &mut self,
+        colliders: &ColliderSet,
+        tree: Option<&Bvh>,
+        search: f32,
+        guided: impl Iterator<Item = (RigidBodyHandle, &'a [ColliderHandle])>,
+        guided_index: impl Fn(RigidBodyHandle) -> Option<usize>,
+        accept: impl Fn(ColliderHandle, &Collider) -> bool,
+    ) {
+        self.track(colliders);
+        self.pairs.clear();
+        for (body1, (handle, own)) in guided.enumerate() {
+            for &collider1 in own {
+                let Some(c1) = colliders.get(collider1) else {
+                    continue;
+                };
+                if c1.is_sensor() || !c1.is_enabled() {
+                    continue;
+                }
+                let mut consider = |collider2: ColliderHandle, c2: &Collider| {
+                    if !is_obstacle(handle, c1, c2) || !accept(collider2, c2) {
+                        return;
+                    }
+                    let body2 = c2.parent().and_then(&guided_index);
+                    // A guided–guided pair is measured once, from its lower collider index.
+                    if body2.is_some() && index(collider2) < index(collider1) {
+                        return;
+                    }
+                    self.pairs.push(CandidatePair {
+                        collider1,
+                        collider2,
+                        body1,
+                        body2,
+                    });
+                };
+                match tree {
+                    Some(tree) => {
+                        let aabb = c1.compute_aabb().loosened(search);
+                        for leaf in tree.intersect_aabb(&aabb) {
+                            if let Some((c2, collider2)) = colliders.get_unknown_gen(leaf) {
+                                consider(collider2, c2);
+                            }
+                        }
+                    }
+                    None => {
+                        for (collider2, c2) in colliders.iter() {
+                            consider(collider2, c2);
+                        }
+                    }
+                }
+            }
+        }
+        self.valid = true;
+    }
+
+    /// Whether the bounding spheres of a listed pair are farther apart than `d0`, so that
+    /// the exact query can be skipped.
+    pub fn clearly_apart(&self, pair: &CandidatePair, d0: f32) -> bool {
+        let (Some(Some(a)), Some(Some(b))) = (
+            self.tracked.get(index(pair.collider1)),
+            self.tracked.get(index(pair.collider2)),
+        ) else {
+            return false;
+        };
+        let reach = d0 + a.radius + b.radius;
+        a.centre.distance_squared(b.centre) > reach * reach
+    }
+
+    /// Records every collider's signature, pose and bounding sphere. Reuses the storage.
+    fn track(&mut self, colliders: &ColliderSet) {
+        self.tracked.iter_mut().for_each(|t| *t = None);
+        for (handle, collider) in colliders.iter() {
+            let i = index(handle);
+            if i >= self.tracked.len() {
+                self.tracked.resize(i + 1, None);
+            }
+            let sphere = collider.shape().compute_local_bounding_sphere();
+            let pose = collider.position();
+            self.tracked[i] = Some(Tracked {
+                signature: Signature::of(handle, collider),
+                built_at: *pose,
+                reach: sphere.center.length() + sphere.radius,
+                local_centre: sphere.center,
+                centre: pose * sphere.center,
+                radius: sphere.radius,
+            });
+        }
+        self.tracked_count = colliders.len();
+    }
+}
+
+/// Whether `other` is an obstacle for collider `own` of guided body `body`: enabled, not a
+/// sensor, on another body, and allowed by both colliders' collision groups.
+fn is_obstacle(body: RigidBodyHandle, own: &Collider, other: &Collider) -> bool {
+    other.is_enabled()
+        && !other.is_sensor()
+        && other.parent() != Some(body)
+        && own.collision_groups().test(other.collision_groups())
+}
+
+fn index(handle: ColliderHandle) -> usize {
+    handle.into_raw_parts().0 as usize
+}
+
+/// The farthest any point within `reach` of a collider's origin has moved from `from` to
+/// `to`: the origin's displacement plus the chord `2 sin(θ/2) · reach` of the turn.
+fn displacement(from: &Pose, to: &Pose, reach: f32) -> f32 {
+    let cos_half = from.rotation.dot(to.rotation).abs().min(1.0);
+    let chord = 2.0 * (1.0 - cos_half * cos_half).sqrt();
+    from.translation.distance(to.translation) + chord * reach
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Quat;
+
+    #[test]
+    fn displacement_bounds_every_point_of_a_turning_shape() {
+        let from = Pose::from_parts(Vec3::new(1.0, 2.0, 3.0), Quat::from_rotation_y(0.3));
+        let to = Pose::from_parts(Vec3::new(1.1, 2.0, 2.9), Quat::from_rotation_x(1.2));
+        let reach = 2.0;
+        let bound = displacement(&from, &to, reach);
+        for k in 0..200 {
+            let t = k as f32 * 0.37;
+            let p = Vec3::new(t.sin() * t.cos(), t.cos(), (2.0 * t).sin()).normalize() * reach;
+            assert!((to * p).distance(from * p) <= bound * (1.0 + 1e-5) + 1e-6);
+        }
+        // The bound is tight for a point at the reach, normal to the turn's axis.
+        let turn = Pose::from_parts(Vec3::ZERO, Quat::from_rotation_z(0.5));
+        let point = Vec3::X * reach;
+        let moved = (turn * point).distance(point);
+        let bound = displacement(&Pose::IDENTITY, &turn, reach);
+        assert!((bound - moved).abs() < 1e-5, "{bound} vs {moved}");
+    }
+}

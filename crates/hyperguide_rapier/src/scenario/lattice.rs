@@ -1,0 +1,109 @@
+//! The lattice assembly scene of the benchmarks: N bodies on a jittered cubic grid fly to
+//! a second grid, shifted half a cell, so that every body has neighbours within `d0` for
+//! the whole run.
+
+use glam::{Quat, Vec3};
+use hyperguide_field::{Barrier, Tuning};
+use rand::{Rng, SeedableRng, rngs::StdRng};
+
+use super::{BodySpec, GainsSpec, LimitsSpec, MassSpec, PoseSpec, Scenario, ShapeSpec};
+use crate::guidance::Tolerances;
+use crate::separation::ObstacleModel;
+
+/// The grid spacing, m. With `d0 = 0.5 m`, every beam and capsule is within `d0` of at
+/// least two face neighbours, and a ball of about half of its six.
+pub const LATTICE_SPACING: f32 = 0.8;
+
+/// The shapes of a lattice's bodies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LatticeShapes {
+    /// Beams (0.6 × 0.2 × 0.2 m cuboids), balls (radius 0.15 m) and capsules (radius
+    /// 0.1 m, 0.6 m long), in turn, so that face neighbours always differ.
+    Mixed,
+    /// Balls only (radius 0.15 m): the sphere-agent scene of the peer comparison.
+    Balls,
+}
+
+/// `count` bodies of 1 kg on a cubic grid of [`LATTICE_SPACING`], each jittered by up to
+/// 5 cm and 5° (seeded by `seed`), flying to the grid shifted by half a cell: up `y` and
+/// `z`, and along `+x` or `-x` in alternate `z` layers, so that the layers shear past each
+/// other. Goals are as close as starts, so neighbours still push at the goals: the scene
+/// measures cost, and need not converge.
+#[must_use]
+pub fn lattice(count: usize, shapes: LatticeShapes, seed: u64) -> Scenario {
+    let side = (1..).find(|s| s * s * s >= count).unwrap_or(1);
+    let mut rng = StdRng::seed_from_u64(seed);
+    let a = LATTICE_SPACING;
+    let bodies = (0..count)
+        .map(|n| {
+            let (i, j, k) = (n % side, (n / side) % side, n / (side * side));
+            let cell = a * Vec3::new(i as f32, j as f32, k as f32);
+            let jitter = Vec3::from_array(std::array::from_fn(|_| rng.random_range(-0.05..0.05)));
+            let axis = Vec3::from_array(std::array::from_fn(|_| rng.random_range(-1.0..1.0)));
+            let tilt = Quat::from_axis_angle(
+                axis.try_normalize().unwrap_or(Vec3::X),
+                rng.random_range(-5f32..5.0).to_radians(),
+            );
+            let shear = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let kind = match shapes {
+                LatticeShapes::Mixed => (i + j + k) % 3,
+                LatticeShapes::Balls => 1,
+            };
+            let shape = match kind {
+                0 => ShapeSpec::Cuboid {
+                    half_extents: Vec3::new(0.3, 0.1, 0.1),
+                },
+                1 => ShapeSpec::Ball { radius: 0.15 },
+                _ => ShapeSpec::Capsule {
+                    half_height: 0.2,
+                    radius: 0.1,
+                },
+            };
+            BodySpec {
+                name: format!("b{n}"),
+                shape,
+                mass: MassSpec::Total(1.0),
+                start: PoseSpec {
+                    position: cell + jitter,
+                    rotation: tilt,
+                },
+                velocity: Vec3::ZERO,
+                angular_velocity: Vec3::ZERO,
+                goal: PoseSpec {
+                    position: cell + 0.5 * a * Vec3::new(shear, 1.0, 1.0),
+                    rotation: Quat::IDENTITY,
+                },
+                gains: None,
+                limits: None,
+                gravity_compensation: false,
+            }
+        })
+        .collect();
+    Scenario {
+        name: format!("lattice-{count}"),
+        description: format!(
+            "{count} bodies ({shapes:?}) shift half a cell on a {a} m lattice (benchmark scene)."
+        ),
+        dt: 1.0 / 60.0,
+        duration: 20.0,
+        gravity: Vec3::ZERO,
+        gains: GainsSpec::Tuning(Tuning {
+            max_accel: 0.5,
+            coast_speed: 0.5,
+            smoothing_length: 2.0,
+            ..Tuning::default()
+        }),
+        limits: LimitsSpec {
+            max_force: Some(2.0),
+            max_torque: Some(2.0),
+        },
+        barrier: Barrier::Firas {
+            strength: 0.01,
+            influence: 0.5,
+        },
+        obstacle_model: ObstacleModel::Exact,
+        tolerances: Tolerances::default(),
+        bodies,
+        obstacles: Vec::new(),
+    }
+}

@@ -1,0 +1,45 @@
+//! No allocation per step in steady state: a counting allocator (allocation-counter, which
+//! counts on the calling thread) watches the guidance step of a moving lattice, rebuilds
+//! of the neighbour list included.
+//!
+//! rapier itself allocates whenever a body is touched mutably: `RigidBodySet::get_mut`
+//! records the body in a list that `PhysicsPipeline::step` takes (`mem::take`) each step,
+//! so the list regrows from nothing every step, for any code that applies forces. The test
+//! counts that part separately, by touching the guided bodies first, so that what remains
+//! is the guidance's own.
+
+use hyperguide_rapier::scenario::{LatticeShapes, lattice};
+
+#[test]
+fn steady_state_steps_do_not_allocate() {
+    let mut scene = lattice(125, LatticeShapes::Mixed, 3).build().unwrap();
+    // Warm up: the scratch buffers grow to the scene's size, and the bodies get moving.
+    for _ in 0..120 {
+        scene.step();
+    }
+    let (mut ours, mut rapiers, mut rebuilds, mut pairs) = (0, 0, 0, 0);
+    for _ in 0..120 {
+        let touched = allocation_counter::measure(|| {
+            for &handle in &scene.bodies {
+                let _ = scene.world.bodies.get_mut(handle);
+            }
+        });
+        rapiers += touched.count_total;
+        let counted = allocation_counter::measure(|| {
+            let report = scene.guidance.step_world(&mut scene.world);
+            rebuilds += usize::from(report.candidates_rebuilt);
+            pairs += report.pairs_evaluated;
+        });
+        ours += counted.count_total;
+        scene.world.step();
+    }
+    // The test means something only if the list was rebuilt and pairs pushed, and if the
+    // counter sees rapier's allocations.
+    assert!(rebuilds > 0, "no neighbour-list rebuild in the window");
+    assert!(pairs > 0, "no pair within d0 in the window");
+    assert!(rapiers > 0, "the counter saw none of rapier's allocations");
+    assert_eq!(ours, 0, "{ours} allocations in 120 guidance steps");
+    println!(
+        "120 steps, {rebuilds} list rebuilds: rapier's bookkeeping {rapiers}, guidance {ours}"
+    );
+}
