@@ -1,69 +1,87 @@
 //! The candidate search: the neighbour list, a BVH query every step (skin 0), the naive
-//! all-pairs search and the parallel path give the same forces on a moving lattice, and
+//! all-pairs search and the parallel path give the same commands on a moving lattice, and
 //! the lattice never touches.
 
-use glam::Vec3;
 use hyperguide::rapier::scenario::{LatticeShapes, ScenarioWorld, lattice};
-use hyperguide::rapier::{CandidateSearch, GuidanceError};
+use hyperguide::rapier::{CandidateSearch, Guidance, GuidanceError};
 
 use crate::common;
 
-fn scene(search: CandidateSearch, parallel: bool) -> ScenarioWorld {
-    let mut scene = lattice(64, LatticeShapes::Mixed, 11).build().unwrap();
-    scene.guidance.set_candidate_search(search).unwrap();
-    scene.guidance.set_parallel(parallel).unwrap();
-    scene
+/// A second guidance of `scene`'s bodies, with another search.
+fn variant(scene: &ScenarioWorld, search: CandidateSearch, parallel: bool) -> Guidance {
+    let mut guidance = Guidance::new(*scene.guidance.config()).unwrap();
+    guidance.set_candidate_search(search).unwrap();
+    guidance.set_parallel(parallel).unwrap();
+    for &handle in &scene.bodies {
+        let goal = *scene.guidance.goal(handle).unwrap();
+        guidance
+            .register(&scene.world.bodies, handle, goal)
+            .unwrap();
+    }
+    guidance
 }
 
-fn forces(scene: &ScenarioWorld) -> Vec<(Vec3, Vec3)> {
-    scene
-        .bodies
-        .iter()
-        .map(|&h| {
-            let body = &scene.world.bodies[h];
-            (body.user_force(), body.user_torque())
-        })
-        .collect()
-}
-
-/// Runs the variants in lockstep from the same scene. Each is stepped by its own forces,
-/// so any difference would also grow over the run.
+/// Each step, the variants measure the same state as the default guidance, which drives
+/// the moving lattice: each on its own copy of the bodies, so that only the default's
+/// forces act. The commands must agree up to the order of summation; the parallel path,
+/// which sums in the serial order, must agree bit for bit.
 #[test]
 fn every_search_gives_the_same_forces() {
-    let list = CandidateSearch::default();
-    let mut scenes = [
-        scene(list, false),
-        scene(CandidateSearch::NeighbourList { skin: 0.0 }, false),
-        scene(CandidateSearch::AllPairs, false),
-        scene(list, true),
+    let mut scene = lattice(64, LatticeShapes::Mixed, 11).build().unwrap();
+    let mut variants = [
+        (
+            "BVH query every step",
+            variant(&scene, CandidateSearch::NeighbourList { skin: 0.0 }, false),
+        ),
+        (
+            "all pairs",
+            variant(&scene, CandidateSearch::AllPairs, false),
+        ),
+        (
+            "parallel",
+            variant(&scene, CandidateSearch::default(), true),
+        ),
     ];
     let (mut rebuilds, mut pairs, mut worst) = (0, 0, 0.0f32);
-    for _ in 0..240 {
-        let reports: Vec<_> = scenes
-            .iter_mut()
-            .map(|s| s.guidance.step_world(&mut s.world).clone())
-            .collect();
-        rebuilds += usize::from(reports[0].candidates_rebuilt);
-        pairs += reports[0].pairs_evaluated;
-        let reference = forces(&scenes[0]);
-        for (k, other) in scenes.iter().enumerate().skip(1) {
-            assert_eq!(
-                reports[k].pairs_evaluated, reports[0].pairs_evaluated,
-                "variant {k}"
+    for step in 0..240 {
+        let reference = scene.guidance.step_world(&mut scene.world).clone();
+        rebuilds += usize::from(reference.candidates_rebuilt);
+        pairs += reference.pairs_evaluated;
+        let world = &scene.world;
+        for (name, guidance) in &mut variants {
+            let mut bodies = world.bodies.clone();
+            let report = guidance.step(
+                &world.integration_parameters,
+                world.gravity,
+                &mut bodies,
+                &world.colliders,
+                &world.broad_phase,
+                &world.narrow_phase,
             );
-            for ((f0, t0), (f, t)) in reference.iter().zip(forces(other)) {
-                let scale = 1.0 + f0.length() + t0.length();
-                let difference = (f - *f0).length() + (t - *t0).length();
+            assert_eq!(
+                report.pairs_evaluated, reference.pairs_evaluated,
+                "{name}, step {step}"
+            );
+            for (b, r) in report.bodies.iter().zip(&reference.bodies) {
+                let (a, a0) = (b.commanded_accel, r.commanded_accel);
+                let (e, e0) = (b.commanded_angular_accel, r.commanded_angular_accel);
+                if *name == "parallel" {
+                    assert_eq!((a, e), (a0, e0), "step {step}");
+                    continue;
+                }
+                let scale = 1.0 + a0.length() + e0.length();
+                let difference = (a - a0).length() + (e - e0).length();
                 worst = worst.max(difference / scale);
-                assert!(difference <= 1e-5 * scale, "variant {k}: {f:?} vs {f0:?}");
+                assert!(
+                    difference <= 1e-5 * scale,
+                    "{name}, step {step}: {a:?} vs {a0:?}"
+                );
+            }
+            if *name == "parallel" {
+                assert_eq!(report.w, reference.w);
             }
         }
-        // The parallel path adds up in the serial order: the same bits.
-        assert_eq!(forces(&scenes[3]), reference);
-        assert_eq!(reports[3].w, reports[0].w);
-        for s in &mut scenes {
-            s.world.step();
-        }
+        scene.world.step();
     }
     assert!(
         rebuilds > 1 && rebuilds < 240,

@@ -17,7 +17,7 @@ use rapier3d::pipeline::{PhysicsWorld, QueryFilter};
 
 use crate::error::GuidanceError;
 use crate::neighbours::{CandidatePair, CandidateSearch, Neighbours};
-use crate::parallel::fill;
+use crate::parallel::{fill, update};
 use crate::report::{BodyReport, ColliderPair, DropReason, DroppedBody, StepReport};
 use crate::separation::{ObstacleModel, Separation};
 
@@ -154,7 +154,8 @@ struct Snapshot {
 }
 
 impl Snapshot {
-    /// A placeholder for scratch space, overwritten before use.
+    /// A placeholder for scratch space, and the mark of a body that cannot be guided
+    /// (its mass is NaN).
     const EMPTY: Self = Self {
         state: BodyState {
             position: Vec3::ZERO,
@@ -163,7 +164,7 @@ impl Snapshot {
             angular_velocity: Vec3::ZERO,
         },
         mass: MassProperties {
-            mass: 1.0,
+            mass: f32::NAN,
             world_inertia: Mat3::IDENTITY,
             world_inverse_inertia: Mat3::IDENTITY,
         },
@@ -180,6 +181,26 @@ enum PairOutcome {
     Within(Separation),
     /// parry cannot measure this pair of shapes.
     Unsupported,
+}
+
+/// A candidate pair's measurement this step, and what the next step starts from.
+#[derive(Clone, Copy, Debug)]
+struct PairSlot {
+    outcome: PairOutcome,
+    /// For a pair within `d0`: the barrier's push on the first collider, and `φ(d)`.
+    force: Vec3,
+    energy: f32,
+    /// The last separating direction found (see [`ObstacleModel::separation_from`]).
+    axis: Vec3,
+}
+
+impl PairSlot {
+    const NEW: Self = Self {
+        outcome: PairOutcome::Apart,
+        force: Vec3::ZERO,
+        energy: 0.0,
+        axis: Vec3::ZERO,
+    };
 }
 
 /// One body's command this step, before it is applied.
@@ -254,7 +275,7 @@ pub struct Guidance {
     neighbours: Neighbours,
     // Per-step scratch, reused so that steady-state steps do not allocate.
     snapshots: Vec<Snapshot>,
-    outcomes: Vec<PairOutcome>,
+    pair_slots: Vec<PairSlot>,
     wrenches: Vec<ObstacleWrench>,
     body_steps: Vec<BodyStep>,
     fresh_tree: Bvh,
@@ -291,7 +312,7 @@ impl Guidance {
             index: HashMap::new(),
             neighbours: Neighbours::default(),
             snapshots: Vec::new(),
-            outcomes: Vec::new(),
+            pair_slots: Vec::new(),
             wrenches: Vec::new(),
             body_steps: Vec::new(),
             fresh_tree: Bvh::new(),
@@ -514,13 +535,12 @@ impl Guidance {
         let dt = params.dt;
         self.report.bodies.clear();
         self.report.dropped.clear();
-        self.drop_unguidable(bodies);
-        let guided = &self.bodies;
-        let rigid_bodies = &*bodies;
-        self.snapshots.resize(guided.len(), Snapshot::EMPTY);
-        fill(self.config.parallel, &mut self.snapshots, |i| {
-            snapshot(&rigid_bodies[guided[i].handle])
-        });
+        // Read every body (in parallel if asked); in the rare step where one can no longer
+        // be guided, drop it and read again.
+        if !self.read_snapshots(bodies) {
+            self.drop_unguidable(bodies);
+            self.read_snapshots(bodies);
+        }
         let pair_energy = self.measure_obstacles(dt, bodies, colliders, broad_phase, narrow_phase);
         let body_energy = self.command(dt, gravity, bodies);
         let report = &mut self.report;
@@ -530,6 +550,22 @@ impl Guidance {
         report.converged = !report.bodies.is_empty() && report.bodies.iter().all(|b| b.converged);
         report.stalled = report.bodies.iter().any(|b| b.stalled);
         &self.report
+    }
+
+    /// Reads each guided body's state into `snapshots`; returns whether every body can
+    /// still be guided.
+    fn read_snapshots(&mut self, bodies: &RigidBodySet) -> bool {
+        let guided = &self.bodies;
+        self.snapshots.resize(guided.len(), Snapshot::EMPTY);
+        fill(self.config.parallel, &mut self.snapshots, |i| {
+            bodies
+                .get(guided[i].handle)
+                .filter(|body| unguidable(body).is_none())
+                .map_or(Snapshot::EMPTY, snapshot)
+        });
+        // A snapshot is EMPTY only for a body that cannot be guided: a real one has a
+        // position and mass of its own, and EMPTY's mass is marked with NaN.
+        self.snapshots.iter().all(|s| !s.mass.mass.is_nan())
     }
 
     /// Drops bodies that were removed, became non-finite or stopped being dynamic.
@@ -544,11 +580,7 @@ impl Guidance {
                 });
                 return false;
             };
-            let reason = if !is_finite(body) {
-                DropReason::NonFinite
-            } else if !(body.is_dynamic() && has_usable_mass(body)) {
-                DropReason::NotGuidable
-            } else {
+            let Some(reason) = unguidable(body) else {
                 return true;
             };
             replace_applied(
@@ -597,19 +629,40 @@ impl Guidance {
         self.report.rebuilt_search_tree = false;
         if !current {
             self.rebuild_candidates(dt, bodies, colliders, broad_phase, dispatcher);
+            self.pair_slots.clear();
         }
 
-        // Measure every candidate (in parallel if asked), then add them up in order.
+        // Measure every candidate (in parallel if asked), then add them up in order. The
+        // naive baseline gets none of the shortcuts: every pair goes to the exact query,
+        // from scratch.
         let (neighbours, model) = (&self.neighbours, self.config.obstacle_model);
-        let prefilter = search != CandidateSearch::AllPairs;
-        self.outcomes
-            .resize(neighbours.pairs.len(), PairOutcome::Apart);
-        fill(self.config.parallel, &mut self.outcomes, |k| {
+        let naive = search == CandidateSearch::AllPairs;
+        self.pair_slots
+            .resize(neighbours.pairs.len(), PairSlot::NEW);
+        update(self.config.parallel, &mut self.pair_slots, |k, slot| {
             let pair = &neighbours.pairs[k];
-            if prefilter && neighbours.clearly_apart(pair, d0) {
-                return PairOutcome::Apart;
+            if naive {
+                let fresh = &mut Vec3::ZERO;
+                slot.outcome = measure(dispatcher, model, colliders, pair, d0, fresh, false);
+            } else if neighbours.clearly_apart(pair, d0) {
+                slot.outcome = PairOutcome::Apart;
+            } else {
+                // A pair within d0 last step very likely still is: skip the axis test.
+                let test_axis = !matches!(slot.outcome, PairOutcome::Within(_));
+                slot.outcome = measure(
+                    dispatcher,
+                    model,
+                    colliders,
+                    pair,
+                    d0,
+                    &mut slot.axis,
+                    test_axis,
+                );
             }
-            measure(dispatcher, model, colliders, pair, d0)
+            if let PairOutcome::Within(separation) = slot.outcome {
+                slot.force = barrier.pair_force(separation.distance, separation.normal);
+                slot.energy = barrier.value(separation.distance);
+            }
         });
 
         let report = &mut self.report;
@@ -623,8 +676,8 @@ impl Guidance {
         self.wrenches
             .resize(self.bodies.len(), ObstacleWrench::default());
         let mut pair_energy = 0.0f64;
-        for (pair, outcome) in neighbours.pairs.iter().zip(&self.outcomes) {
-            let separation = match *outcome {
+        for (pair, slot) in neighbours.pairs.iter().zip(&self.pair_slots) {
+            let separation = match slot.outcome {
                 PairOutcome::Apart => continue,
                 PairOutcome::Unsupported => {
                     report.unsupported_pairs += 1;
@@ -648,8 +701,8 @@ impl Guidance {
                     witness2: separation.witness2,
                 });
             }
-            pair_energy += f64::from(barrier.value(separation.distance));
-            let force = barrier.pair_force(separation.distance, separation.normal);
+            pair_energy += f64::from(slot.energy);
+            let force = slot.force;
             let centre = self.snapshots[i].state.position;
             self.wrenches[i].add(force, separation.witness1, centre);
             if let Some(j) = pair.body2 {
@@ -671,6 +724,10 @@ impl Guidance {
         dispatcher: &dyn QueryDispatcher,
     ) {
         let d0 = self.config.barrier.influence();
+        let keep_within = match self.config.candidate_search {
+            CandidateSearch::AllPairs => None,
+            CandidateSearch::NeighbourList { skin } => Some(d0 + skin),
+        };
         let (tree, search) = match self.config.candidate_search {
             CandidateSearch::AllPairs => (None, 0.0),
             CandidateSearch::NeighbourList { skin } => {
@@ -701,6 +758,7 @@ impl Guidance {
             colliders,
             tree,
             search,
+            keep_within,
             self.bodies
                 .iter()
                 .map(|guided| (guided.handle, bodies[guided.handle].colliders())),
@@ -767,20 +825,23 @@ impl Guidance {
     }
 }
 
-/// The exact (or superquadric) separation of one candidate pair.
+/// The exact (or superquadric) separation of one candidate pair, starting from last step's
+/// separating `axis`, which it updates (see [`ObstacleModel::separation_from`]).
 fn measure(
     dispatcher: &dyn QueryDispatcher,
     model: ObstacleModel,
     colliders: &ColliderSet,
     pair: &CandidatePair,
     d0: f32,
+    axis: &mut Vec3,
+    test_axis: bool,
 ) -> PairOutcome {
     let (Some(first), Some(second)) =
         (colliders.get(pair.collider1), colliders.get(pair.collider2))
     else {
         return PairOutcome::Apart;
     };
-    match model.separation(dispatcher, first, second, d0) {
+    match model.separation_from(dispatcher, first, second, d0, axis, test_axis) {
         Ok(Some(separation)) => PairOutcome::Within(separation),
         Ok(None) => PairOutcome::Apart,
         Err(_) => PairOutcome::Unsupported,
@@ -930,6 +991,17 @@ fn replace_applied(body: &mut RigidBody, previous: Wrench, next: Wrench, wake: b
     body.add_torque(user_torque + next.torque, wake);
     if wake && body.is_sleeping() {
         body.wake_up(true);
+    }
+}
+
+/// Why a body can no longer be guided, if it cannot.
+fn unguidable(body: &RigidBody) -> Option<DropReason> {
+    if !is_finite(body) {
+        Some(DropReason::NonFinite)
+    } else if !(body.is_dynamic() && has_usable_mass(body)) {
+        Some(DropReason::NotGuidable)
+    } else {
+        None
     }
 }
 

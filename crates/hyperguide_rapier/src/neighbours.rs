@@ -13,6 +13,8 @@ use rapier3d::math::Pose;
 use rapier3d::parry::bounding_volume::BoundingVolume;
 use rapier3d::parry::partitioning::Bvh;
 
+use crate::separation::gap_along;
+
 /// How the guidance finds the pairs within the influence distance `d0`.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
@@ -131,7 +133,10 @@ impl Neighbours {
     /// Rebuilds the list. `guided` gives, for each guided body, its handle and colliders;
     /// `guided_index` maps a body handle to its number. With a `tree`, candidates are the
     /// leaves whose AABBs meet each guided collider's AABB loosened by `search`; without
-    /// one, every collider is a candidate.
+    /// one, every collider is a candidate. With `keep_within`, a candidate is listed only
+    /// if a lower bound of its distance now (bounding spheres, then the gap along the line
+    /// between the centres) is at most that: a pair farther apart cannot come within `d0`
+    /// before the list goes stale.
     #[allow(
         clippy::too_many_arguments,
         reason = "one call site, all inputs distinct"
@@ -141,12 +146,14 @@ impl Neighbours {
         colliders: &ColliderSet,
         tree: Option<&Bvh>,
         search: f32,
+        keep_within: Option<f32>,
         guided: impl Iterator<Item = (RigidBodyHandle, &'a [ColliderHandle])>,
         guided_index: impl Fn(RigidBodyHandle) -> Option<usize>,
         accept: impl Fn(ColliderHandle, &Collider) -> bool,
     ) {
         self.track(colliders);
         self.pairs.clear();
+        let (tracked, pairs) = (&self.tracked, &mut self.pairs);
         for (body1, (handle, own)) in guided.enumerate() {
             for &collider1 in own {
                 let Some(c1) = colliders.get(collider1) else {
@@ -164,7 +171,12 @@ impl Neighbours {
                     if body2.is_some() && index(collider2) < index(collider1) {
                         return;
                     }
-                    self.pairs.push(CandidatePair {
+                    if let Some(limit) = keep_within
+                        && lower_bound(tracked, collider1, c1, collider2, c2) > limit
+                    {
+                        return;
+                    }
+                    pairs.push(CandidatePair {
                         collider1,
                         collider2,
                         body1,
@@ -225,6 +237,27 @@ impl Neighbours {
         }
         self.tracked_count = colliders.len();
     }
+}
+
+/// A lower bound of the distance of two tracked colliders: their bounding spheres' gap, or
+/// the gap along the line between the spheres' centres, whichever is larger.
+fn lower_bound(
+    tracked: &[Option<Tracked>],
+    handle1: ColliderHandle,
+    first: &Collider,
+    handle2: ColliderHandle,
+    second: &Collider,
+) -> f32 {
+    let (Some(Some(a)), Some(Some(b))) = (tracked.get(index(handle1)), tracked.get(index(handle2)))
+    else {
+        return f32::NEG_INFINITY;
+    };
+    let spheres = a.centre.distance(b.centre) - a.radius - b.radius;
+    let axis = (a.centre - b.centre).normalize_or_zero();
+    if axis == Vec3::ZERO {
+        return spheres;
+    }
+    spheres.max(gap_along(axis, first, second))
 }
 
 /// Whether `other` is an obstacle for collider `own` of guided body `body`: enabled, not a

@@ -27,3 +27,26 @@ pub(crate) fn fill<T: Send>(parallel: bool, outputs: &mut [T], slot: impl Fn(usi
         *output = slot(i);
     }
 }
+
+/// Calls `slot(i, &mut slots[i])` for every `i`, on rayon's pool when `parallel` is set and
+/// the `parallel` feature is on. A slot may carry state from one step to the next.
+pub(crate) fn update<T: Send>(
+    parallel: bool,
+    slots: &mut [T],
+    slot: impl Fn(usize, &mut T) + Sync,
+) {
+    #[cfg(feature = "parallel")]
+    if parallel {
+        use rayon::prelude::*;
+        slots
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(MIN_SLOTS_PER_TASK)
+            .for_each(|(i, s)| slot(i, s));
+        return;
+    }
+    let _ = parallel;
+    for (i, s) in slots.iter_mut().enumerate() {
+        slot(i, s);
+    }
+}
