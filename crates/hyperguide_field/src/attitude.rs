@@ -15,7 +15,19 @@ pub fn error_quaternion(rotation: Quat, goal: Quat) -> Quat {
 /// (so `q_e` and `-q_e` give the same angle).
 #[must_use]
 pub fn error_angle(error: Quat) -> f32 {
-    2.0 * error.xyz().length().atan2(error.w.abs())
+    // 2 atan2(|v|, |w|), from one `atan` of a ratio in [0, 1]: the guidance evaluates this
+    // for every body every step, and libm's `atan2f` costs several times `atanf`.
+    let (sine, cosine) = (error.xyz().length(), error.w.abs());
+    let half = if sine <= cosine {
+        if cosine == 0.0 {
+            0.0
+        } else {
+            (sine / cosine).atan()
+        }
+    } else {
+        std::f32::consts::FRAC_PI_2 - (cosine / sine).atan()
+    };
+    2.0 * half
 }
 
 /// `V_rot = λq |q̄_e|² = λq sin²(θ/2)`, for the gain `λq`.
@@ -79,6 +91,22 @@ mod tests {
             assert_eq!(attitude_potential(1.0, e), attitude_potential(1.0, flipped));
             assert_eq!(error_angle(e), error_angle(flipped));
         }
+    }
+
+    /// The one-`atan` form agrees with `2 atan2(|v|, |w|)` in f64 over all angles.
+    #[test]
+    fn error_angle_matches_atan2() {
+        let mut rng = StdRng::seed_from_u64(9);
+        let mut worst = 0.0f64;
+        for k in 0..10_000 {
+            let axis = random_rotation(&mut rng) * Vec3::X;
+            let theta = std::f32::consts::PI * k as f32 / 9_999.0;
+            let e = Quat::from_axis_angle(axis, theta);
+            let exact = 2.0 * f64::from(e.xyz().length()).atan2(f64::from(e.w.abs()));
+            worst = worst.max((f64::from(error_angle(e)) - exact).abs());
+        }
+        assert!(worst < 1e-6, "worst error {worst} rad");
+        assert_eq!(error_angle(Quat::IDENTITY), 0.0);
     }
 
     #[test]

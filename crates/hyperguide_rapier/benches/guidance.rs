@@ -98,6 +98,9 @@ fn micro(c: &mut Criterion) {
         c.bench_function(&format!("separation/{}", pair.name), |b| {
             b.iter(|| support::separation(&dispatcher, &pair));
         });
+        c.bench_function(&format!("parry_contact/{}", pair.name), |b| {
+            b.iter(|| support::parry_contact(&dispatcher, &pair));
+        });
     }
 }
 

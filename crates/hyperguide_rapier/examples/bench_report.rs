@@ -35,53 +35,49 @@ fn main() {
     } else {
         &[7, 100, 1000, 10_000]
     };
+    let steps_at = |n: usize| match (n, quick) {
+        (..=100, false) => 300,
+        (..=1000, false) => 100,
+        (_, false) => 40,
+        (_, true) => 20,
+    };
     println!(
         "## Guidance step against a rapier step (lattice of mixed shapes; N = 7 is the truss)\n"
     );
     println!(
-        "| N | candidate pairs / body | pairs within d0 / body | list rebuilds | rapier step (ms) | guidance (ms) | guidance / rapier | guidance mean / rapier mean | parallel (ms) | parallel speed-up | all pairs (ms) | all pairs / list | max force difference (N) |"
+        "| N | candidate pairs / body | pairs within d0 / body | list rebuilds | rapier step (ms) | guidance (ms) | guidance / rapier | mean guidance / mean rapier | all pairs (ms) | all pairs / list |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     let mut serial_at = Vec::new();
     for &n in sizes {
+        // All pairs is O(N²): 10,000 bodies would take seconds per step.
         let all_pairs = n <= 1000;
         let variants: &[Variant] = if all_pairs {
-            &[Variant::Serial, Variant::Parallel, Variant::AllPairs]
+            &[Variant::Serial, Variant::AllPairs]
         } else {
-            &[Variant::Serial, Variant::Parallel]
+            &[Variant::Serial]
         };
-        let steps = match (n, quick) {
-            (..=100, false) => 300,
-            (..=1000, false) => 100,
-            (_, false) => 40,
-            (_, true) => 20,
-        };
+        let steps = steps_at(n);
         let t = lockstep(n, LatticeShapes::Mixed, variants, 60, steps);
         let rapier = median(&t.rapier);
-        let rapier_mean = mean(&t.rapier);
-        let of = |v: Variant| &t.guidance.iter().find(|(w, _)| *w == v).expect("timed").1;
-        let serial = median(of(Variant::Serial));
-        let serial_mean = mean(of(Variant::Serial));
-        let parallel = median(of(Variant::Parallel));
+        let serial = median(&t.guidance[0].1);
+        let serial_mean = mean(&t.guidance[0].1);
         serial_at.push((n, serial, serial_mean));
         let (naive, naive_ratio) = if all_pairs {
-            let naive = median(of(Variant::AllPairs));
+            let naive = median(&t.guidance[1].1);
             (ms(naive), format!("{:.0}", naive / serial))
         } else {
-            ("not run (O(N²))".into(), "–".into())
+            ("not run".into(), "–".into())
         };
         println!(
-            "| {n} | {:.2} | {:.2} | {} of {steps} | {} | {} | {:.2} | {:.2} | {} | {:.2}× | {naive} | {naive_ratio} | {:.1e} |",
+            "| {n} | {:.2} | {:.2} | {} of {steps} | {} | {} | {:.2} | {:.2} | {naive} | {naive_ratio} |",
             t.candidates_per_body,
             t.within_per_body,
             t.rebuilds,
             ms(rapier),
             ms(serial),
             serial / rapier,
-            serial_mean / rapier_mean,
-            ms(parallel),
-            serial / parallel,
-            t.max_force_difference,
+            serial_mean / mean(&t.rapier),
         );
     }
     if let (Some(&(_, small, small_mean)), Some(&(_, large, large_mean))) = (
@@ -89,10 +85,26 @@ fn main() {
         serial_at.iter().find(|(n, ..)| *n == 10_000),
     ) {
         println!(
-            "\nScaling, guidance at N = 10,000 / N = 1,000: {:.2} (median), {:.2} (mean).",
+            "\nScaling, guidance at N = 10,000 / N = 1,000: {:.2} (medians), {:.2} (means).",
             large / small,
             large_mean / small_mean
         );
+    }
+
+    // Separate runs: rayon's idle workers spin for a while after each parallel section,
+    // which would slow whatever ran next in a lockstep run.
+    println!("\n## Parallel feature (rayon, {cores} threads), separate runs of the same scene\n");
+    println!("| N | serial (ms) | parallel (ms) | speed-up |");
+    println!("|---|---|---|---|");
+    for &n in sizes.iter().filter(|&&n| n >= 1000) {
+        let steps = steps_at(n);
+        let serial = lockstep(n, LatticeShapes::Mixed, &[Variant::Serial], 60, steps);
+        let parallel = lockstep(n, LatticeShapes::Mixed, &[Variant::Parallel], 60, steps);
+        let (s, p) = (
+            median(&serial.guidance[0].1),
+            median(&parallel.guidance[0].1),
+        );
+        println!("| {n} | {} | {} | {:.2}× |", ms(s), ms(p), s / p);
     }
 
     println!("\n## Peer: dodgy_3d (ORCA), sphere agents, the same neighbour sets\n");
@@ -131,20 +143,23 @@ fn main() {
     }
 
     println!("\n## Microbenchmarks\n");
-    println!("| what | ns |");
-    println!("|---|---|");
+    println!("| what | ns | parry `contact` (ns) |");
+    println!("|---|---|---|");
     let gains = support::field_gains();
     let inputs = support::field_inputs();
     let field = time_per_call(31, 20_000, || {
         black_box(support::evaluate_field(&gains, black_box(&inputs)));
     });
-    println!("| field evaluation, per body | {field:.1} |");
+    println!("| field evaluation, per body | {field:.1} | – |");
     let dispatcher = DefaultQueryDispatcher;
     for pair in support::shape_pairs() {
         let ns = time_per_call(31, 20_000, || {
             black_box(support::separation(&dispatcher, &pair));
         });
-        println!("| separation, {} | {ns:.1} |", pair.name);
+        let parry = time_per_call(31, 20_000, || {
+            black_box(support::parry_contact(&dispatcher, &pair));
+        });
+        println!("| separation, {} | {ns:.1} | {parry:.1} |", pair.name);
     }
 }
 

@@ -1,13 +1,12 @@
 //! The guidance object: guided bodies, and one call per physics step that turns the field
 //! into rapier forces and torques.
 
-use std::collections::HashMap;
-
 use glam::{Mat3, Vec3};
 use hyperguide_field::{
     ActuatorLimits, Barrier, BodyState, Gains, Goal, MassProperties, ObstacleWrench,
     ParameterError, Wrench, error_angle, error_quaternion,
 };
+use rapier3d::data::Coarena;
 use rapier3d::dynamics::{IntegrationParameters, RigidBody, RigidBodyHandle, RigidBodySet};
 use rapier3d::geometry::{BroadPhaseBvh, Collider, ColliderHandle, ColliderSet, NarrowPhase};
 use rapier3d::parry::partitioning::{Bvh, BvhBuildStrategy};
@@ -271,7 +270,8 @@ pub struct Guidance {
     config: GuidanceConfig,
     filter: Option<Box<ObstacleFilter>>,
     bodies: Vec<GuidedBody>,
-    index: HashMap<RigidBodyHandle, usize>,
+    /// Body handle → position in `bodies` (rapier's own dense map, not a hash).
+    index: Coarena<usize>,
     neighbours: Neighbours,
     // Per-step scratch, reused so that steady-state steps do not allocate.
     snapshots: Vec<Snapshot>,
@@ -309,7 +309,7 @@ impl Guidance {
             config,
             filter: None,
             bodies: Vec::new(),
-            index: HashMap::new(),
+            index: Coarena::new(),
             neighbours: Neighbours::default(),
             snapshots: Vec::new(),
             pair_slots: Vec::new(),
@@ -406,14 +406,14 @@ impl Guidance {
         }
         let goal = validate_goal(handle, &goal)?;
         validate_settings(handle, &settings)?;
-        if let Some(&i) = self.index.get(&handle) {
+        if let Some(&i) = self.index.get(handle.0) {
             let guided = &mut self.bodies[i];
             guided.goal = goal;
             guided.settings = settings;
             guided.progress = Progress::START;
         } else {
             self.neighbours.invalidate();
-            self.index.insert(handle, self.bodies.len());
+            self.index.insert(handle.0, self.bodies.len());
             self.bodies.push(GuidedBody {
                 handle,
                 goal,
@@ -434,7 +434,7 @@ impl Guidance {
         let goal = validate_goal(handle, &goal)?;
         let i = *self
             .index
-            .get(&handle)
+            .get(handle.0)
             .ok_or(GuidanceError::NotGuided(handle))?;
         self.bodies[i].goal = goal;
         self.bodies[i].progress = Progress::START;
@@ -444,13 +444,13 @@ impl Guidance {
     /// The goal of a guided body.
     #[must_use]
     pub fn goal(&self, handle: RigidBodyHandle) -> Option<&Goal> {
-        self.index.get(&handle).map(|&i| &self.bodies[i].goal)
+        self.index.get(handle.0).map(|&i| &self.bodies[i].goal)
     }
 
     /// Whether `handle` is guided.
     #[must_use]
     pub fn is_guided(&self, handle: RigidBodyHandle) -> bool {
-        self.index.contains_key(&handle)
+        self.index.get(handle.0).is_some()
     }
 
     /// The guided bodies, in registration order.
@@ -469,7 +469,7 @@ impl Guidance {
     ) -> Result<(), GuidanceError> {
         let i = self
             .index
-            .remove(&handle)
+            .remove(handle.0, usize::MAX)
             .ok_or(GuidanceError::NotGuided(handle))?;
         let guided = self.bodies.remove(i);
         if let Some(body) = bodies.get_mut(handle) {
@@ -482,7 +482,7 @@ impl Guidance {
     /// Tells the guidance that the body's force accumulators were reset by the user, so
     /// that it does not subtract its previous contribution from them next step.
     pub fn forget_applied(&mut self, handle: RigidBodyHandle) {
-        if let Some(&i) = self.index.get(&handle) {
+        if let Some(&i) = self.index.get(handle.0) {
             self.bodies[i].applied = Wrench::default();
         }
     }
@@ -602,9 +602,10 @@ impl Guidance {
 
     fn reindex(&mut self) {
         self.neighbours.invalidate();
-        self.index.clear();
-        self.index
-            .extend(self.bodies.iter().enumerate().map(|(i, b)| (b.handle, i)));
+        self.index = Coarena::new();
+        for (i, guided) in self.bodies.iter().enumerate() {
+            self.index.insert(guided.handle.0, i);
+        }
     }
 
     /// Measures every pair within `d0` of a guided collider, accumulates the obstacle
@@ -642,8 +643,8 @@ impl Guidance {
         update(self.config.parallel, &mut self.pair_slots, |k, slot| {
             let pair = &neighbours.pairs[k];
             if naive {
-                let fresh = &mut Vec3::ZERO;
-                slot.outcome = measure(dispatcher, model, colliders, pair, d0, fresh, false);
+                let mut fresh = Vec3::ZERO;
+                slot.outcome = measure(dispatcher, model, colliders, pair, d0, &mut fresh, false);
             } else if neighbours.clearly_apart(pair, d0) {
                 slot.outcome = PairOutcome::Apart;
             } else {
@@ -762,7 +763,7 @@ impl Guidance {
             self.bodies
                 .iter()
                 .map(|guided| (guided.handle, bodies[guided.handle].colliders())),
-            |handle| index.get(&handle).copied(),
+            |handle| index.get(handle.0).copied(),
             |handle, collider| filter.is_none_or(|accept| accept(handle, collider)),
         );
     }

@@ -9,11 +9,16 @@
 #[cfg(feature = "parallel")]
 const MIN_SLOTS_PER_TASK: usize = 256;
 
-/// Sets `outputs[i] = slot(i)` for every `i`, on rayon's pool when `parallel` is set and
-/// the `parallel` feature is on.
+/// Fewer slots than this run serially even when `parallel` is set: waking rayon's workers
+/// costs more than it saves (measured at N = 1,000 bodies on 2 cores, see BENCHMARKS.md).
+#[cfg(feature = "parallel")]
+const MIN_SLOTS_IN_PARALLEL: usize = 4096;
+
+/// Sets `outputs[i] = slot(i)` for every `i`, on rayon's pool when `parallel` is set, the
+/// `parallel` feature is on and there are enough slots.
 pub(crate) fn fill<T: Send>(parallel: bool, outputs: &mut [T], slot: impl Fn(usize) -> T + Sync) {
     #[cfg(feature = "parallel")]
-    if parallel {
+    if parallel && outputs.len() >= MIN_SLOTS_IN_PARALLEL {
         use rayon::prelude::*;
         outputs
             .par_iter_mut()
@@ -28,15 +33,16 @@ pub(crate) fn fill<T: Send>(parallel: bool, outputs: &mut [T], slot: impl Fn(usi
     }
 }
 
-/// Calls `slot(i, &mut slots[i])` for every `i`, on rayon's pool when `parallel` is set and
-/// the `parallel` feature is on. A slot may carry state from one step to the next.
+/// Calls `slot(i, &mut slots[i])` for every `i`, on rayon's pool when `parallel` is set,
+/// the `parallel` feature is on and there are enough slots. A slot may carry state from one
+/// step to the next.
 pub(crate) fn update<T: Send>(
     parallel: bool,
     slots: &mut [T],
     slot: impl Fn(usize, &mut T) + Sync,
 ) {
     #[cfg(feature = "parallel")]
-    if parallel {
+    if parallel && slots.len() >= MIN_SLOTS_IN_PARALLEL {
         use rayon::prelude::*;
         slots
             .par_iter_mut()

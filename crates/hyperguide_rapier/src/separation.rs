@@ -96,11 +96,16 @@ impl ObstacleModel {
         } else {
             *axis
         };
+        let (shape1, shape2) = (first.shape(), second.shape());
+        if let (Some(ball1), Some(ball2)) = (shape1.as_ball(), shape2.as_ball()) {
+            let separation = balls(pos1, ball1.radius, pos2, ball2.radius);
+            *axis = separation.normal;
+            return Ok(Some(separation).filter(|s| s.distance <= max_distance));
+        }
         if test_axis && probe != Vec3::ZERO && gap_along(probe, first, second) > max_distance {
             *axis = probe;
             return Ok(None);
         }
-        let (shape1, shape2) = (first.shape(), second.shape());
         let (mut margin1, mut margin2) = (0.0, 0.0);
         let gjk = match (core(shape1, &mut margin1), core(shape2, &mut margin2)) {
             // Balls have exact closed forms in the dispatcher.
@@ -142,6 +147,18 @@ impl ObstacleModel {
             *axis = separation.normal;
         }
         Ok(separation)
+    }
+}
+
+/// Two balls, in closed form (parry's `contact_ball_ball`, without the dispatch).
+fn balls(pos1: &Pose, radius1: f32, pos2: &Pose, radius2: f32) -> Separation {
+    let (centre1, centre2) = (pos1.translation, pos2.translation);
+    let normal = (centre1 - centre2).try_normalize().unwrap_or(Vec3::X);
+    Separation {
+        distance: centre1.distance(centre2) - radius1 - radius2,
+        normal,
+        witness1: centre1 - radius1 * normal,
+        witness2: centre2 + radius2 * normal,
     }
 }
 
@@ -232,4 +249,101 @@ fn superquadric(
         witness1,
         witness2: witness1 - at.distance * normal,
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Quat;
+    use rand::{Rng, SeedableRng, rngs::StdRng};
+    use rapier3d::geometry::{ColliderBuilder, SharedShape};
+    use rapier3d::parry::query::{DefaultQueryDispatcher, PointQuery};
+
+    fn random_collider(rng: &mut StdRng) -> Collider {
+        let shape = match rng.random_range(0..4) {
+            0 => SharedShape::ball(rng.random_range(0.1..0.5)),
+            1 => SharedShape::cuboid(
+                rng.random_range(0.05..0.6),
+                rng.random_range(0.05..0.6),
+                rng.random_range(0.05..0.6),
+            ),
+            2 => SharedShape::capsule_y(rng.random_range(0.05..0.5), rng.random_range(0.05..0.3)),
+            _ => SharedShape::convex_hull(&[
+                Vec3::ZERO,
+                Vec3::X * 0.5,
+                Vec3::Y * 0.4,
+                Vec3::Z * 0.3,
+                Vec3::splat(0.2),
+            ])
+            .unwrap(),
+        };
+        let position = Vec3::from_array(std::array::from_fn(|_| rng.random_range(-1.2..1.2)));
+        let axis = Vec3::from_array(std::array::from_fn(|_| rng.random_range(-1.0..1.0)));
+        let rotation = Quat::from_axis_angle(
+            axis.try_normalize().unwrap_or(Vec3::Z),
+            rng.random_range(0.0..6.3),
+        );
+        ColliderBuilder::new(shape)
+            .position(Pose::from_parts(position, rotation))
+            .build()
+    }
+
+    /// The coherent query agrees with parry's `contact` on random pairs of every shape,
+    /// whatever axis it is handed: an axis only ever rejects pairs beyond `max_distance`.
+    #[test]
+    fn coherent_query_matches_parry_whatever_the_axis() {
+        let mut rng = StdRng::seed_from_u64(21);
+        let dispatcher = DefaultQueryDispatcher;
+        let max_distance = 0.5;
+        let (mut within, mut rejected, mut worst) = (0, 0, 0.0f32);
+        for _ in 0..5000 {
+            let (first, second) = (random_collider(&mut rng), random_collider(&mut rng));
+            let reference = exact(&dispatcher, &first, &second, max_distance).unwrap();
+            let mut axis = match rng.random_range(0..3) {
+                0 => Vec3::ZERO,
+                _ => Vec3::from_array(std::array::from_fn(|_| rng.random_range(-1.0..1.0)))
+                    .normalize_or_zero(),
+            };
+            let ours = ObstacleModel::Exact
+                .separation_from(&dispatcher, &first, &second, max_distance, &mut axis, true)
+                .unwrap();
+            match (reference, ours) {
+                (Some(r), Some(o)) => {
+                    within += 1;
+                    // A certificate: the witnesses lie on the shapes, so the distance is
+                    // at most |w1 - w2|; the gap along the normal is a lower bound; the two
+                    // meet. (parry's `contact` can be 3 mm long on capsules; ours is not.)
+                    let on_first =
+                        first
+                            .shape()
+                            .distance_to_point(first.position(), o.witness1, true);
+                    let on_second =
+                        second
+                            .shape()
+                            .distance_to_point(second.position(), o.witness2, true);
+                    assert!(on_first < 1e-4 && on_second < 1e-4, "{o:?}");
+                    let gap = o.witness1 - o.witness2;
+                    assert!((gap - o.distance * o.normal).length() < 1e-4, "{o:?}");
+                    // GJK stops once its bounds agree to about 1e-3 of the distance.
+                    let tolerance = 1e-4 + 2e-3 * o.distance.abs();
+                    if o.distance > 0.0 {
+                        let bound = gap_along(o.normal, &first, &second);
+                        assert!((bound - o.distance).abs() < tolerance, "{bound} vs {o:?}");
+                    }
+                    assert!(o.distance <= r.distance + tolerance, "{o:?} vs parry {r:?}");
+                    worst = worst.max(r.distance - o.distance);
+                }
+                (None, None) => rejected += 1,
+                (Some(r), None) | (None, Some(r)) => {
+                    // Only a pair at the edge of max_distance may fall either side.
+                    assert!((r.distance - max_distance).abs() < 5e-3, "{r:?}");
+                }
+            }
+        }
+        println!("{within} within, {rejected} beyond; parry's contact up to {worst} m longer");
+        assert!(
+            within > 500 && rejected > 500,
+            "{within} within, {rejected} beyond"
+        );
+    }
 }

@@ -59,12 +59,11 @@ pub struct Timings {
     pub within_per_body: f64,
     /// Steps whose neighbour list was rebuilt, of the timed ones.
     pub rebuilds: usize,
-    /// The largest difference between a variant's forces and the serial ones, N.
-    pub max_force_difference: f32,
 }
 
 /// Runs one world per variant in lockstep, from the same scene, so that every variant
-/// sees the same (moving) state and pays for its own list rebuilds. Times `steps` steps
+/// sees the same (moving) state and pays for its own list rebuilds. (Their states drift
+/// apart by rounding; `tests/integration/candidates.rs` checks that the variants agree.) Times `steps` steps
 /// after `warmup` untimed ones. The first variant's world also times rapier's step.
 pub fn lockstep(
     count: usize,
@@ -87,7 +86,6 @@ pub fn lockstep(
         candidates_per_body: 0.0,
         within_per_body: 0.0,
         rebuilds: 0,
-        max_force_difference: 0.0,
     };
     let bodies = worlds[0].bodies.len() as f64;
     for step in 0..warmup + steps {
@@ -103,15 +101,6 @@ pub fn lockstep(
                     timings.within_per_body += report.pairs_evaluated as f64 / bodies;
                     timings.rebuilds += usize::from(report.candidates_rebuilt);
                 }
-            }
-        }
-        let reference = &worlds[0];
-        for world in &worlds[1..] {
-            for (&a, &b) in reference.bodies.iter().zip(&world.bodies) {
-                let difference = (reference.world.bodies[a].user_force()
-                    - world.world.bodies[b].user_force())
-                .length();
-                timings.max_force_difference = timings.max_force_difference.max(difference);
             }
         }
         for (k, world) in worlds.iter_mut().enumerate() {
@@ -303,8 +292,25 @@ pub fn shape_pairs() -> Vec<ShapePair> {
     ]
 }
 
-/// One exact separation query, as the guidance makes for each listed pair.
+/// One exact separation query as the guidance makes it for a pair within `d0` (capsules
+/// as segment cores, no cached axis).
 pub fn separation(dispatcher: &dyn QueryDispatcher, pair: &ShapePair) -> f32 {
+    let mut axis = Vec3::ZERO;
+    ObstacleModel::Exact
+        .separation_from(
+            dispatcher,
+            black_box(&pair.first),
+            black_box(&pair.second),
+            0.5,
+            &mut axis,
+            false,
+        )
+        .expect("supported shapes")
+        .map_or(f32::INFINITY, |s| s.distance)
+}
+
+/// The same query through parry's dispatcher (`contact`), for reference.
+pub fn parry_contact(dispatcher: &dyn QueryDispatcher, pair: &ShapePair) -> f32 {
     ObstacleModel::Exact
         .separation(
             dispatcher,
