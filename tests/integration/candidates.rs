@@ -3,7 +3,8 @@
 //! the lattice never touches.
 
 use hyperguide::rapier::scenario::{LatticeShapes, ScenarioWorld, lattice};
-use hyperguide::rapier::{CandidateSearch, Guidance, GuidanceError};
+use hyperguide::rapier::{CandidateSearch, Guidance, GuidanceError, StepReport};
+use rapier3d::prelude::PhysicsWorld;
 
 use crate::common;
 
@@ -21,25 +22,34 @@ fn variant(scene: &ScenarioWorld, search: CandidateSearch, parallel: bool) -> Gu
     guidance
 }
 
-/// Each step, the variants measure the same state as the default guidance, which drives
-/// the moving lattice: each on its own copy of the bodies, so that only the default's
-/// forces act. The commands must agree up to the order of summation; the parallel path,
-/// which sums in the serial order, must agree bit for bit.
+/// `guidance`'s report on the state of `world`, measured on a copy of the bodies so that
+/// its forces do not act.
+fn on_a_copy(world: &PhysicsWorld, guidance: &mut Guidance) -> StepReport {
+    let mut bodies = world.bodies.clone();
+    guidance
+        .step(
+            &world.integration_parameters,
+            world.gravity,
+            &mut bodies,
+            &world.colliders,
+            &world.broad_phase,
+            &world.narrow_phase,
+        )
+        .clone()
+}
+
+/// Each step, a BVH query every step (skin 0) and the naive all-pairs search measure the
+/// state of the moving lattice that the default neighbour list drives, each on a copy. The commands must
+/// agree up to the order of summation.
 #[test]
 fn every_search_gives_the_same_forces() {
     let mut scene = lattice(64, LatticeShapes::Mixed, 11).build().unwrap();
+    let skin_zero = CandidateSearch::NeighbourList { skin: 0.0 };
     let mut variants = [
-        (
-            "BVH query every step",
-            variant(&scene, CandidateSearch::NeighbourList { skin: 0.0 }, false),
-        ),
+        ("BVH query every step", variant(&scene, skin_zero, false)),
         (
             "all pairs",
             variant(&scene, CandidateSearch::AllPairs, false),
-        ),
-        (
-            "parallel",
-            variant(&scene, CandidateSearch::default(), true),
         ),
     ];
     let (mut rebuilds, mut pairs, mut worst) = (0, 0, 0.0f32);
@@ -47,38 +57,20 @@ fn every_search_gives_the_same_forces() {
         let reference = scene.guidance.step_world(&mut scene.world).clone();
         rebuilds += usize::from(reference.candidates_rebuilt);
         pairs += reference.pairs_evaluated;
-        let world = &scene.world;
         for (name, guidance) in &mut variants {
-            let mut bodies = world.bodies.clone();
-            let report = guidance.step(
-                &world.integration_parameters,
-                world.gravity,
-                &mut bodies,
-                &world.colliders,
-                &world.broad_phase,
-                &world.narrow_phase,
-            );
+            let report = on_a_copy(&scene.world, guidance);
+            let context = format!("{name}, step {step}");
             assert_eq!(
                 report.pairs_evaluated, reference.pairs_evaluated,
-                "{name}, step {step}"
+                "{context}"
             );
             for (b, r) in report.bodies.iter().zip(&reference.bodies) {
                 let (a, a0) = (b.commanded_accel, r.commanded_accel);
                 let (e, e0) = (b.commanded_angular_accel, r.commanded_angular_accel);
-                if *name == "parallel" {
-                    assert_eq!((a, e), (a0, e0), "step {step}");
-                    continue;
-                }
                 let scale = 1.0 + a0.length() + e0.length();
                 let difference = (a - a0).length() + (e - e0).length();
                 worst = worst.max(difference / scale);
-                assert!(
-                    difference <= 1e-5 * scale,
-                    "{name}, step {step}: {a:?} vs {a0:?}"
-                );
-            }
-            if *name == "parallel" {
-                assert_eq!(report.w, reference.w);
+                assert!(difference <= 1e-5 * scale, "{context}: {a:?} vs {a0:?}");
             }
         }
         scene.world.step();
@@ -89,6 +81,31 @@ fn every_search_gives_the_same_forces() {
     );
     assert!(pairs > 240, "pairs were within d0 ({pairs})");
     println!("{rebuilds} rebuilds, {pairs} pairs within d0, worst relative difference {worst:e}");
+}
+
+/// The parallel path sums in the serial order, so it gives the serial bits. 4,096 bodies:
+/// enough bodies and pairs that every phase runs on rayon's pool (smaller sets run
+/// serially even when `parallel` is set).
+#[test]
+fn parallel_path_gives_the_serial_bits() {
+    let mut scene = lattice(4096, LatticeShapes::Mixed, 2).build().unwrap();
+    let mut parallel = variant(&scene, CandidateSearch::default(), true);
+    for step in 0..20 {
+        let reference = scene.guidance.step_world(&mut scene.world).clone();
+        let report = on_a_copy(&scene.world, &mut parallel);
+        assert!(
+            reference.candidate_pairs >= 4096,
+            "{} pairs",
+            reference.candidate_pairs
+        );
+        assert_eq!(report.bodies, reference.bodies, "step {step}");
+        assert_eq!(report.w, reference.w, "step {step}");
+        assert_eq!(
+            report.min_separation, reference.min_separation,
+            "step {step}"
+        );
+        scene.world.step();
+    }
 }
 
 /// The lattice scene shears its layers past each other within `d0` of their neighbours:

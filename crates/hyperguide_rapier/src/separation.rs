@@ -257,7 +257,7 @@ mod tests {
     use glam::Quat;
     use rand::{Rng, SeedableRng, rngs::StdRng};
     use rapier3d::geometry::{ColliderBuilder, SharedShape};
-    use rapier3d::parry::query::{DefaultQueryDispatcher, PointQuery};
+    use rapier3d::parry::query::DefaultQueryDispatcher;
 
     fn random_collider(rng: &mut StdRng) -> Collider {
         let shape = match rng.random_range(0..4) {
