@@ -27,24 +27,35 @@ impl Drop for Xvfb {
     }
 }
 
-fn start_xvfb(display: &str) -> Xvfb {
-    let child = Command::new("Xvfb")
-        .args([display, "-screen", "0", "1280x720x24", "-nolisten", "tcp"])
-        .stdout(Stdio::null())
+/// Starts Xvfb on a free display, which it picks and reports once it accepts clients
+/// (`-displayfd`), and returns it with the display name.
+fn start_xvfb() -> (Xvfb, String) {
+    use std::io::BufRead;
+    let mut child = Command::new("Xvfb")
+        .args([
+            "-displayfd",
+            "1",
+            "-screen",
+            "0",
+            "1280x720x24",
+            "-nolisten",
+            "tcp",
+        ])
+        .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
         .expect("Xvfb is needed for the window test (Debian package `xvfb`)");
-    // Wait for the display's socket.
-    let socket = format!("/tmp/.X11-unix/X{}", display.trim_start_matches(':'));
-    let start = Instant::now();
-    while !std::path::Path::new(&socket).exists() {
-        assert!(
-            start.elapsed() < Duration::from_secs(20),
-            "Xvfb did not start on {display}"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    Xvfb(child)
+    let mut line = String::new();
+    std::io::BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let number = line.trim();
+    assert!(
+        !number.is_empty(),
+        "Xvfb exited before reporting its display"
+    );
+    let display = format!(":{number}");
+    (Xvfb(child), display)
 }
 
 #[test]
@@ -55,8 +66,7 @@ fn truss_window_renders_the_assembled_truss() {
         "{} is missing: run through `cargo test`",
         example.display()
     );
-    let display = format!(":{}", 90 + std::process::id() % 100);
-    let _xvfb = start_xvfb(&display);
+    let (_xvfb, display) = start_xvfb();
     let out = std::env::temp_dir().join(format!("hyperguide-window-{}", std::process::id()));
     let screenshot = out.join("truss.png");
     let started = Instant::now();
