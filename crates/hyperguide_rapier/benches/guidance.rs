@@ -11,78 +11,46 @@
 mod support;
 
 use std::hint::black_box;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use hyperguide_rapier::scenario::LatticeShapes;
 use rapier3d::parry::query::DefaultQueryDispatcher;
+use support::{Moving, Part};
 
-/// One guidance step, and one rapier step, of a moving lattice. Each timed call is
-/// followed by the other, untimed, so that the state moves on as in a simulation.
+/// One guidance step, and one rapier step, of a moving lattice.
 fn steps(c: &mut Criterion) {
     let mut group = c.benchmark_group("step");
     group
         .sample_size(20)
         .measurement_time(Duration::from_secs(5));
     for n in [100, 1000] {
-        let mut world = support::scene(n, LatticeShapes::Mixed);
-        for _ in 0..60 {
-            world.step();
+        let mut lattice = Moving::new(n, LatticeShapes::Mixed);
+        for part in [Part::Guidance, Part::Rapier] {
+            group.bench_function(BenchmarkId::new(part.name(), n), |b| {
+                b.iter_custom(|iters| (0..iters).map(|_| lattice.step(part)).sum());
+            });
         }
-        group.bench_function(BenchmarkId::new("guidance", n), |b| {
-            b.iter_custom(|iters| {
-                let mut total = Duration::ZERO;
-                for _ in 0..iters {
-                    let start = Instant::now();
-                    black_box(world.guidance.step_world(&mut world.world));
-                    total += start.elapsed();
-                    world.world.step();
-                }
-                total
-            });
-        });
-        group.bench_function(BenchmarkId::new("rapier", n), |b| {
-            b.iter_custom(|iters| {
-                let mut total = Duration::ZERO;
-                for _ in 0..iters {
-                    world.guidance.step_world(&mut world.world);
-                    let start = Instant::now();
-                    world.world.step();
-                    total += start.elapsed();
-                }
-                total
-            });
-        });
     }
     group.finish();
 }
 
-/// One dodgy_3d avoidance step for all sphere agents, with the guidance's neighbour sets.
+/// One dodgy_3d avoidance step for all sphere agents, with the guidance's neighbour sets,
+/// and one guidance step of the same scene.
 fn peer(c: &mut Criterion) {
     let mut group = c.benchmark_group("peer");
     group.sample_size(20);
     let n = 1000;
-    let mut world = support::scene(n, LatticeShapes::Balls);
-    for _ in 0..60 {
-        world.step();
-    }
+    let mut agents = Moving::new(n, LatticeShapes::Balls);
+    let world = &mut agents.world;
     world.guidance.step_world(&mut world.world);
-    let peer = support::Peer::from_world(&world);
+    let peer = support::Peer::from_world(world);
     let dt = world.scenario.dt;
     group.bench_function(BenchmarkId::new("dodgy_3d", n), |b| {
         b.iter(|| black_box(peer.step(dt)));
     });
     group.bench_function(BenchmarkId::new("guidance", n), |b| {
-        b.iter_custom(|iters| {
-            let mut total = Duration::ZERO;
-            for _ in 0..iters {
-                let start = Instant::now();
-                black_box(world.guidance.step_world(&mut world.world));
-                total += start.elapsed();
-                world.world.step();
-            }
-            total
-        });
+        b.iter_custom(|iters| (0..iters).map(|_| agents.step(Part::Guidance)).sum());
     });
     group.finish();
 }

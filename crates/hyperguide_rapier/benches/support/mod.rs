@@ -116,6 +116,66 @@ pub fn lockstep(
     timings
 }
 
+/// The part of a physics step a benchmark times.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Part {
+    Guidance,
+    Rapier,
+}
+
+impl Part {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Guidance => "guidance",
+            Self::Rapier => "rapier",
+        }
+    }
+}
+
+/// A scene kept in the window that `bench-report` times: 60 untimed steps from rest, then
+/// 100 timed ones, then it starts again, so that criterion's thousands of iterations do
+/// not carry it on to its packed end state.
+pub struct Moving {
+    count: usize,
+    shapes: LatticeShapes,
+    pub world: ScenarioWorld,
+    timed: usize,
+}
+
+impl Moving {
+    pub fn new(count: usize, shapes: LatticeShapes) -> Self {
+        let mut world = scene(count, shapes);
+        for _ in 0..60 {
+            world.step();
+        }
+        Self {
+            count,
+            shapes,
+            world,
+            timed: 0,
+        }
+    }
+
+    /// One physics step, timing `part` only.
+    pub fn step(&mut self, part: Part) -> std::time::Duration {
+        if self.timed == 100 {
+            *self = Self::new(self.count, self.shapes);
+        }
+        self.timed += 1;
+        let world = &mut self.world;
+        let start = Instant::now();
+        black_box(world.guidance.step_world(&mut world.world));
+        let guidance = start.elapsed();
+        let start = Instant::now();
+        world.world.step();
+        let rapier = start.elapsed();
+        match part {
+            Part::Guidance => guidance,
+            Part::Rapier => rapier,
+        }
+    }
+}
+
 /// The median of `samples`.
 pub fn median(samples: &[f64]) -> f64 {
     let mut sorted = samples.to_vec();
