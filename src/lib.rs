@@ -13,6 +13,10 @@
 //! | [`field`] | `hyperguide_field` | the potential-field math, on plain glam |
 //! | [`rapier`] | `hyperguide_rapier` | guidance of rapier bodies, scenarios (feature `rapier`, default) |
 //! | [`bevy`] | `bevy_hyperguide` | the bevy plugin (feature `bevy`, default) |
+//!
+//! The `parallel` feature (off by default) lets the guidance measure pairs and evaluate
+//! bodies on rayon's thread pool when `GuidanceConfig::parallel` is set, with the serial
+//! results bit for bit.
 
 #[cfg(feature = "bevy")]
 pub use bevy_hyperguide as bevy;

@@ -249,7 +249,8 @@ impl BodyStep {
 ///
 /// The pairs come from a neighbour list built from rapier's broad-phase BVH and reused
 /// until something has moved half its skin ([`CandidateSearch`]); a bounding-sphere test
-/// skips listed pairs beyond `d0`. Steady-state steps do not allocate. With the `parallel`
+/// and the pair's last separating axis skip listed pairs beyond `d0` without the exact
+/// query. Steady-state steps do not allocate. With the `parallel`
 /// feature and [`GuidanceConfig::parallel`], pairs and bodies are evaluated on rayon's pool,
 /// with the serial results. `BENCHMARKS.md` has the measurements.
 ///
