@@ -277,7 +277,6 @@ pub struct Guidance {
     // Per-step scratch, reused so that steady-state steps do not allocate.
     snapshots: Vec<Snapshot>,
     pair_slots: Vec<PairSlot>,
-    wrenches: Vec<ObstacleWrench>,
     body_steps: Vec<BodyStep>,
     fresh_tree: Bvh,
     report: StepReport,
@@ -314,7 +313,6 @@ impl Guidance {
             neighbours: Neighbours::default(),
             snapshots: Vec::new(),
             pair_slots: Vec::new(),
-            wrenches: Vec::new(),
             body_steps: Vec::new(),
             fresh_tree: Bvh::new(),
             report: StepReport::default(),
@@ -609,8 +607,8 @@ impl Guidance {
         }
     }
 
-    /// Measures every pair within `d0` of a guided collider, accumulates the obstacle
-    /// wrenches, and returns `Σ φ(d)` over the pairs.
+    /// Measures every pair within `d0` of a guided collider, fills the report's pair
+    /// figures, and returns `Σ φ(d)` over the pairs.
     fn measure_obstacles(
         &mut self,
         dt: f32,
@@ -674,9 +672,6 @@ impl Guidance {
         report.pairs_evaluated = 0;
         report.overlapping_pairs = 0;
         report.unsupported_pairs = 0;
-        self.wrenches.clear();
-        self.wrenches
-            .resize(self.bodies.len(), ObstacleWrench::default());
         let mut pair_energy = 0.0f64;
         for (pair, slot) in neighbours.pairs.iter().zip(&self.pair_slots) {
             let separation = match slot.outcome {
@@ -691,26 +686,18 @@ impl Guidance {
             if separation.distance <= 0.0 {
                 report.overlapping_pairs += 1;
             }
-            let (i, body1) = (pair.body1, self.bodies[pair.body1].handle);
             if separation.distance < report.min_separation {
                 report.min_separation = separation.distance;
                 report.min_separation_pair = Some(ColliderPair {
                     collider1: pair.collider1,
                     collider2: pair.collider2,
-                    body1,
+                    body1: self.bodies[pair.body1].handle,
                     body2: colliders.get(pair.collider2).and_then(Collider::parent),
                     witness1: separation.witness1,
                     witness2: separation.witness2,
                 });
             }
             pair_energy += f64::from(slot.energy);
-            let force = slot.force;
-            let centre = self.snapshots[i].state.position;
-            self.wrenches[i].add(force, separation.witness1, centre);
-            if let Some(j) = pair.body2 {
-                let centre = self.snapshots[j].state.position;
-                self.wrenches[j].add(-force, separation.witness2, centre);
-            }
         }
         pair_energy
     }
@@ -773,16 +760,12 @@ impl Guidance {
     /// the bodies' part of `W`.
     fn command(&mut self, dt: f32, gravity: Vec3, bodies: &mut RigidBodySet) -> f64 {
         let tolerances = self.config.tolerances;
-        let (guided, snapshots, wrenches) = (&self.bodies, &self.snapshots, &self.wrenches);
+        let (guided, snapshots) = (&self.bodies, &self.snapshots);
+        let (neighbours, pair_slots) = (&self.neighbours, &self.pair_slots);
         self.body_steps.resize(guided.len(), BodyStep::empty());
         fill(self.config.parallel, &mut self.body_steps, |i| {
-            evaluate(
-                &guided[i],
-                &snapshots[i],
-                &wrenches[i],
-                gravity,
-                &tolerances,
-            )
+            let obstacle = obstacle_wrench(neighbours.pairs_of(i), pair_slots, &snapshots[i]);
+            evaluate(&guided[i], &snapshots[i], &obstacle, gravity, &tolerances)
         });
 
         let report = &mut self.report;
@@ -848,6 +831,24 @@ fn measure(
         Ok(None) => PairOutcome::Apart,
         Err(_) => PairOutcome::Unsupported,
     }
+}
+
+/// The pushes of a body's pairs within `d0`, added up in list order, each at its witness
+/// point.
+fn obstacle_wrench(pairs: &[(usize, bool)], slots: &[PairSlot], snap: &Snapshot) -> ObstacleWrench {
+    let centre = snap.state.position;
+    let mut wrench = ObstacleWrench::default();
+    for &(k, second) in pairs {
+        let slot = &slots[k];
+        if let PairOutcome::Within(separation) = slot.outcome {
+            if second {
+                wrench.add(-slot.force, separation.witness2, centre);
+            } else {
+                wrench.add(slot.force, separation.witness1, centre);
+            }
+        }
+    }
+    wrench
 }
 
 /// One body's command from its state and the obstacles' push: the corrected Eq. 15, the

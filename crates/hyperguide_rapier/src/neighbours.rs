@@ -98,6 +98,11 @@ struct Tracked {
 #[derive(Default)]
 pub(crate) struct Neighbours {
     pub pairs: Vec<CandidatePair>,
+    /// Each guided body's pairs, in list order: `incidence[offsets[b]..offsets[b + 1]]`,
+    /// as (pair number, whether the body is the pair's second). Lets each body add up its
+    /// own pushes, in parallel, in the order a serial pass over the list would.
+    offsets: Vec<usize>,
+    incidence: Vec<(usize, bool)>,
     /// By collider index; `None` for an index with no collider.
     tracked: Vec<Option<Tracked>>,
     tracked_count: usize,
@@ -154,7 +159,9 @@ impl Neighbours {
         self.track(colliders);
         self.pairs.clear();
         let (tracked, pairs) = (&self.tracked, &mut self.pairs);
+        let mut body_count = 0;
         for (body1, (handle, own)) in guided.enumerate() {
+            body_count = body1 + 1;
             for &collider1 in own {
                 let Some(c1) = colliders.get(collider1) else {
                     continue;
@@ -200,7 +207,45 @@ impl Neighbours {
                 }
             }
         }
+        self.index_incidence(body_count);
         self.valid = true;
+    }
+
+    /// The pairs of guided body `body`, in list order, each with whether the body is the
+    /// pair's second.
+    pub fn pairs_of(&self, body: usize) -> &[(usize, bool)] {
+        &self.incidence[self.offsets[body]..self.offsets[body + 1]]
+    }
+
+    /// Sorts the pairs' ends by body (a counting sort that keeps the list order).
+    fn index_incidence(&mut self, body_count: usize) {
+        self.offsets.clear();
+        self.offsets.resize(body_count + 1, 0);
+        for pair in &self.pairs {
+            self.offsets[pair.body1 + 1] += 1;
+            if let Some(j) = pair.body2 {
+                self.offsets[j + 1] += 1;
+            }
+        }
+        for b in 0..body_count {
+            self.offsets[b + 1] += self.offsets[b];
+        }
+        let total = self.offsets[body_count];
+        self.incidence.clear();
+        self.incidence.resize(total, (0, false));
+        // A cursor per body at its end; walking the list backwards and filling downwards
+        // leaves each body's entries in list order, and each cursor at its body's start.
+        self.offsets.rotate_left(1);
+        let cursor = &mut self.offsets;
+        for (k, pair) in self.pairs.iter().enumerate().rev() {
+            if let Some(j) = pair.body2 {
+                cursor[j] -= 1;
+                self.incidence[cursor[j]] = (k, true);
+            }
+            cursor[pair.body1] -= 1;
+            self.incidence[cursor[pair.body1]] = (k, false);
+        }
+        self.offsets[body_count] = total;
     }
 
     /// Whether the bounding spheres of a listed pair are farther apart than `d0`, so that
