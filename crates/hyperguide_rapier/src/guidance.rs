@@ -713,12 +713,8 @@ impl Guidance {
         dispatcher: &dyn QueryDispatcher,
     ) {
         let d0 = self.config.barrier.influence();
-        let keep_within = match self.config.candidate_search {
-            CandidateSearch::AllPairs => None,
-            CandidateSearch::NeighbourList { skin } => Some(d0 + skin),
-        };
-        let (tree, search) = match self.config.candidate_search {
-            CandidateSearch::AllPairs => (None, 0.0),
+        let (tree, search, keep_within) = match self.config.candidate_search {
+            CandidateSearch::AllPairs => (None, 0.0, None),
             CandidateSearch::NeighbourList { skin } => {
                 let rapier_tree = broad_phase
                     .as_query_pipeline(dispatcher, bodies, colliders, QueryFilter::default())
@@ -728,7 +724,7 @@ impl Guidance {
                 if complete {
                     // rapier's BVH holds each collider's AABB from the start of the last
                     // physics step: search wider by what any collider can have moved since.
-                    (Some(rapier_tree), d0 + skin + stale_margin)
+                    (Some(rapier_tree), d0 + skin + stale_margin, Some(d0 + skin))
                 } else {
                     self.fresh_tree = Bvh::from_iter(
                         BvhBuildStrategy::default(),
@@ -737,7 +733,7 @@ impl Guidance {
                             .filter(|(_, c)| c.is_enabled())
                             .map(|(h, c)| (h.into_raw_parts().0 as usize, c.compute_aabb())),
                     );
-                    (Some(&self.fresh_tree), d0 + skin + 1e-3)
+                    (Some(&self.fresh_tree), d0 + skin + 1e-3, Some(d0 + skin))
                 }
             }
         };

@@ -152,16 +152,15 @@ impl Neighbours {
         tree: Option<&Bvh>,
         search: f32,
         keep_within: Option<f32>,
-        guided: impl Iterator<Item = (RigidBodyHandle, &'a [ColliderHandle])>,
+        guided: impl ExactSizeIterator<Item = (RigidBodyHandle, &'a [ColliderHandle])>,
         guided_index: impl Fn(RigidBodyHandle) -> Option<usize>,
         accept: impl Fn(ColliderHandle, &Collider) -> bool,
     ) {
         self.track(colliders);
         self.pairs.clear();
         let (tracked, pairs) = (&self.tracked, &mut self.pairs);
-        let mut body_count = 0;
+        let body_count = guided.len();
         for (body1, (handle, own)) in guided.enumerate() {
-            body_count = body1 + 1;
             for &collider1 in own {
                 let Some(c1) = colliders.get(collider1) else {
                     continue;

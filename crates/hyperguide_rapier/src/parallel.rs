@@ -1,9 +1,10 @@
 //! One code path for the serial and the parallel evaluation.
 //!
 //! Each output slot is computed from its own inputs alone, so how rayon splits the work
-//! cannot change any slot. Every sum over slots (forces on a body, `W`, the maxima) is
-//! taken afterwards, serially and in slot order. The parallel path therefore gives the
-//! serial path's numbers bit for bit, not merely up to floating-point reassociation.
+//! cannot change any slot. Every sum across slots is taken in a fixed order: a body adds
+//! up its pairs' pushes in list order, and `W` and the maxima are summed serially. The
+//! parallel path therefore gives the serial path's numbers bit for bit, not merely up to
+//! floating-point reassociation.
 
 /// Below this many slots per task, rayon's scheduling costs more than the work.
 #[cfg(feature = "parallel")]
@@ -14,23 +15,9 @@ const MIN_SLOTS_PER_TASK: usize = 256;
 #[cfg(feature = "parallel")]
 const MIN_SLOTS_IN_PARALLEL: usize = 4096;
 
-/// Sets `outputs[i] = slot(i)` for every `i`, on rayon's pool when `parallel` is set, the
-/// `parallel` feature is on and there are enough slots.
+/// Sets `outputs[i] = slot(i)` for every `i`, as [`update`] does.
 pub(crate) fn fill<T: Send>(parallel: bool, outputs: &mut [T], slot: impl Fn(usize) -> T + Sync) {
-    #[cfg(feature = "parallel")]
-    if parallel && outputs.len() >= MIN_SLOTS_IN_PARALLEL {
-        use rayon::prelude::*;
-        outputs
-            .par_iter_mut()
-            .enumerate()
-            .with_min_len(MIN_SLOTS_PER_TASK)
-            .for_each(|(i, output)| *output = slot(i));
-        return;
-    }
-    let _ = parallel;
-    for (i, output) in outputs.iter_mut().enumerate() {
-        *output = slot(i);
-    }
+    update(parallel, outputs, |i, output| *output = slot(i));
 }
 
 /// Calls `slot(i, &mut slots[i])` for every `i`, on rayon's pool when `parallel` is set,

@@ -62,9 +62,7 @@ impl ObstacleModel {
             }
         }
     }
-}
 
-impl ObstacleModel {
     /// [`ObstacleModel::separation`] for a pair measured step after step. `axis` is the
     /// separating direction the last call found (world frame, from `second` toward
     /// `first`), or zero; it is updated.
@@ -91,25 +89,28 @@ impl ObstacleModel {
             return self.separation(dispatcher, first, second, max_distance);
         }
         let (pos1, pos2) = (first.position(), second.position());
-        let probe = if *axis == Vec3::ZERO {
-            (pos1.translation - pos2.translation).normalize_or_zero()
-        } else {
-            *axis
-        };
         let (shape1, shape2) = (first.shape(), second.shape());
         if let (Some(ball1), Some(ball2)) = (shape1.as_ball(), shape2.as_ball()) {
             let separation = balls(pos1, ball1.radius, pos2, ball2.radius);
             *axis = separation.normal;
             return Ok(Some(separation).filter(|s| s.distance <= max_distance));
         }
+        let probe = if *axis == Vec3::ZERO {
+            (pos1.translation - pos2.translation).normalize_or_zero()
+        } else {
+            *axis
+        };
         if test_axis && probe != Vec3::ZERO && gap_along(probe, first, second) > max_distance {
             *axis = probe;
             return Ok(None);
         }
+        // A ball and another shape go to the dispatcher, whose point projection is exact
+        // and cheaper than GJK.
+        let no_ball = shape1.as_ball().is_none() && shape2.as_ball().is_none();
         let (mut margin1, mut margin2) = (0.0, 0.0);
-        let gjk = match (core(shape1, &mut margin1), core(shape2, &mut margin2)) {
-            // Balls have exact closed forms in the dispatcher.
-            (Some(s1), Some(s2)) if shape1.as_ball().is_none() && shape2.as_ball().is_none() => {
+        let gjk = match (core(shape1), core(shape2)) {
+            (Some((s1, m1)), Some((s2, m2))) if no_ball => {
+                (margin1, margin2) = (m1, m2);
                 // GJK starts from the line between the origins, as parry's own query does,
                 // not from `axis`: its f32 tolerance (about 1e-3 of the distance) would
                 // otherwise make the result depend on the history of the pair.
@@ -164,12 +165,11 @@ fn balls(pos1: &Pose, radius1: f32, pos2: &Pose, radius2: f32) -> Separation {
 
 /// The support map GJK runs on, and the margin the shape adds around it: a capsule is its
 /// segment grown by its radius, and GJK converges much faster on the sharp segment.
-fn core<'a>(shape: &'a dyn Shape, margin: &mut f32) -> Option<&'a dyn SupportMap> {
-    if let Some(capsule) = shape.as_capsule() {
-        *margin = capsule.radius;
-        return Some(&capsule.segment);
+fn core(shape: &dyn Shape) -> Option<(&dyn SupportMap, f32)> {
+    match shape.as_capsule() {
+        Some(capsule) => Some((&capsule.segment, capsule.radius)),
+        None => shape.as_support_map().map(|support| (support, 0.0)),
     }
-    shape.as_support_map()
 }
 
 /// How far apart `first` and `second` are along the unit `axis` (pointing from `second`
