@@ -14,7 +14,7 @@ use std::hint::black_box;
 
 use hyperguide_rapier::scenario::LatticeShapes;
 use rapier3d::parry::query::DefaultQueryDispatcher;
-use support::{Variant, lockstep, median, time_per_call};
+use support::{Moving, Part, Variant, lockstep, median, time_per_call};
 
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
@@ -60,11 +60,11 @@ fn main() {
         let steps = steps_at(n);
         let t = lockstep(n, LatticeShapes::Mixed, variants, 60, steps);
         let rapier = median(&t.rapier);
-        let serial = median(&t.guidance[0].1);
-        let serial_mean = mean(&t.guidance[0].1);
+        let serial = median(&t.guidance[0]);
+        let serial_mean = mean(&t.guidance[0]);
         serial_at.push((n, serial, serial_mean));
         let (naive, naive_ratio) = if all_pairs {
-            let naive = median(&t.guidance[1].1);
+            let naive = median(&t.guidance[1]);
             (ms(naive), format!("{:.0}", naive / serial))
         } else {
             ("not run".into(), "–".into())
@@ -100,10 +100,7 @@ fn main() {
         let steps = steps_at(n);
         let serial = lockstep(n, LatticeShapes::Mixed, &[Variant::Serial], 60, steps);
         let parallel = lockstep(n, LatticeShapes::Mixed, &[Variant::Parallel], 60, steps);
-        let (s, p) = (
-            median(&serial.guidance[0].1),
-            median(&parallel.guidance[0].1),
-        );
+        let (s, p) = (median(&serial.guidance[0]), median(&parallel.guidance[0]));
         println!("| {n} | {} | {} | {:.2}× |", ms(s), ms(p), s / p);
     }
 
@@ -114,22 +111,14 @@ fn main() {
     println!("|---|---|---|---|---|");
     let peer_sizes: &[usize] = if quick { &[1000] } else { &[1000, 10_000] };
     for &n in peer_sizes {
-        let mut world = support::scene(n, LatticeShapes::Balls);
-        for _ in 0..60 {
-            world.step();
-        }
+        let mut agents = Moving::new(n, LatticeShapes::Balls);
         let ours: Vec<f64> = (0..if quick { 20 } else { 60 })
-            .map(|_| {
-                let start = std::time::Instant::now();
-                world.guidance.step_world(&mut world.world);
-                let elapsed = start.elapsed().as_secs_f64() * 1e9;
-                world.world.step();
-                elapsed
-            })
+            .map(|_| agents.step(Part::Guidance).as_secs_f64() * 1e9)
             .collect();
         // The neighbour sets: the pairs the guidance listed at its last step.
+        let world = &mut agents.world;
         world.guidance.step_world(&mut world.world);
-        let peer = support::Peer::from_world(&world);
+        let peer = support::Peer::from_world(world);
         let dt = world.scenario.dt;
         let per_agent = time_per_call(if quick { 5 } else { 15 }, 1, || {
             black_box(peer.step(dt));

@@ -52,7 +52,8 @@ fn configure(world: &mut ScenarioWorld, variant: Variant) {
 
 /// Per-step times, ns, of each variant's guidance step and of the rapier step.
 pub struct Timings {
-    pub guidance: Vec<(Variant, Vec<f64>)>,
+    /// One series per variant, in the order given.
+    pub guidance: Vec<Vec<f64>>,
     pub rapier: Vec<f64>,
     /// Candidate pairs and pairs within `d0` per body, averaged over the timed steps.
     pub candidates_per_body: f64,
@@ -63,8 +64,9 @@ pub struct Timings {
 
 /// Runs one world per variant in lockstep, from the same scene, so that every variant
 /// sees the same (moving) state and pays for its own list rebuilds. (Their states drift
-/// apart by rounding; `tests/integration/candidates.rs` checks that the variants agree.) Times `steps` steps
-/// after `warmup` untimed ones. The first variant's world also times rapier's step.
+/// apart by rounding; `tests/integration/candidates.rs` checks that the variants agree.)
+/// Times `steps` steps after `warmup` untimed ones. The first variant's world also times
+/// rapier's step.
 pub fn lockstep(
     count: usize,
     shapes: LatticeShapes,
@@ -81,7 +83,7 @@ pub fn lockstep(
         })
         .collect();
     let mut timings = Timings {
-        guidance: variants.iter().map(|&v| (v, Vec::new())).collect(),
+        guidance: vec![Vec::new(); variants.len()],
         rapier: Vec::new(),
         candidates_per_body: 0.0,
         within_per_body: 0.0,
@@ -95,7 +97,7 @@ pub fn lockstep(
             let report = world.guidance.step_world(&mut world.world);
             let elapsed = start.elapsed().as_secs_f64() * 1e9;
             if timed {
-                timings.guidance[k].1.push(elapsed);
+                timings.guidance[k].push(elapsed);
                 if k == 0 {
                     timings.candidates_per_body += report.candidate_pairs as f64 / bodies;
                     timings.within_per_body += report.pairs_evaluated as f64 / bodies;
