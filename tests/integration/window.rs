@@ -2,8 +2,10 @@
 //! `--screenshot` mode. The PNG must exist and show the beams: more than 1 % of its pixels
 //! differ clearly from the background colour.
 //!
-//! Needs `Xvfb` (Debian `xvfb`) and a Vulkan driver (`mesa-vulkan-drivers`); `.ci/run`
-//! installs both. Without `Xvfb` the test fails and says so, rather than pass unseen.
+//! Needs `Xvfb` (Debian `xvfb`) and a Vulkan driver (`mesa-vulkan-drivers`), so it is
+//! `#[ignore]`d: `cargo test --workspace --release` lists it as ignored, with the reason, and
+//! `cargo test --workspace --release -- --ignored` runs it. `.ci/run` installs both packages
+//! and runs it after the README's test command. Without `Xvfb` it fails and says so.
 
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
@@ -59,6 +61,7 @@ fn start_xvfb() -> (Xvfb, String) {
 }
 
 #[test]
+#[ignore = "needs Xvfb and Mesa's Vulkan driver (Debian xvfb, mesa-vulkan-drivers); run with `-- --ignored`"]
 fn truss_window_renders_the_assembled_truss() {
     let example = truss_example();
     assert!(
