@@ -12,8 +12,7 @@
 //! Window keys: Space pause/resume, N single step, R restart, G toggle gizmos, T time ×1/×10;
 //! drag with the left mouse button to orbit, scroll to zoom.
 
-mod output;
-mod plot;
+mod record;
 mod view;
 
 use std::path::PathBuf;
@@ -25,7 +24,7 @@ use bevy::prelude::*;
 use bevy::window::ExitCondition;
 use bevy_rapier3d::prelude::PhysicsSet;
 use clap::Parser;
-use hyperguide::bevy::{HyperguideSystems, ScenarioPlugin, plugin_for, rapier_plugin_for};
+use hyperguide::bevy::{HyperguideSystems, ScenarioPlugins, ScenarioResource};
 use hyperguide::rapier::scenario::{Scenario, truss};
 
 /// Seven beams assemble into a Warren truss under hyperguide.
@@ -94,8 +93,10 @@ fn main() -> std::process::ExitCode {
         },
         None => truss(),
     };
-    let guidance = match plugin_for(&scenario) {
-        Ok(plugin) => plugin.in_schedule(PhysicsStep),
+    let total = scenario.step_count() as u64;
+    let title = format!("hyperguide: {}", scenario.name);
+    let plugins = match ScenarioPlugins::new(scenario) {
+        Ok(plugins) => plugins.in_schedule(PhysicsStep),
         Err(error) => {
             eprintln!("error: {error}");
             return std::process::ExitCode::FAILURE;
@@ -111,7 +112,7 @@ fn main() -> std::process::ExitCode {
     } else {
         app.add_plugins(DefaultPlugins.set(WindowPlugin {
             primary_window: Some(Window {
-                title: format!("hyperguide: {}", scenario.name),
+                title,
                 resolution: (1280u32, 720u32).into(),
                 ..default()
             }),
@@ -120,7 +121,6 @@ fn main() -> std::process::ExitCode {
         }));
         app.add_plugins(view::ViewPlugin);
     }
-    let total = (f64::from(scenario.duration) / f64::from(scenario.dt)).round() as u64;
     let speed = if args.headless || args.screenshot.is_some() {
         None
     } else {
@@ -132,15 +132,10 @@ fn main() -> std::process::ExitCode {
         .edit_schedule(PhysicsStep, |schedule| {
             schedule.set_executor(SingleThreadedExecutor::default());
         })
-        .add_plugins((
-            rapier_plugin_for(&scenario).in_schedule(PhysicsStep),
-            guidance,
-            ScenarioPlugin(scenario),
-            output::OutputPlugin,
-        ))
+        .add_plugins((plugins, record::RecordPlugin))
         .configure_sets(
             PhysicsStep,
-            output::Record
+            record::Record
                 .after(HyperguideSystems::Publish)
                 .before(PhysicsSet::StepSimulation),
         )
@@ -165,7 +160,7 @@ fn main() -> std::process::ExitCode {
 fn advance(world: &mut World) {
     const BUDGET: Duration = Duration::from_millis(30);
     let delta = f64::from(world.resource::<Time<Real>>().delta_secs());
-    let dt = f64::from(world.resource::<hyperguide::bevy::ScenarioResource>().0.dt);
+    let dt = f64::from(world.resource::<ScenarioResource>().scenario.dt);
     let wanted = {
         let mut clock = world.resource_mut::<Clock>();
         if clock.finished() {
@@ -195,8 +190,8 @@ fn advance(world: &mut World) {
     }
     // Screenshot mode stops at assembly, so it writes its outputs then.
     let screenshot_done = world.resource::<Args>().screenshot.is_some()
-        && world.resource::<output::Recording>().assembled();
+        && world.resource::<record::Recording>().assembled();
     if world.resource::<Clock>().finished() || screenshot_done {
-        output::finish(world);
+        record::finish(world);
     }
 }

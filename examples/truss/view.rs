@@ -12,7 +12,7 @@ use hyperguide::bevy::{
     ScenarioResource, spawn_scenario,
 };
 
-use super::output::{Recording, restart};
+use super::record::{Recording, restart};
 use super::{Args, Clock};
 
 pub struct ViewPlugin;
@@ -185,10 +185,8 @@ fn keys(
         for &entity in entities.bodies.iter().chain(&entities.obstacles) {
             commands.entity(entity).despawn();
         }
-        match spawn_scenario(&mut commands, &scenario.0) {
-            Ok(fresh) => commands.insert_resource(fresh),
-            Err(error) => error!("{error}"),
-        }
+        let fresh = spawn_scenario(&mut commands, &scenario.resolved);
+        commands.insert_resource(fresh);
         restart(&mut recording);
         clock.steps = 0;
         clock.owed = 0.0;
@@ -221,12 +219,12 @@ fn hud(
     let separation = if report.min_separation.is_finite() {
         format!("{:.3} m", report.min_separation)
     } else {
-        format!("> {:.2} m", scenario.0.barrier.influence())
+        format!("> {:.2} m", scenario.scenario.barrier.influence())
     };
     text.0 = format!(
         "{}   t = {:6.1} s ({speed})\nW = {:.5}   min separation {separation}   status: {status}\n{KEYS}",
-        scenario.0.name,
-        recording.time(f64::from(scenario.0.dt)),
+        scenario.scenario.name,
+        recording.time(f64::from(scenario.scenario.dt)),
         report.w,
     );
 }

@@ -1,7 +1,7 @@
 //! The seven-beam truss (SPEC §7) in pure rapier: it assembles, never touches, keeps `W`
 //! non-increasing and keeps its commands within the configured bound.
 
-use crate::common;
+use hyperguide_testing as common;
 
 use hyperguide::rapier::scenario::truss;
 

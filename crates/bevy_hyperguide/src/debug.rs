@@ -1,4 +1,4 @@
-//! Debug gizmos: goal ghosts, commanded force and torque arrows, the closest pair, and
+//! Debug gizmos: goal ghosts, commanded acceleration arrows (linear and angular), the closest pair, and
 //! optionally the influence shells. Toggle at run time through `GizmoConfigStore`.
 
 use bevy::gizmos::config::{GizmoConfigGroup, GizmoConfigStore};
@@ -15,10 +15,11 @@ use crate::telemetry::GuidanceTelemetry;
 #[derive(Reflect, GizmoConfigGroup, Clone, Copy, Debug, PartialEq)]
 #[reflect(Default)]
 pub struct HyperguideGizmos {
-    /// Arrow length per m/s² of commanded acceleration, m.
-    pub force_scale: f32,
+    /// Arrow length per m/s² of commanded linear acceleration, m (the arrows show
+    /// accelerations, so bodies of any mass draw alike).
+    pub accel_scale: f32,
     /// Arrow length per rad/s² of commanded angular acceleration, m.
-    pub torque_scale: f32,
+    pub angular_accel_scale: f32,
     /// Draw a sphere of radius `bounding radius + d0` around each guided body.
     pub show_influence: bool,
 }
@@ -26,8 +27,8 @@ pub struct HyperguideGizmos {
 impl Default for HyperguideGizmos {
     fn default() -> Self {
         Self {
-            force_scale: 20.0,
-            torque_scale: 20.0,
+            accel_scale: 20.0,
+            angular_accel_scale: 20.0,
             show_influence: false,
         }
     }
@@ -73,12 +74,12 @@ fn draw(
         let centre = transform.translation();
         gizmos.arrow(
             centre,
-            centre + report.commanded_accel * settings.force_scale,
+            centre + report.commanded_accel * settings.accel_scale,
             FORCE,
         );
         gizmos.arrow(
             centre,
-            centre + report.commanded_angular_accel * settings.torque_scale,
+            centre + report.commanded_angular_accel * settings.angular_accel_scale,
             TORQUE,
         );
         if settings.show_influence

@@ -12,26 +12,30 @@
 //! | [`GuidanceGains`], [`GuidanceLimits`], [`GravityCompensation`] | optional per entity |
 //! | [`GuidanceTelemetry`] | the latest step report, with entities |
 //! | [`BodyConverged`], [`BodyStalled`], [`GuidanceDropped`], [`GuidanceRejected`] | messages |
-//! | [`HyperguideDebugPlugin`] | goal ghosts, force and torque arrows, the closest pair |
+//! | [`HyperguideDebugPlugin`] | goal ghosts, commanded-acceleration arrows, the closest pair |
+//! | `ScenarioPlugins` | a whole scenario: bevy_rapier, the guidance and the entities (the `scenario` feature) |
 //!
 //! The plugin calls the rapier adapter's `Guidance::step` on bevy_rapier's own rapier
 //! sets, after `PhysicsSet::SyncBackend` (so after bevy_rapier has applied `ExternalForce`)
 //! and before `PhysicsSet::StepSimulation`: one implementation of the physics for bevy and
 //! pure-rapier users. It works with every `TimestepMode` and headless under
-//! `MinimalPlugins`.
+//! `MinimalPlugins`. With `TimestepMode::Interpolated`, bevy_rapier may run several
+//! physics steps in one frame (or none); the guidance commands once per frame, holds that
+//! command for all of them, and advances its clock by their total.
 
 mod components;
 mod debug;
 mod plugin;
+#[cfg(feature = "scenario")]
 mod scenario;
 mod telemetry;
 
 pub use components::{GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits};
 pub use debug::{HyperguideDebugPlugin, HyperguideGizmos};
 pub use plugin::{GuidanceState, HyperguidePlugin, HyperguideSystems};
+#[cfg(feature = "scenario")]
 pub use scenario::{
-    ScenarioEntities, ScenarioPlugin, ScenarioResource, plugin_for, rapier_plugin_for,
-    spawn_scenario, timestep_for,
+    ScenarioEntities, ScenarioPlugin, ScenarioPlugins, ScenarioResource, spawn_scenario,
 };
 pub use telemetry::{
     BodyConverged, BodyStalled, GuidanceDropped, GuidanceRejected, GuidanceTelemetry,

@@ -9,6 +9,7 @@ use bevy::ecs::schedule::ScheduleLabel;
 use bevy::prelude::*;
 use bevy_rapier3d::plugin::context::{
     DefaultRapierContext, RapierContextColliders, RapierContextSimulation, RapierRigidBodySet,
+    SimulationToRenderTime,
 };
 use bevy_rapier3d::prelude::{
     ExternalForce, PhysicsSet, RapierConfiguration, RapierRigidBodyHandle, TimestepMode,
@@ -301,7 +302,15 @@ fn register_goals(
         };
         match registered {
             Ok(()) => {
-                state.handles.insert(entity, handle);
+                // Re-added under a new handle (its rapier body was replaced): the old
+                // handle is no longer this entity's, and must not be guided or dropped
+                // in its name.
+                if let Some(old) = state.handles.insert(entity, handle)
+                    && old != handle
+                {
+                    state.entities.remove(&old);
+                    let _ = state.guidance.remove(&mut set.bodies, old);
+                }
                 state.entities.insert(handle, entity);
                 state.converged.remove(&entity);
                 state.stalled.remove(&entity);
@@ -321,13 +330,26 @@ fn register_goals(
     }
 }
 
-/// The time the coming simulation step covers, as bevy_rapier will compute it.
-fn step_dt(mode: TimestepMode, time: &Time) -> f32 {
+/// The simulated time that bevy_rapier's coming `step_simulation` covers, as it will
+/// compute it, or `None` when it will not step at all. The guidance commands once per run
+/// of the schedule, and its command is held for every rapier step of that run.
+fn step_dt(mode: TimestepMode, time: &Time, behind: &SimulationToRenderTime) -> Option<f32> {
     match mode {
-        TimestepMode::Fixed { dt, .. } | TimestepMode::Interpolated { dt, .. } => dt,
+        TimestepMode::Fixed { dt, .. } => Some(dt),
         TimestepMode::Variable {
             max_dt, time_scale, ..
-        } => (time.delta_secs() * time_scale).min(max_dt),
+        } => Some((time.delta_secs() * time_scale).min(max_dt)),
+        // bevy_rapier runs one step of `dt · time_scale` (in substeps) for each `dt` of
+        // the render time it is behind: zero, one or several per frame.
+        TimestepMode::Interpolated { dt, time_scale, .. } => {
+            let mut diff = behind.diff + time.delta_secs();
+            let mut steps = 0u32;
+            while diff > 0.0 {
+                steps += 1;
+                diff -= dt;
+            }
+            (steps > 0).then(|| steps as f32 * dt * time_scale)
+        }
     }
 }
 
@@ -339,6 +361,7 @@ fn guide(
             &RapierContextColliders,
             &mut RapierRigidBodySet,
             &RapierConfiguration,
+            &SimulationToRenderTime,
         ),
         With<DefaultRapierContext>,
     >,
@@ -350,12 +373,15 @@ fn guide(
     >,
 ) {
     state.stepped = false;
-    let Ok((simulation, colliders, mut set, configuration)) = context.single_mut() else {
+    let Ok((simulation, colliders, mut set, configuration, behind)) = context.single_mut() else {
         return;
     };
     if !configuration.physics_pipeline_active {
         return;
     }
+    let Some(dt) = step_dt(*mode, &time, behind) else {
+        return;
+    };
     state.stepped = true;
     // bevy_rapier applies a changed `ExternalForce` by resetting the body's forces, which
     // removed the guidance's previous contribution too.
@@ -363,7 +389,7 @@ fn guide(
         state.guidance.forget_applied(handle.0);
     }
     let mut params = simulation.integration_parameters;
-    params.dt = step_dt(*mode, &time);
+    params.dt = dt;
     state.guidance.step(
         &params,
         configuration.gravity,

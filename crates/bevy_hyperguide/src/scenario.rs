@@ -1,6 +1,11 @@
-//! Spawning a hyperguide [`Scenario`] as bevy entities, so that tests, benchmarks and
-//! demos share one description of a scene.
+//! A hyperguide [`Scenario`] in bevy: one plugin group that sets up bevy_rapier, the
+//! guidance and the scene's entities from the rapier adapter's own resolution of the
+//! scenario, so that tests, benchmarks and demos share one description of a scene and one
+//! builder.
 
+use bevy::app::PluginGroupBuilder;
+use bevy::ecs::intern::Interned;
+use bevy::ecs::schedule::ScheduleLabel;
 use bevy::prelude::*;
 use bevy_rapier3d::plugin::RapierContextInitialization;
 use bevy_rapier3d::prelude::{
@@ -8,55 +13,101 @@ use bevy_rapier3d::prelude::{
     RigidBody, TimestepMode, Velocity,
 };
 use bevy_rapier3d::rapier::prelude::IntegrationParameters;
-use hyperguide_rapier::GuidanceConfig;
-use hyperguide_rapier::scenario::{MassSpec, Scenario, ScenarioError};
+use hyperguide_rapier::scenario::{MassSpec, ResolvedScenario, Scenario, ScenarioError};
 
 use crate::components::{GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits};
 use crate::plugin::HyperguidePlugin;
 
-/// Spawns a scenario at startup and runs it with bevy_rapier's fixed timestep of its `dt`.
+/// Everything a scenario needs in a bevy app, as one plugin group:
 ///
-/// Add it with [`rapier_plugin_for`] and [`plugin_for`] of the same scenario. The
-/// scenario and its entities are then the resources [`ScenarioResource`] and
-/// [`ScenarioEntities`].
-pub struct ScenarioPlugin(pub Scenario);
+/// - bevy_rapier's plugin, whose default context starts with the scenario's gravity and
+///   `dt`, on a fixed timestep of one `dt` per run of the physics schedule;
+/// - [`HyperguidePlugin`] with the scenario's barrier, obstacle model, tolerances and
+///   default gains and limits;
+/// - the scene's bodies and obstacles, spawned at startup ([`ScenarioEntities`]).
+///
+/// ```no_run
+/// use bevy::prelude::*;
+/// use bevy_hyperguide::ScenarioPlugins;
+/// use hyperguide_rapier::scenario::truss;
+///
+/// App::new()
+///     .add_plugins((DefaultPlugins, ScenarioPlugins::new(truss()).expect("the truss builds")))
+///     .run();
+/// ```
+///
+/// Everything that can fail is checked by [`ScenarioPlugins::new`], before any entity
+/// exists, so a bad scenario never leaves a half-built scene behind.
+pub struct ScenarioPlugins {
+    scenario: Scenario,
+    resolved: ResolvedScenario,
+    schedule: Interned<dyn ScheduleLabel>,
+}
 
-/// The scenario a [`ScenarioPlugin`] spawned.
-#[derive(Resource, Clone, Debug)]
-pub struct ScenarioResource(pub Scenario);
+impl ScenarioPlugins {
+    /// The plugins for `scenario`, in bevy_rapier's default schedule (`PostUpdate`).
+    ///
+    /// # Errors
+    /// [`ScenarioError::Build`] naming the part of the scenario that cannot be built.
+    pub fn new(scenario: Scenario) -> Result<Self, ScenarioError> {
+        Ok(Self {
+            resolved: scenario.resolve()?,
+            scenario,
+            schedule: PostUpdate.intern(),
+        })
+    }
 
-impl Plugin for ScenarioPlugin {
-    fn build(&self, app: &mut App) {
-        app.insert_resource(ScenarioResource(self.0.clone()))
-            .insert_resource(timestep_for(&self.0))
-            .init_resource::<ScenarioEntities>()
-            .add_systems(Startup, spawn_scenario_system);
+    /// Runs bevy_rapier and the guidance in `schedule` instead.
+    #[must_use]
+    pub fn in_schedule(mut self, schedule: impl ScheduleLabel) -> Self {
+        self.schedule = schedule.intern();
+        self
     }
 }
 
-fn spawn_scenario_system(mut commands: Commands, scenario: Res<ScenarioResource>) {
-    match spawn_scenario(&mut commands, &scenario.0) {
-        Ok(entities) => commands.insert_resource(entities),
-        Err(error) => error!("{error}"),
+impl PluginGroup for ScenarioPlugins {
+    fn build(self) -> PluginGroupBuilder {
+        let mut rapier_configuration = RapierConfiguration::new(1.0);
+        rapier_configuration.gravity = self.scenario.gravity;
+        let integration_parameters = IntegrationParameters {
+            dt: self.scenario.dt,
+            ..IntegrationParameters::default()
+        };
+        let rapier = RapierPhysicsPlugin::<NoUserData>::default()
+            .with_custom_initialization(
+                RapierContextInitialization::InitializeDefaultRapierContext {
+                    integration_parameters,
+                    rapier_configuration,
+                },
+            )
+            .in_schedule(self.schedule);
+        let guidance = HyperguidePlugin::default()
+            .with_config(self.resolved.config)
+            .in_schedule(self.schedule);
+        PluginGroupBuilder::start::<Self>()
+            .add(rapier)
+            .add(guidance)
+            .add(ScenarioPlugin {
+                scenario: self.scenario,
+                resolved: self.resolved,
+            })
     }
 }
 
-/// bevy_rapier's plugin for a scenario: its default context starts with the scenario's
-/// gravity and `dt`, so that the very first step is right.
-#[must_use]
-pub fn rapier_plugin_for(scenario: &Scenario) -> RapierPhysicsPlugin<NoUserData> {
-    let mut rapier_configuration = RapierConfiguration::new(1.0);
-    rapier_configuration.gravity = scenario.gravity;
-    let integration_parameters = IntegrationParameters {
-        dt: scenario.dt,
-        ..IntegrationParameters::default()
-    };
-    RapierPhysicsPlugin::<NoUserData>::default().with_custom_initialization(
-        RapierContextInitialization::InitializeDefaultRapierContext {
-            integration_parameters,
-            rapier_configuration,
-        },
-    )
+/// Spawns a resolved scenario at startup, and sets bevy_rapier's fixed timestep of its
+/// `dt`. Part of [`ScenarioPlugins`].
+pub struct ScenarioPlugin {
+    scenario: Scenario,
+    resolved: ResolvedScenario,
+}
+
+/// The scenario that [`ScenarioPlugins`] set up, and its resolution.
+#[derive(Resource, Clone)]
+pub struct ScenarioResource {
+    /// The scenario as described.
+    pub scenario: Scenario,
+    /// What it resolved to: config, bodies, obstacles, step count.
+    pub resolved: ResolvedScenario,
 }
 
 /// The entities of a spawned scenario.
@@ -68,102 +119,73 @@ pub struct ScenarioEntities {
     pub obstacles: Vec<Entity>,
 }
 
-/// The plugin configured with a scenario's default gains, limits, barrier, obstacle model
-/// and tolerances.
-///
-/// # Errors
-/// [`ScenarioError::Build`] when the scenario's gains are invalid.
-pub fn plugin_for(scenario: &Scenario) -> Result<HyperguidePlugin, ScenarioError> {
-    let gains = scenario.gains.gains().map_err(|e| ScenarioError::Build {
-        scenario: scenario.name.clone(),
-        field: "gains".into(),
-        message: e.to_string(),
-    })?;
-    let mut config = GuidanceConfig {
-        barrier: scenario.barrier,
-        obstacle_model: scenario.obstacle_model,
-        tolerances: scenario.tolerances,
-        ..GuidanceConfig::default()
-    };
-    config.default_settings.gains = gains;
-    config.default_settings.limits = scenario.limits.limits();
-    Ok(HyperguidePlugin::default().with_config(config))
-}
-
-/// bevy_rapier's fixed timestep for a scenario: one rapier step of `dt` per run of the
-/// physics schedule.
-#[must_use]
-pub fn timestep_for(scenario: &Scenario) -> TimestepMode {
-    TimestepMode::Fixed {
-        dt: scenario.dt,
-        substeps: 1,
+impl Plugin for ScenarioPlugin {
+    fn build(&self, app: &mut App) {
+        app.insert_resource(ScenarioResource {
+            scenario: self.scenario.clone(),
+            resolved: self.resolved.clone(),
+        })
+        .insert_resource(TimestepMode::Fixed {
+            dt: self.scenario.dt,
+            substeps: 1,
+        })
+        .init_resource::<ScenarioEntities>()
+        .add_systems(Startup, spawn_scenario_system);
     }
 }
 
-/// Spawns every body (dynamic, with its `GuidanceGoal` and optional gains and limits) and
-/// obstacle (fixed) of `scenario`, each with a `Name`.
-///
-/// # Errors
-/// [`ScenarioError::Build`] naming a body whose gains are invalid or whose convex hull
-/// parry cannot build.
-pub fn spawn_scenario(
-    commands: &mut Commands,
-    scenario: &Scenario,
-) -> Result<ScenarioEntities, ScenarioError> {
-    let fail = |field: String, message: &str| ScenarioError::Build {
-        scenario: scenario.name.clone(),
-        field,
-        message: message.to_owned(),
-    };
-    let mut entities = ScenarioEntities::default();
-    for (i, spec) in scenario.bodies.iter().enumerate() {
-        let field = || format!("bodies[{i}] (`{}`)", spec.name);
-        let shape = spec
-            .shape
-            .shared_shape()
-            .ok_or_else(|| fail(field(), "degenerate convex hull"))?;
-        let mass = match spec.mass {
-            MassSpec::Total(mass) => ColliderMassProperties::Mass(mass),
-            MassSpec::Density(density) => ColliderMassProperties::Density(density),
-        };
-        let mut entity = commands.spawn((
-            Name::new(spec.name.clone()),
-            RigidBody::Dynamic,
-            Collider::from(shape),
-            mass,
-            Transform::from_translation(spec.start.position).with_rotation(spec.start.rotation),
-            Velocity {
-                linear: spec.velocity,
-                angular: spec.angular_velocity,
-            },
-            GuidanceGoal::new(spec.goal.position, spec.goal.rotation),
-        ));
-        if let Some(gains) = &spec.gains {
-            let gains = gains.gains().map_err(|e| fail(field(), &e.to_string()))?;
-            entity.insert(GuidanceGains(gains));
-        }
-        if let Some(limits) = spec.limits {
-            entity.insert(GuidanceLimits(limits.limits()));
-        }
-        if spec.gravity_compensation {
-            entity.insert(GravityCompensation);
-        }
-        entities.bodies.push(entity.id());
-    }
-    for (i, spec) in scenario.obstacles.iter().enumerate() {
-        let shape = spec.shape.shared_shape().ok_or_else(|| {
-            fail(
-                format!("obstacles[{i}] (`{}`)", spec.name),
-                "degenerate convex hull",
-            )
-        })?;
-        let entity = commands.spawn((
-            Name::new(spec.name.clone()),
-            RigidBody::Fixed,
-            Collider::from(shape),
-            Transform::from_translation(spec.pose.position).with_rotation(spec.pose.rotation),
-        ));
-        entities.obstacles.push(entity.id());
-    }
-    Ok(entities)
+fn spawn_scenario_system(mut commands: Commands, scenario: Res<ScenarioResource>) {
+    let entities = spawn_scenario(&mut commands, &scenario.resolved);
+    commands.insert_resource(entities);
+}
+
+/// Spawns every body (dynamic, with its `GuidanceGoal`, gains and limits) and obstacle
+/// (fixed) of a resolved scenario, each with a `Name`. It cannot fail: everything that
+/// could was checked by [`Scenario::resolve`].
+pub fn spawn_scenario(commands: &mut Commands, scenario: &ResolvedScenario) -> ScenarioEntities {
+    let bodies = scenario
+        .bodies
+        .iter()
+        .map(|body| {
+            let mass = match body.mass {
+                MassSpec::Total(mass) => ColliderMassProperties::Mass(mass),
+                MassSpec::Density(density) => ColliderMassProperties::Density(density),
+            };
+            let mut entity = commands.spawn((
+                Name::new(body.name.clone()),
+                RigidBody::Dynamic,
+                Collider::from(body.shape.clone()),
+                mass,
+                Transform::from_translation(body.start.translation)
+                    .with_rotation(body.start.rotation),
+                Velocity {
+                    linear: body.velocity,
+                    angular: body.angular_velocity,
+                },
+                GuidanceGoal::new(body.goal.position, body.goal.rotation),
+                GuidanceGains(body.settings.gains),
+                GuidanceLimits(body.settings.limits),
+            ));
+            if body.settings.gravity_compensation {
+                entity.insert(GravityCompensation);
+            }
+            entity.id()
+        })
+        .collect();
+    let obstacles = scenario
+        .obstacles
+        .iter()
+        .map(|obstacle| {
+            commands
+                .spawn((
+                    Name::new(obstacle.name.clone()),
+                    RigidBody::Fixed,
+                    Collider::from(obstacle.shape.clone()),
+                    Transform::from_translation(obstacle.pose.translation)
+                        .with_rotation(obstacle.pose.rotation),
+                ))
+                .id()
+        })
+        .collect();
+    ScenarioEntities { bodies, obstacles }
 }

@@ -43,6 +43,10 @@ pub struct MassProperties {
     pub world_inertia: Mat3,
     /// `I⁻¹` in the world frame (zero about locked axes), 1/(kg·m²).
     pub world_inverse_inertia: Mat3,
+    /// The principal moments `I_k`, kg·m², along the axes of `principal_frame`.
+    pub principal_inertia: Vec3,
+    /// Maps the principal axes to the world: `I = R diag(I_k) Rᵀ` with `R` this rotation.
+    pub principal_frame: Quat,
 }
 
 impl MassProperties {
@@ -68,6 +72,8 @@ impl MassProperties {
             world_inverse_inertia: r
                 * Mat3::from_diagonal(principal_inertia.recip())
                 * r.transpose(),
+            principal_inertia,
+            principal_frame,
         })
     }
 

@@ -7,9 +7,9 @@
 
 use glam::{Quat, Vec3};
 
+use crate::actuation::Wrench;
 use crate::body::{BodyState, MassProperties};
 use crate::error::ParameterError;
-use crate::law::Wrench;
 
 /// A rigid body in free space (no gravity, no contacts).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,6 +1,13 @@
-//! Gains: the paper's raw form, and a friendly tuning from physical targets (SPEC §2, §3).
+//! The raw gains of the corrected Eq. 15, and the law itself: the commanded accelerations
+//! of one body and its part of the Lyapunov function `W` (SPEC §2, §3, §5).
 
+use glam::Vec3;
+
+use crate::actuation::{AccelerationCommand, ObstacleWrench};
+use crate::attitude::{attitude_gradient, attitude_potential, error_quaternion};
 use crate::attractive::AttractiveShape;
+use crate::barrier::Barrier;
+use crate::body::{BodyState, Goal, MassProperties};
 use crate::error::{ParameterError, positive};
 
 /// The weight `λω` of the rotational kinetic term `½ ωᵀ λω ω`.
@@ -19,6 +26,24 @@ pub enum AngularWeight {
     SpecificInertia,
 }
 
+/// The rotational damping `K` of the law, `ω̇ = … - K ω` (erratum 15-b, SPEC §3).
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(rename_all = "snake_case", deny_unknown_fields)
+)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AngularDamping {
+    /// One `κ` for every axis, 1/s. With `λω = I/m` the damping ratio then differs per
+    /// principal axis: a beam's roll about its long axis is barely damped.
+    Uniform(f32),
+    /// The damping ratio `ζ` of the near-goal attitude loop about every principal axis:
+    /// `K = R diag(κ_k) Rᵀ` in the body's principal frame, with `κ_k = 2 ζ ωn,k` and
+    /// `ωn,k = √(λq / (2 Λ_k))` (`Λ_k = I_k / m`, or the scalar `λω`). `Λ K` is symmetric
+    /// positive-definite, so `dW/dt = -ωᵀ Λ K ω ≤ 0` still holds. The default, `ζ = 1`.
+    Ratio(f32),
+}
+
 /// The raw gains of the corrected Eq. 15, with the paper's symbols.
 ///
 /// | field | symbol | unit (`λv = 1`) | role |
@@ -29,7 +54,7 @@ pub enum AngularWeight {
 /// | `shape` | | | parabolic, conic or hyperbolic (with `ℓ`, m) |
 /// | `attitude_gain` | `λq` | m²/s² (scalar `λω`: 1/s²) | depth of the attitude well |
 /// | `angular_weight` | `λω` | m² or 1 | weight of `½ ωᵀλω ω` in `W` |
-/// | `angular_damping` | `κ` | 1/s | rotational damping (erratum 15-b) |
+/// | `angular_damping` | `K` | 1/s, or a ratio | rotational damping (erratum 15-b) |
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -46,12 +71,13 @@ pub struct Gains {
     pub attitude_gain: f32,
     /// `λω`.
     pub angular_weight: AngularWeight,
-    /// `κ`.
-    pub angular_damping: f32,
+    /// `K`.
+    pub angular_damping: AngularDamping,
 }
 
 impl Default for Gains {
-    /// [`Tuning::default`]: critically damped, 1 m/s² and 1 m/s, 1 rad/s² and 0.5 rad/s.
+    /// [`Tuning::default`](crate::Tuning::default): critically damped, 1 m/s² and 1 m/s,
+    /// 1 rad/s² and 0.5 rad/s.
     fn default() -> Self {
         Self {
             position_gain: 1.0,
@@ -62,7 +88,7 @@ impl Default for Gains {
             },
             attitude_gain: 2.0,
             angular_weight: AngularWeight::Scalar(1.0),
-            angular_damping: 2.0,
+            angular_damping: AngularDamping::Ratio(1.0),
         }
     }
 }
@@ -81,7 +107,10 @@ impl Gains {
         if let AngularWeight::Scalar(weight) = self.angular_weight {
             positive("angular_weight", weight)?;
         }
-        positive("angular_damping", self.angular_damping)?;
+        match self.angular_damping {
+            AngularDamping::Uniform(kappa) => positive("angular_damping", kappa)?,
+            AngularDamping::Ratio(zeta) => positive("angular_damping.ratio", zeta)?,
+        };
         Ok(())
     }
 
@@ -96,223 +125,128 @@ impl Gains {
     pub fn coast_speed(&self) -> f32 {
         self.max_accel() / self.damping
     }
-}
 
-/// Gains from physical targets, the friendly form (SPEC §2 mapping, with `λv = 1`).
-///
-/// | field | unit | maps to |
-/// |---|---|---|
-/// | `max_accel` | m/s² | `λp = a_max` |
-/// | `coast_speed` | m/s | `λ = a_max / v_coast` |
-/// | `smoothing_length` | m | `ℓ`; no overshoot when `ℓ ≥ 4 v_coast² / a_max` |
-/// | `max_angular_accel` | rad/s² | `λq = 2 Λref α_max` (restoring peak at θ = 90°) |
-/// | `coast_angular_speed` | rad/s | `κ = α_max / ω_coast` |
-/// | `reference_specific_inertia` | m² | `None`: scalar `λω = 1`; `Some(Λref)`: `λω = I/m` |
-///
-/// With `λω = I/m`, `α_max` holds about an axis whose specific inertia is `Λref`; axes with
-/// less specific inertia turn faster and are less damped. Pass the body's largest
-/// principal `I/m`.
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Tuning {
-    /// `a_max`, m/s².
-    pub max_accel: f32,
-    /// `v_coast`, m/s.
-    pub coast_speed: f32,
-    /// `ℓ`, m.
-    pub smoothing_length: f32,
-    /// `α_max`, rad/s².
-    pub max_angular_accel: f32,
-    /// `ω_coast`, rad/s.
-    pub coast_angular_speed: f32,
-    /// `Λref`, m², or `None` for a scalar `λω = 1`.
-    pub reference_specific_inertia: Option<f32>,
-}
-
-impl Default for Tuning {
-    /// Critically damped in both motions: 1 m/s², 1 m/s, `ℓ = 4 m`; 1 rad/s², 0.5 rad/s.
-    fn default() -> Self {
-        Self {
-            max_accel: 1.0,
-            coast_speed: 1.0,
-            smoothing_length: 4.0,
-            max_angular_accel: 1.0,
-            coast_angular_speed: 0.5,
-            reference_specific_inertia: None,
-        }
-    }
-}
-
-impl Tuning {
-    /// The raw gains for this tuning. Overshoot is allowed; see
-    /// [`Tuning::gains_without_overshoot`] for the checked variant.
+    /// The corrected Eq. 15: the commanded accelerations of one body.
     ///
-    /// # Errors
-    /// [`ParameterError`] naming the first field that is not finite and positive.
-    pub fn gains(&self) -> Result<Gains, ParameterError> {
-        let a_max = positive("max_accel", self.max_accel)?;
-        let v_coast = positive("coast_speed", self.coast_speed)?;
-        let smoothing_length = positive("smoothing_length", self.smoothing_length)?;
-        let alpha_max = positive("max_angular_accel", self.max_angular_accel)?;
-        let w_coast = positive("coast_angular_speed", self.coast_angular_speed)?;
-        let (reference, angular_weight) = match self.reference_specific_inertia {
-            None => (1.0, AngularWeight::Scalar(1.0)),
-            Some(value) => (
-                positive("reference_specific_inertia", value)?,
-                AngularWeight::SpecificInertia,
-            ),
-        };
-        Ok(Gains {
-            position_gain: a_max,
-            velocity_weight: 1.0,
-            damping: a_max / v_coast,
-            shape: AttractiveShape::Hyperbolic { smoothing_length },
-            attitude_gain: 2.0 * reference * alpha_max,
-            angular_weight,
-            angular_damping: alpha_max / w_coast,
-        })
-    }
-
-    /// As [`Tuning::gains`], but rejects a tuning whose approach would overshoot.
+    /// | motion | law |
+    /// |---|---|
+    /// | translation (15-a) | `r̈ = r̈_G - ∇V(e)/λv - λ ė + F_obs/λv` |
+    /// | rotation (15-b), scalar `λω` | `ω̇ = -(λq/λω) q4 q̄_e - K ω + τ_obs/λω` |
+    /// | rotation (15-b), `λω = I/m` | `ω̇ = m I⁻¹ (-λq q4 q̄_e + τ_obs) - K ω` |
     ///
-    /// # Errors
-    /// As [`Tuning::gains`], and [`ParameterError::Overshoot`] when either damping ratio
-    /// is below 1.
-    pub fn gains_without_overshoot(&self) -> Result<Gains, ParameterError> {
-        let gains = self.gains()?;
-        let zeta = self.translational_damping_ratio();
-        if zeta < 1.0 {
-            return Err(ParameterError::Overshoot {
-                motion: "translational",
-                zeta,
-                hint: "raise smoothing_length to at least 4 coast_speed² / max_accel",
-            });
-        }
-        let zeta = self.rotational_damping_ratio();
-        if zeta < 1.0 {
-            return Err(ParameterError::Overshoot {
-                motion: "rotational",
-                zeta,
-                hint: "lower coast_angular_speed to at most √max_angular_accel / 2",
-            });
-        }
-        Ok(gains)
-    }
-
-    /// `ζ = λ / (2 ωn)` with `ωn = √(a_max / ℓ)`: the near-goal translational loop.
+    /// # Arguments
+    /// * `state`, `mass`: the body now (`mass` is used with
+    ///   [`AngularWeight::SpecificInertia`] and [`AngularDamping::Ratio`]).
+    /// * `goal`: the goal pose and its feed-forward velocity and acceleration.
+    /// * `obstacle`: the generalised obstacle wrench accumulated over the body's pairs.
+    ///
+    /// # Returns
+    /// Finite accelerations for finite inputs, including at `e = 0` and `θ = π`.
     #[must_use]
-    pub fn translational_damping_ratio(&self) -> f32 {
-        let natural = (self.max_accel / self.smoothing_length).sqrt();
-        (self.max_accel / self.coast_speed) / (2.0 * natural)
-    }
+    pub fn command(
+        &self,
+        state: &BodyState,
+        mass: &MassProperties,
+        goal: &Goal,
+        obstacle: &ObstacleWrench,
+    ) -> AccelerationCommand {
+        let e = state.position - goal.position;
+        let e_dot = state.velocity - goal.velocity;
+        let linear = goal.acceleration
+            - (self.shape.gradient(self.position_gain, e) - obstacle.force) / self.velocity_weight
+            - self.damping * e_dot;
 
-    /// `ζ = κ / (2 √α_max)`: the near-goal rotational loop, linearised
-    /// (`λω ω̇ ≈ -½ λq θ`, so `ωn² = α_max`), about an axis of specific inertia `Λref`.
-    #[must_use]
-    pub fn rotational_damping_ratio(&self) -> f32 {
-        (self.max_angular_accel / self.coast_angular_speed) / (2.0 * self.max_angular_accel.sqrt())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn default_gains_are_the_default_tuning_and_critically_damped() {
-        let tuning = Tuning::default();
-        assert_eq!(tuning.gains(), Ok(Gains::default()));
-        assert!((tuning.translational_damping_ratio() - 1.0).abs() < 1e-6);
-        assert!((tuning.rotational_damping_ratio() - 1.0).abs() < 1e-6);
-        assert_eq!(tuning.gains_without_overshoot(), Ok(Gains::default()));
-    }
-
-    #[test]
-    fn tuning_maps_to_max_accel_and_coast_speed() {
-        let tuning = Tuning {
-            max_accel: 0.02,
-            coast_speed: 0.15,
-            smoothing_length: 4.5,
-            ..Tuning::default()
-        };
-        let gains = tuning.gains().unwrap();
-        assert!((gains.max_accel() - 0.02).abs() < 1e-9);
-        assert!((gains.coast_speed() - 0.15).abs() < 1e-7);
-        // ℓ = 4 v² / a is the critical boundary.
-        assert!((tuning.translational_damping_ratio() - 1.0).abs() < 1e-5);
-    }
-
-    #[test]
-    fn overshooting_tuning_is_rejected_by_the_checked_variant_only() {
-        let tuning = Tuning {
-            smoothing_length: 1.0,
-            ..Tuning::default()
-        };
-        assert!(tuning.gains().is_ok());
-        assert!(matches!(
-            tuning.gains_without_overshoot(),
-            Err(ParameterError::Overshoot {
-                motion: "translational",
-                zeta,
-                ..
-            }) if (zeta - 0.5).abs() < 1e-6
-        ));
-        let spinning = Tuning {
-            coast_angular_speed: 2.0,
-            ..Tuning::default()
-        };
-        assert!(matches!(
-            spinning.gains_without_overshoot(),
-            Err(ParameterError::Overshoot {
-                motion: "rotational",
-                ..
-            })
-        ));
-    }
-
-    #[test]
-    fn invalid_gains_name_the_field_and_value() {
-        let gains = Gains {
-            damping: -1.0,
-            ..Gains::default()
-        };
-        assert_eq!(
-            gains.validate(),
-            Err(ParameterError::NotPositive {
-                field: "damping",
-                value: -1.0
-            })
-        );
-        let gains = Gains {
-            angular_weight: AngularWeight::Scalar(f32::INFINITY),
-            ..Gains::default()
-        };
-        assert!(matches!(
-            gains.validate(),
-            Err(ParameterError::NotFinite {
-                field: "angular_weight",
-                ..
-            })
-        ));
-        let tuning = Tuning {
-            coast_speed: 0.0,
-            ..Tuning::default()
-        };
-        assert_eq!(
-            tuning.gains(),
-            Err(ParameterError::NotPositive {
-                field: "coast_speed",
-                value: 0.0
-            })
-        );
-        assert_eq!(
-            ParameterError::NotPositive {
-                field: "coast_speed",
-                value: 0.0
+        let q_e = error_quaternion(state.rotation, goal.rotation);
+        let generalised_torque = obstacle.torque - attitude_gradient(self.attitude_gain, q_e);
+        let weighted = match self.angular_weight {
+            AngularWeight::Scalar(weight) => generalised_torque / weight,
+            AngularWeight::SpecificInertia => {
+                mass.mass * (mass.world_inverse_inertia * generalised_torque)
             }
-            .to_string(),
-            "`coast_speed` must be > 0, got 0"
-        );
+        };
+        AccelerationCommand {
+            linear,
+            angular: weighted - self.damp(mass, state.angular_velocity),
+        }
     }
+
+    /// `K ω`, the rotational damping term.
+    fn damp(&self, mass: &MassProperties, w: Vec3) -> Vec3 {
+        let zeta = match self.angular_damping {
+            AngularDamping::Uniform(kappa) => return kappa * w,
+            AngularDamping::Ratio(zeta) => zeta,
+        };
+        match self.angular_weight {
+            AngularWeight::Scalar(weight) => {
+                2.0 * zeta * (self.attitude_gain / (2.0 * weight)).sqrt() * w
+            }
+            AngularWeight::SpecificInertia => {
+                // κ_k = 2 ζ √(λq m / (2 I_k)) about each principal axis; an axis without
+                // inertia cannot be torqued, and gets none.
+                let scale = 2.0 * zeta * (0.5 * self.attitude_gain * mass.mass).sqrt();
+                let inertia = mass.principal_inertia;
+                let kappa = Vec3::select(
+                    inertia.cmpgt(Vec3::ZERO),
+                    scale / inertia.max(Vec3::splat(f32::MIN_POSITIVE)).powf(0.5),
+                    Vec3::ZERO,
+                );
+                let frame = mass.principal_frame;
+                frame * (kappa * (frame.inverse() * w))
+            }
+        }
+    }
+
+    /// One body's part of the Lyapunov function:
+    /// `V(e) + ½ λv |ė|² + λq |q̄_e|² + ½ ωᵀ λω ω`.
+    #[must_use]
+    pub fn energy(&self, state: &BodyState, mass: &MassProperties, goal: &Goal) -> f32 {
+        let e = state.position - goal.position;
+        let e_dot = state.velocity - goal.velocity;
+        let w = state.angular_velocity;
+        let rotational_kinetic = match self.angular_weight {
+            AngularWeight::Scalar(weight) => 0.5 * weight * w.length_squared(),
+            AngularWeight::SpecificInertia => 0.5 * w.dot(mass.world_inertia * w) / mass.mass,
+        };
+        self.shape.value(self.position_gain, e)
+            + 0.5 * self.velocity_weight * e_dot.length_squared()
+            + attitude_potential(
+                self.attitude_gain,
+                error_quaternion(state.rotation, goal.rotation),
+            )
+            + rotational_kinetic
+    }
+}
+
+/// One guided body, as [`lyapunov`] sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct LyapunovBody<'a> {
+    /// Its gains.
+    pub gains: &'a Gains,
+    /// Its state.
+    pub state: &'a BodyState,
+    /// Its mass properties.
+    pub mass: &'a MassProperties,
+    /// Its goal.
+    pub goal: &'a Goal,
+}
+
+/// The Lyapunov function of a set of bodies and pairs (SPEC §5):
+/// `W = Σ_bodies (W_trans + W_rot) + Σ_pairs φ(d_ij)`, accumulated in f64.
+///
+/// Each pair is counted once. For static goals and obstacles, `dW/dt ≤ 0` under the law.
+#[must_use]
+pub fn lyapunov<'a>(
+    bodies: impl IntoIterator<Item = LyapunovBody<'a>>,
+    barrier: &Barrier,
+    separations: impl IntoIterator<Item = f32>,
+) -> f64 {
+    let bodies: f64 = bodies
+        .into_iter()
+        .map(|b| f64::from(b.gains.energy(b.state, b.mass, b.goal)))
+        .sum();
+    let pairs: f64 = separations
+        .into_iter()
+        .map(|d| f64::from(barrier.value(d)))
+        .sum();
+    bodies + pairs
 }

@@ -2,7 +2,9 @@
 //!
 //! The potential-field math of [hyperguide](https://github.com/hyperguide/hyperguide):
 //! Badawy & McInnes, *Robot Motion Planning using Hyperboloid Potential Functions*
-//! (WCE 2007), in the corrected form of the project's `SPEC.md`. Pure `glam` 0.32 (the math
+//! (WCE 2007), in the corrected form of the project's spec,
+//! [`docs/SPEC.md`](https://github.com/hyperguide/hyperguide/blob/main/docs/SPEC.md):
+//! every "SPEC §n" in these docs is a section of that file. Pure `glam` 0.32 (the math
 //! types rapier 0.35-glamx and bevy 0.19 share); no physics engine, and no allocation on
 //! the per-body path.
 //!
@@ -42,11 +44,11 @@
 //! | obstacle force on `i` | `F_obs = -φ'(d) n` at the witness point `p_i` | m/s² |
 //! | obstacle torque on `i` | `τ_obs = (p_i - c_i) × F_obs` | m²/s² |
 //! | translation (Eq. 15-a) | `r̈ = r̈_G - ∇V/λv - λ ė + F_obs/λv` | m/s² |
-//! | rotation (Eq. 15-b) | `Λ ω̇ = -λq q4 q̄_e + τ_obs - κ Λ ω`, `Λ = I/m` | m²/s² |
+//! | rotation (Eq. 15-b) | `Λ ω̇ = -λq q4 q̄_e + τ_obs - Λ K ω`, `Λ = I/m` | m²/s² |
 //! | force | `F = m r̈` | N |
 //! | torque | `τ = I ω̇ + ω × (I ω)` | N·m |
 //! | Lyapunov function | `W = Σ (V + ½λv\|ė\|² + V_rot + ½ωᵀΛω) + Σ_pairs φ` | m²/s² |
-//! | its rate (static goals) | `dW/dt = -Σ (λ λv \|ė\|² + κ ωᵀΛω) ≤ 0` | m²/s³ |
+//! | its rate (static goals) | `dW/dt = -Σ (λ λv \|ė\|² + ωᵀΛKω) ≤ 0` | m²/s³ |
 //! | bounded control | `a_max = λp / λv` | m/s² |
 //! | coast speed | `v_coast = λp / (λv λ)` | m/s |
 //! | near-goal loop | `ωn = √(a_max/ℓ)`, `ζ = λ / (2ωn)`; no overshoot iff `ℓ ≥ 4 v_coast²/a_max` | 1/s |
@@ -60,7 +62,8 @@
 //! - **Eq. 15-b.** The damping term is printed `λω ω`, reusing the kinetic weight as a
 //!   damping gain; nothing in Eq. 14 derives that. Any positive gain `κ` makes
 //!   `dW_rot/dt = -κ λω |ω|²` non-positive, so the damping has its own gain,
-//!   [`Gains::angular_damping`].
+//!   [`Gains::angular_damping`]. By default it is a damping ratio per principal axis
+//!   ([`AngularDamping::Ratio`]), since one `κ` leaves a beam's roll nearly undamped.
 //! - **`λω` as a tensor.** Any symmetric positive-definite weight keeps `W` non-increasing;
 //!   the specific inertia `I/m` ([`AngularWeight::SpecificInertia`]) makes the obstacle
 //!   torque act like the real torque of the obstacle force at the witness point.
@@ -71,9 +74,11 @@
 //! ## Modules
 //!
 //! One idea per file: [`attractive`] wells, [`attitude`], pair [`barrier`]s,
-//! [`superquadric`] obstacles, [`gains`] and tuning, the [`law`] and `W`, the body
-//! [`body`] state, and a reference [`free_body`] integrator.
+//! [`superquadric`] obstacles, the [`gains`] with the law and `W`, their friendly
+//! [`tuning`], [`actuation`] (wrenches and actuator limits), the [`body`] state, and a
+//! reference [`free_body`] integrator.
 
+pub mod actuation;
 pub mod attitude;
 pub mod attractive;
 pub mod barrier;
@@ -81,20 +86,19 @@ pub mod body;
 pub mod error;
 pub mod free_body;
 pub mod gains;
-pub mod law;
 pub mod superquadric;
+pub mod tuning;
 
 #[cfg(test)]
 mod test_support;
 
+pub use actuation::{AccelerationCommand, Actuation, ActuatorLimits, ObstacleWrench, Wrench};
 pub use attitude::{attitude_gradient, attitude_potential, error_angle, error_quaternion};
 pub use attractive::AttractiveShape;
 pub use barrier::{Barrier, MIN_DISTANCE_FRACTION};
 pub use body::{BodyState, Goal, MassProperties};
 pub use error::ParameterError;
 pub use free_body::FreeBody;
-pub use gains::{AngularWeight, Gains, Tuning};
-pub use law::{
-    AccelerationCommand, Actuation, ActuatorLimits, LyapunovBody, ObstacleWrench, Wrench, lyapunov,
-};
+pub use gains::{AngularDamping, AngularWeight, Gains, LyapunovBody, lyapunov};
 pub use superquadric::{RadialDistance, Superquadric};
+pub use tuning::Tuning;

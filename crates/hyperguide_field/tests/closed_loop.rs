@@ -184,7 +184,7 @@ fn lyapunov_function_never_rises_past_an_obstacle() {
             let (d, normal, witness) = separation(&body.state, centre, radius);
             min_distance = min_distance.min(d);
             let mut obstacle = ObstacleWrench::default();
-            obstacle.add_pair(&barrier, d, normal, witness, body.state.position);
+            obstacle.add(barrier.pair_force(d, normal), witness, body.state.position);
             step(&mut body, &gains, &goal, &obstacle);
             monitor.record(energy(&body));
         }
@@ -390,4 +390,64 @@ fn gyroscopic_term_makes_the_body_follow_the_command() {
             "gyroscopic = {gyroscopic}: achieved {achieved}, expected {expected}"
         );
     }
+}
+
+/// The truss beam's attitude loop: 3 × 0.2 × 0.2 m, 10 kg, `λq = 0.02`, `λω = I/m`, with
+/// the given damping.
+fn truss_beam_gains(damping: hyperguide_field::AngularDamping) -> Gains {
+    Gains {
+        position_gain: 0.02,
+        velocity_weight: 1.0,
+        damping: 0.02 / 0.15,
+        shape: AttractiveShape::Hyperbolic {
+            smoothing_length: 4.5,
+        },
+        attitude_gain: 0.02,
+        angular_weight: AngularWeight::SpecificInertia,
+        angular_damping: damping,
+    }
+}
+
+/// The overshoot of a 20° step response about principal axis `axis` of a truss beam,
+/// as a fraction of the step.
+fn attitude_overshoot(gains: &Gains, axis: Vec3) -> f32 {
+    let inertia = MassProperties::cuboid_principal_inertia(10.0, Vec3::new(0.1, 0.1, 1.5));
+    let step = 20f32.to_radians();
+    let start = BodyState::at_rest(Vec3::ZERO, Quat::from_axis_angle(axis, step));
+    let mut body = FreeBody::new(start, 10.0, inertia).unwrap();
+    let goal = Goal::at(Vec3::ZERO, Quat::IDENTITY);
+    let mut overshoot = 0.0f32;
+    for _ in 0..(300.0 / DT) as usize {
+        let mass = body.mass_properties();
+        let command = gains.command(&body.state, &mass, &goal, &ObstacleWrench::default());
+        body.step(command.wrench(&body.state, &mass, true), DT);
+        let q_e = error_quaternion(body.state.rotation, goal.rotation);
+        let signed = 2.0 * Vec3::new(q_e.x, q_e.y, q_e.z).dot(axis).atan2(q_e.w);
+        overshoot = overshoot.max(-signed / step);
+    }
+    overshoot
+}
+
+/// With a damping ratio per principal axis, a beam's step responses about every
+/// principal axis overshoot by at most 5 %, the long-axis roll included; one uniform `κ`
+/// tuned for the transverse axes leaves the roll ringing (SPEC §3).
+#[test]
+fn every_principal_axis_of_a_beam_is_damped_alike() {
+    use hyperguide_field::AngularDamping;
+    let per_axis = truss_beam_gains(AngularDamping::Ratio(1.0));
+    let uniform = truss_beam_gains(AngularDamping::Uniform(0.12));
+    for (name, axis) in [("x", Vec3::X), ("y", Vec3::Y), ("roll (z)", Vec3::Z)] {
+        let overshoot = attitude_overshoot(&per_axis, axis);
+        eprintln!(
+            "axis {name}: overshoot {:.2} % per axis, {:.2} % uniform κ",
+            100.0 * overshoot,
+            100.0 * attitude_overshoot(&uniform, axis)
+        );
+        assert!(overshoot <= 0.05, "axis {name} overshoots by {overshoot}");
+    }
+    let roll = attitude_overshoot(&uniform, Vec3::Z);
+    assert!(
+        roll > 0.5,
+        "uniform κ should ring about the roll axis: {roll}"
+    );
 }

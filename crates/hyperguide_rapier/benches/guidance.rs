@@ -14,8 +14,8 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use hyperguide_rapier::scenario::LatticeShapes;
 use rapier3d::parry::query::DefaultQueryDispatcher;
+use support::LatticeShapes;
 use support::{Moving, Part};
 
 /// One guidance step, and one rapier step, of a moving lattice.

@@ -2,7 +2,7 @@
 //! markdown.
 //!
 //! ```text
-//! cargo run --release -p hyperguide_rapier --features parallel --example bench-report
+//! cargo run --profile bench -p hyperguide_rapier --features parallel --example bench-report
 //! ```
 //!
 //! `--quick` stops at N = 1,000 and times fewer steps.
@@ -12,8 +12,8 @@ mod support;
 
 use std::hint::black_box;
 
-use hyperguide_rapier::scenario::LatticeShapes;
 use rapier3d::parry::query::DefaultQueryDispatcher;
+use support::LatticeShapes;
 use support::{Moving, Part, Variant, lockstep, median, time_per_call};
 
 fn main() {

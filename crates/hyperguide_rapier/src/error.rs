@@ -29,16 +29,35 @@ pub enum GuidanceError {
     #[error("rigid body {0:?} is not guided")]
     NotGuided(RigidBodyHandle),
     /// A goal, gain, limit or barrier parameter is invalid.
-    #[error("invalid {context} for rigid body {handle:?}: {source}")]
+    #[error("invalid {context} {scope}: {source}")]
     Parameter {
-        /// The body, or `RigidBodyHandle::invalid()` for guidance-wide settings.
-        handle: RigidBodyHandle,
+        /// Whose setting it is: the guidance's, or one body's.
+        scope: ParameterScope,
         /// `"goal"`, `"gains"`, `"limits"`, `"barrier"` or `"candidate_search"`.
         context: &'static str,
         /// The field and value.
+        #[source]
         source: ParameterError,
     },
     /// `parallel` was asked for, but the crate was built without its `parallel` feature.
     #[error("parallel evaluation needs hyperguide_rapier's `parallel` cargo feature")]
     ParallelUnavailable,
+}
+
+/// Whose parameter was invalid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ParameterScope {
+    /// A guidance-wide setting ([`GuidanceConfig`](crate::GuidanceConfig)).
+    Guidance,
+    /// One body's goal or settings.
+    Body(RigidBodyHandle),
+}
+
+impl std::fmt::Display for ParameterScope {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Guidance => f.write_str("in the guidance configuration"),
+            Self::Body(handle) => write!(f, "for rigid body {handle:?}"),
+        }
+    }
 }

@@ -28,19 +28,34 @@
 //! # Ok::<(), hyperguide_rapier::GuidanceError>(())
 //! ```
 //!
-//! The [`scenario`] module describes whole scenes (bodies, goals, obstacles, gains) in
-//! JSON or RON, builds them into a rapier world and runs them headless; the seven-beam
-//! truss of the paper is built in.
+//! The [`scenario`] module (the default `scenario` feature) describes whole scenes
+//! (bodies, goals, obstacles, gains) in JSON or RON, builds them into a rapier world and
+//! runs them headless; the seven-beam truss of the paper is built in.
+//!
+//! "SPEC §n" in these docs is a section of the project's spec,
+//! [`docs/SPEC.md`](https://github.com/hyperguide/hyperguide/blob/main/docs/SPEC.md).
+//!
+//! ## Layout
+//!
+//! | module | what |
+//! |---|---|
+//! | `guidance/` | [`Guidance`] and its step, in stages: settings, rigid-body access, pairs, bodies |
+//! | `neighbours` | the candidate search: the neighbour list over rapier's BVH |
+//! | `separation` | exact (and superquadric) pair distances |
+//! | `parallel` | the one code path for serial and parallel evaluation |
+//! | `report` | the step report |
+//! | [`scenario`] | scene descriptions, files, and the one builder for rapier and bevy |
 
 mod error;
 mod guidance;
 mod neighbours;
 mod parallel;
 mod report;
+#[cfg(feature = "scenario")]
 pub mod scenario;
 mod separation;
 
-pub use error::GuidanceError;
+pub use error::{GuidanceError, ParameterScope};
 pub use guidance::{
     BodySettings, Guidance, GuidanceConfig, ObstacleFilter, Tolerances, centre_of_mass_goal,
 };

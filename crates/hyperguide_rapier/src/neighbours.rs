@@ -7,17 +7,20 @@
 //! sphere test skips listed pairs that are clearly beyond `d0` before the exact query.
 
 use glam::Vec3;
-use rapier3d::dynamics::RigidBodyHandle;
-use rapier3d::geometry::{Collider, ColliderHandle, ColliderSet, InteractionGroups};
+use rapier3d::data::Coarena;
+use rapier3d::dynamics::{RigidBodyHandle, RigidBodySet};
+use rapier3d::geometry::{BroadPhaseBvh, Collider, ColliderHandle, ColliderSet, InteractionGroups};
 use rapier3d::math::Pose;
 use rapier3d::parry::bounding_volume::BoundingVolume;
-use rapier3d::parry::partitioning::Bvh;
+use rapier3d::parry::partitioning::{Bvh, BvhBuildStrategy};
+use rapier3d::parry::query::QueryDispatcher;
+use rapier3d::pipeline::QueryFilter;
 
+use crate::guidance::ObstacleFilter;
 use crate::separation::gap_along;
 
 /// How the guidance finds the pairs within the influence distance `d0`.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CandidateSearch {
     /// A neighbour list from rapier's broad-phase BVH, with AABBs loosened by `d0 + skin`
     /// (m), rebuilt only when some collider has moved more than `skin / 2`. A larger skin
@@ -94,6 +97,28 @@ struct Tracked {
     radius: f32,
 }
 
+/// The world and the guided bodies, as the candidate search sees them.
+pub(crate) struct GuidedColliders<'a> {
+    pub bodies: &'a RigidBodySet,
+    pub colliders: &'a ColliderSet,
+    pub broad_phase: &'a BroadPhaseBvh,
+    pub dispatcher: &'a dyn QueryDispatcher,
+    /// Body handle → guided body number.
+    pub guided: &'a Coarena<usize>,
+    /// The guided bodies' handles, by number.
+    pub handles: &'a [RigidBodyHandle],
+    pub filter: Option<&'a ObstacleFilter>,
+}
+
+/// What [`Neighbours::update`] did.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Update {
+    /// The list was built afresh: the pairs' slots start over.
+    pub rebuilt: bool,
+    /// rapier's broad phase did not hold every collider yet, so a fresh tree was searched.
+    pub rebuilt_search_tree: bool,
+}
+
 /// The neighbour list, and what it needs to know when it went stale.
 #[derive(Default)]
 pub(crate) struct Neighbours {
@@ -108,6 +133,8 @@ pub(crate) struct Neighbours {
     tracked_count: usize,
     /// Cleared when the guided bodies change.
     valid: bool,
+    /// The tree searched while rapier's broad phase lacks some collider.
+    fresh_tree: Bvh,
 }
 
 impl Neighbours {
@@ -116,10 +143,72 @@ impl Neighbours {
         self.valid = false;
     }
 
+    /// Brings the candidate list up to date for this step: reuses it while it still holds
+    /// every pair within `d0`, and lists the pairs afresh otherwise.
+    pub fn update(
+        &mut self,
+        search: CandidateSearch,
+        d0: f32,
+        dt: f32,
+        world: GuidedColliders<'_>,
+    ) -> Update {
+        let current = match search {
+            CandidateSearch::NeighbourList { skin } => self.refresh(world.colliders, skin),
+            CandidateSearch::AllPairs => false,
+        };
+        let mut update = Update {
+            rebuilt: !current,
+            rebuilt_search_tree: false,
+        };
+        if current {
+            return update;
+        }
+        let skin = match search {
+            CandidateSearch::AllPairs => {
+                self.rebuild(&world, None, 0.0, None);
+                return update;
+            }
+            CandidateSearch::NeighbourList { skin } => skin,
+        };
+        let rapier_tree = world
+            .broad_phase
+            .as_query_pipeline(
+                world.dispatcher,
+                world.bodies,
+                world.colliders,
+                QueryFilter::default(),
+            )
+            .bvh;
+        let (complete, stale_margin) =
+            scan_colliders(dt, rapier_tree, world.bodies, world.colliders);
+        update.rebuilt_search_tree = !complete;
+        if !complete {
+            self.fresh_tree = Bvh::from_iter(
+                BvhBuildStrategy::default(),
+                world
+                    .colliders
+                    .iter()
+                    .filter(|(_, c)| c.is_enabled())
+                    .map(|(h, c)| (index(h), c.compute_aabb())),
+            );
+        }
+        // rapier's BVH holds each collider's AABB from the start of the last physics step:
+        // search wider by what any collider can have moved since. The fresh tree is exact.
+        let fresh = std::mem::take(&mut self.fresh_tree);
+        let (tree, margin) = if complete {
+            (rapier_tree, stale_margin)
+        } else {
+            (&fresh, 1e-3)
+        };
+        self.rebuild(&world, Some(tree), d0 + skin + margin, Some(d0 + skin));
+        self.fresh_tree = fresh;
+        update
+    }
+
     /// Updates each collider's bounding sphere and returns whether the list still holds
     /// every pair within `d0`: nothing was added, removed or changed, and no collider moved
     /// more than `skin / 2` since the build.
-    pub fn refresh(&mut self, colliders: &ColliderSet, skin: f32) -> bool {
+    fn refresh(&mut self, colliders: &ColliderSet, skin: f32) -> bool {
         let mut valid = self.valid && colliders.len() == self.tracked_count;
         for (handle, collider) in colliders.iter() {
             let Some(Some(tracked)) = self.tracked.get_mut(index(handle)) else {
@@ -135,33 +224,35 @@ impl Neighbours {
         valid
     }
 
-    /// Rebuilds the list. `guided` gives, for each guided body, its handle and colliders;
-    /// `guided_index` maps a body handle to its number. With a `tree`, candidates are the
-    /// leaves whose AABBs meet each guided collider's AABB loosened by `search`; without
-    /// one, every collider is a candidate. With `keep_within`, a candidate is listed only
-    /// if a lower bound of its distance now (bounding spheres, then the gap along the line
-    /// between the centres) is at most that: a pair farther apart cannot come within `d0`
-    /// before the list goes stale.
-    #[allow(
-        clippy::too_many_arguments,
-        reason = "one call site, all inputs distinct"
-    )]
-    pub fn rebuild<'a>(
+    /// Rebuilds the list. With a `tree`, candidates are the leaves whose AABBs meet each
+    /// guided collider's AABB loosened by `search`; without one, every collider is a
+    /// candidate. With `keep_within`, a candidate is listed only if a lower bound of its
+    /// distance now (bounding spheres, then the gap along the line between the centres) is
+    /// at most that: a pair farther apart cannot come within `d0` before the list goes
+    /// stale.
+    ///
+    /// A pair of two guided bodies is listed once, from its lower collider index, and only
+    /// when the user filter accepts both colliders: it pushes both bodies, so whether it
+    /// counts must not depend on which side is looked from.
+    fn rebuild(
         &mut self,
-        colliders: &ColliderSet,
+        world: &GuidedColliders<'_>,
         tree: Option<&Bvh>,
         search: f32,
         keep_within: Option<f32>,
-        guided: impl ExactSizeIterator<Item = (RigidBodyHandle, &'a [ColliderHandle])>,
-        guided_index: impl Fn(RigidBodyHandle) -> Option<usize>,
-        accept: impl Fn(ColliderHandle, &Collider) -> bool,
     ) {
+        let colliders = world.colliders;
         self.track(colliders);
         self.pairs.clear();
         let (tracked, pairs) = (&self.tracked, &mut self.pairs);
-        let body_count = guided.len();
-        for (body1, (handle, own)) in guided.enumerate() {
-            for &collider1 in own {
+        let accept = |handle: ColliderHandle, collider: &Collider| {
+            world.filter.is_none_or(|accept| accept(handle, collider))
+        };
+        for (body1, &handle) in world.handles.iter().enumerate() {
+            let Some(body) = world.bodies.get(handle) else {
+                continue;
+            };
+            for &collider1 in body.colliders() {
                 let Some(c1) = colliders.get(collider1) else {
                     continue;
                 };
@@ -172,9 +263,10 @@ impl Neighbours {
                     if !is_obstacle(handle, c1, c2) || !accept(collider2, c2) {
                         return;
                     }
-                    let body2 = c2.parent().and_then(&guided_index);
-                    // A guided–guided pair is measured once, from its lower collider index.
-                    if body2.is_some() && index(collider2) < index(collider1) {
+                    let body2 = c2.parent().and_then(|h| world.guided.get(h.0).copied());
+                    if body2.is_some()
+                        && (index(collider2) < index(collider1) || !accept(collider1, c1))
+                    {
                         return;
                     }
                     if let Some(limit) = keep_within
@@ -206,7 +298,7 @@ impl Neighbours {
                 }
             }
         }
-        self.index_incidence(body_count);
+        self.index_incidence(world.handles.len());
         self.valid = true;
     }
 
@@ -315,6 +407,36 @@ fn is_obstacle(body: RigidBodyHandle, own: &Collider, other: &Collider) -> bool 
 
 fn index(handle: ColliderHandle) -> usize {
     handle.into_raw_parts().0 as usize
+}
+
+/// One pass over every collider, for the candidate search:
+/// - whether rapier's broad phase has a leaf for each enabled collider (it has none before
+///   the first physics step, or for colliders inserted since the last one);
+/// - how far any collider can have moved since the broad phase stored its AABB: one step
+///   at its body's current linear and angular speed, doubled for safety, plus 1 mm.
+fn scan_colliders(
+    dt: f32,
+    tree: &Bvh,
+    bodies: &RigidBodySet,
+    colliders: &ColliderSet,
+) -> (bool, f32) {
+    let mut complete = true;
+    let mut fastest = 0.0f32;
+    for (handle, collider) in colliders.iter() {
+        complete &= !collider.is_enabled() || tree.leaf_node(handle.into_raw_parts().0).is_some();
+        let Some(body) = collider.parent().and_then(|h| bodies.get(h)) else {
+            continue;
+        };
+        if body.is_fixed() {
+            continue;
+        }
+        let sphere = collider.shape().compute_local_bounding_sphere();
+        let reach = (collider.position().translation - body.center_of_mass()).length()
+            + sphere.center.length()
+            + sphere.radius;
+        fastest = fastest.max(body.linvel().length() + body.angvel().length() * reach);
+    }
+    (complete, 2.0 * dt * fastest + 1e-3)
 }
 
 /// The farthest any point within `reach` of a collider's origin has moved from `from` to

@@ -52,7 +52,9 @@ pub struct BodyReport {
     pub speed: f32,
     /// `|ω|`, rad/s.
     pub angular_speed: f32,
-    /// The commanded linear acceleration after actuator limits, m/s² (world frame).
+    /// The linear acceleration the guidance's force gives the body after actuator
+    /// limits, with gravity (compensated or not), m/s² (world frame). Contacts and the
+    /// user's own forces are not included.
     pub commanded_accel: glam::Vec3,
     /// The commanded angular acceleration after actuator limits, rad/s² (world frame).
     pub commanded_angular_accel: glam::Vec3,
@@ -68,14 +70,15 @@ pub struct BodyReport {
 }
 
 /// The result of one [`Guidance::step`](crate::Guidance::step).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct StepReport {
     /// Simulated time of the state this step read, s (the sum of the earlier steps' `dt`).
     pub time: f64,
     /// The Lyapunov function `W = Σ bodies + Σ pairs φ(d)`.
     pub w: f64,
-    /// The smallest separation over every pair the guidance evaluated, m
-    /// (`f32::INFINITY` when no pair was within the search distance).
+    /// The smallest separation over the pairs within `d0` this step, m (`f32::INFINITY`
+    /// when there is none, and before the first step). As exact as parry's f32 queries:
+    /// GJK stops within about 1e-3 of the distance.
     pub min_separation: f32,
     /// The pair at `min_separation`.
     pub min_separation_pair: Option<ColliderPair>,
@@ -109,8 +112,33 @@ pub struct StepReport {
     pub candidate_pairs: usize,
 }
 
+impl Default for StepReport {
+    /// The report before the first step: no bodies, no pairs, nothing closer than `∞`.
+    fn default() -> Self {
+        Self {
+            time: 0.0,
+            w: 0.0,
+            min_separation: f32::INFINITY,
+            min_separation_pair: None,
+            pairs_evaluated: 0,
+            overlapping_pairs: 0,
+            unsupported_pairs: 0,
+            max_accel: 0.0,
+            max_angular_accel: 0.0,
+            saturated: 0,
+            converged: false,
+            stalled: false,
+            bodies: Vec::new(),
+            dropped: Vec::new(),
+            rebuilt_search_tree: false,
+            candidates_rebuilt: false,
+            candidate_pairs: 0,
+        }
+    }
+}
+
 impl StepReport {
-    /// The report of a guided body, if it is guided.
+    /// The report of a guided body, if it is guided (a linear search over the bodies).
     #[must_use]
     pub fn body(&self, handle: RigidBodyHandle) -> Option<&BodyReport> {
         self.bodies.iter().find(|b| b.handle == handle)

@@ -10,8 +10,12 @@ use rapier3d::parry::query::{QueryDispatcher, Unsupported};
 use rapier3d::parry::shape::{Shape, SupportMap, TypedShape};
 
 /// How the guidance measures the separation of two colliders.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "scenario", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "scenario",
+    serde(rename_all = "snake_case", deny_unknown_fields)
+)]
 pub enum ObstacleModel {
     /// Exact signed distance and witness points from parry. The default, and the only
     /// conservative one.

@@ -8,7 +8,10 @@
 //! counts that part separately, by touching the guided bodies first, so that what remains
 //! is the guidance's own.
 
-use hyperguide_rapier::scenario::{LatticeShapes, lattice};
+#[path = "../benches/support/lattice.rs"]
+mod lattice;
+
+use lattice::{LatticeShapes, lattice};
 
 #[test]
 fn steady_state_steps_do_not_allocate() {

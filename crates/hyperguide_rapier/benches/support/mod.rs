@@ -4,6 +4,10 @@
 
 #![allow(dead_code, reason = "the bench and the report each use a part")]
 
+mod lattice;
+
+pub use lattice::{LatticeShapes, lattice};
+
 use std::borrow::Cow;
 use std::collections::HashMap;
 use std::hint::black_box;
@@ -11,7 +15,7 @@ use std::time::Instant;
 
 use glam::{Quat, Vec3};
 use hyperguide_field::{BodyState, Goal, MassProperties, ObstacleWrench, Tuning};
-use hyperguide_rapier::scenario::{LatticeShapes, ScenarioWorld, lattice, truss};
+use hyperguide_rapier::scenario::{ScenarioWorld, truss};
 use hyperguide_rapier::{CandidateSearch, ObstacleModel};
 use rapier3d::parry::query::QueryDispatcher;
 use rapier3d::prelude::*;

@@ -38,16 +38,31 @@ pub enum ScenarioError {
         /// What is wrong.
         message: String,
     },
-    /// The scenario parsed but could not be built into a rapier world.
-    #[error("scenario `{scenario}`: {field}: {message}")]
+    /// The scenario parsed but could not be built into a world.
+    #[error("scenario `{scenario}`: {field}: {source}")]
     Build {
         /// The scenario's name.
         scenario: String,
-        /// The offending body or obstacle, e.g. `bodies[3]`.
+        /// The offending part, e.g. ``bodies[3] (`beam`)`` or `gains`.
         field: String,
         /// What is wrong.
-        message: String,
+        #[source]
+        source: BuildError,
     },
+}
+
+/// Why a parsed scenario could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum BuildError {
+    /// Its gains are invalid.
+    #[error(transparent)]
+    Gains(#[from] hyperguide_field::ParameterError),
+    /// The guidance refused its settings or a body.
+    #[error(transparent)]
+    Guidance(#[from] crate::GuidanceError),
+    /// parry cannot build the convex hull of these points (they are flat or too few).
+    #[error("degenerate convex hull: parry cannot build it from these points")]
+    DegenerateHull,
 }
 
 impl Scenario {

@@ -27,7 +27,6 @@
 //! ```
 
 mod build;
-mod lattice;
 mod load;
 mod truss;
 mod validate;
@@ -39,9 +38,10 @@ use serde::{Deserialize, Serialize};
 use crate::guidance::Tolerances;
 use crate::separation::ObstacleModel;
 
-pub use build::{Run, ScenarioWorld, TrajectoryPoint};
-pub use lattice::{LATTICE_SPACING, LatticeShapes, lattice};
-pub use load::ScenarioError;
+pub use build::{
+    ResolvedBody, ResolvedObstacle, ResolvedScenario, Run, ScenarioWorld, TrajectoryPoint,
+};
+pub use load::{BuildError, ScenarioError};
 pub use truss::{TRUSS_CLOSEST_GOAL_SEPARATION, truss};
 
 /// A whole scene: bodies with goals, static obstacles, and the guidance settings.

@@ -1,7 +1,7 @@
 //! The built-in seven-beam Warren truss (SPEC §7), the paper's numerical result.
 
 use glam::{Mat3, Quat, Vec3};
-use hyperguide_field::{AngularWeight, AttractiveShape, Barrier, Gains};
+use hyperguide_field::{AngularDamping, AngularWeight, AttractiveShape, Barrier, Gains};
 
 use super::{BodySpec, GainsSpec, LimitsSpec, MassSpec, PoseSpec, Scenario, ShapeSpec};
 use crate::guidance::Tolerances;
@@ -11,6 +11,9 @@ use crate::separation::ObstacleModel;
 /// independent distance library). It exceeds the barrier's `d0 = 0.3 m`, so the goals do
 /// not repel each other and the minimum of `W` is exactly the assembled truss.
 pub const TRUSS_CLOSEST_GOAL_SEPARATION: f32 = 0.327;
+
+/// The damping ratio of the beams' attitude loop about each principal axis (SPEC §3).
+const TRUSS_ATTITUDE_DAMPING_RATIO: f32 = 1.0;
 
 const HEIGHT: f32 = 3.464;
 
@@ -40,7 +43,7 @@ const MEMBERS: [(&str, [f32; 2], [f32; 2]); 7] = [
 /// | `v_coast = λp/λ` | 0.15 m/s | 10 m in about a minute, then a long braking phase |
 /// | `ℓ` | 4.5 m | `4 v_coast²/a_max`: critically damped, so no beam overshoots into another |
 /// | `λq` | 0.02 m²/s² | turns a beam 90° within the translation's time scale |
-/// | `κ` | 0.12 1/s | damps the turn (`ζ ≈ 0.5` about the transverse axes) |
+/// | `K` | `ζ = 1` per principal axis | critically damps the turn about every axis: `κ ≈ 0.23` 1/s about the transverse axes, `≈ 2.4` 1/s about the long one (one `κ = 0.12` left the roll at `ζ ≈ 0.05`, ringing for minutes) |
 /// | FIRAS `d0`, `k` | 0.3 m, 0.002 m⁴/s² | `d0` below the assembled 0.327 m gap, so goals do not interact |
 /// | `max_force` | 1 N (0.1 m/s²) | twice the peak the prototype needed; a hard bound the tests check |
 /// | `max_torque` | 1 N·m | well above the attitude law's needs |
@@ -96,7 +99,7 @@ pub fn truss() -> Scenario {
             },
             attitude_gain: 0.02,
             angular_weight: AngularWeight::SpecificInertia,
-            angular_damping: 0.12,
+            angular_damping: AngularDamping::Ratio(TRUSS_ATTITUDE_DAMPING_RATIO),
         }),
         limits: LimitsSpec {
             max_force: Some(1.0),

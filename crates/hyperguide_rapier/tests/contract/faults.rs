@@ -1,11 +1,11 @@
 //! Bad input and faults at run time: typed errors, finite forces, nothing lost.
 //! Each test names the class of fault it covers.
 
-use crate::common::{self, free_space, goal};
+use hyperguide_testing::{self as common, free_space, goal};
 
 use glam::{Quat, Vec3};
-use hyperguide::field::{ActuatorLimits, Barrier, Goal, ParameterError};
-use hyperguide::rapier::{BodySettings, DropReason, Guidance, GuidanceConfig, GuidanceError};
+use hyperguide_field::{ActuatorLimits, Barrier, Goal, ParameterError};
+use hyperguide_rapier::{BodySettings, DropReason, Guidance, GuidanceConfig, GuidanceError};
 use rapier3d::prelude::*;
 
 fn all_forces_finite(world: &PhysicsWorld) -> bool {
@@ -62,7 +62,7 @@ fn bad_gains_limits_and_influence_are_named() {
         .0;
     let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
     let mut settings = guidance.config().default_settings;
-    settings.gains.angular_damping = -0.5;
+    settings.gains.angular_damping = hyperguide_field::AngularDamping::Uniform(-0.5);
     let error = guidance
         .register_with(&world.bodies, body, goal(1.0, 0.0, 0.0), settings)
         .unwrap_err()

@@ -12,7 +12,7 @@ pub struct Sample<'a> {
     pub accel: f32,
 }
 
-const FONT: &[u8] = include_bytes!("../../assets/fonts/FiraMono-subset.ttf");
+const FONT: &[u8] = include_bytes!("../../../assets/fonts/FiraMono-subset.ttf");
 
 /// Per body, speed and commanded acceleration against time on a log scale, showing the
 /// acceleration–coast–braking profile.

@@ -1,7 +1,7 @@
 //! Scenario files: JSON and RON round trips, and errors that name the file, the line, the
 //! column and the field.
 
-use hyperguide::rapier::scenario::{Scenario, ScenarioError, truss};
+use hyperguide_rapier::scenario::{Scenario, ScenarioError, truss};
 
 const MINIMAL: &str = r#"{
   "name": "two balls",

@@ -2,12 +2,12 @@
 //! through each other's paths and past static obstacles: no contact at any step, and every
 //! scene either converges or reports a stall.
 
-use crate::common;
+use hyperguide_testing as common;
 
 use glam::{Quat, Vec3};
-use hyperguide::field::{Barrier, Tuning};
-use hyperguide::rapier::Tolerances;
-use hyperguide::rapier::scenario::{
+use hyperguide_field::{Barrier, Tuning};
+use hyperguide_rapier::Tolerances;
+use hyperguide_rapier::scenario::{
     BodySpec, GainsSpec, LimitsSpec, MassSpec, ObstacleSpec, PoseSpec, Scenario, ShapeSpec,
 };
 use rand::{Rng, SeedableRng, rngs::StdRng};

@@ -2,11 +2,12 @@
 //! all-pairs search and the parallel path give the same commands on a moving lattice, and
 //! the lattice never touches.
 
-use hyperguide::rapier::scenario::{LatticeShapes, ScenarioWorld, lattice};
-use hyperguide::rapier::{CandidateSearch, Guidance, GuidanceError, StepReport};
+use crate::lattice::{LatticeShapes, lattice};
+use hyperguide_rapier::scenario::ScenarioWorld;
+use hyperguide_rapier::{CandidateSearch, Guidance, GuidanceError, StepReport};
 use rapier3d::prelude::PhysicsWorld;
 
-use crate::common;
+use hyperguide_testing as common;
 
 /// A second guidance of `scene`'s bodies, with another search.
 fn variant(scene: &ScenarioWorld, search: CandidateSearch, parallel: bool) -> Guidance {
@@ -87,6 +88,10 @@ fn every_search_gives_the_same_forces() {
 /// enough bodies and pairs that every phase runs on rayon's pool (smaller sets run
 /// serially even when `parallel` is set).
 #[test]
+#[cfg_attr(
+    not(feature = "parallel"),
+    ignore = "needs the `parallel` feature (on in `cargo test --workspace`, or `--features parallel`)"
+)]
 fn parallel_path_gives_the_serial_bits() {
     let mut scene = lattice(4096, LatticeShapes::Mixed, 2).build().unwrap();
     let mut parallel = variant(&scene, CandidateSearch::default(), true);

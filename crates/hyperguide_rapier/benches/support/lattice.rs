@@ -1,14 +1,19 @@
-//! The lattice assembly scene of the benchmarks: N bodies on a jittered cubic grid fly to
-//! a second grid, shifted half a cell, so that every body has neighbours within `d0` for
-//! the whole run.
+//! The lattice assembly scene of the benchmarks and of the adapter's scaling tests: N
+//! bodies on a jittered cubic grid fly to a second grid, shifted half a cell, so that
+//! every body has neighbours within `d0` for the whole run.
+//!
+//! Shared by path (`#[path]`) between `benches/`, `examples/bench_report.rs` and `tests/`,
+//! so that it stays out of the crate's public API.
+
+#![allow(dead_code, reason = "each user of the scene takes a part")]
 
 use glam::{Quat, Vec3};
 use hyperguide_field::{Barrier, Tuning};
+use hyperguide_rapier::scenario::{
+    BodySpec, GainsSpec, LimitsSpec, MassSpec, PoseSpec, Scenario, ShapeSpec,
+};
+use hyperguide_rapier::{ObstacleModel, Tolerances};
 use rand::{Rng, SeedableRng, rngs::StdRng};
-
-use super::{BodySpec, GainsSpec, LimitsSpec, MassSpec, PoseSpec, Scenario, ShapeSpec};
-use crate::guidance::Tolerances;
-use crate::separation::ObstacleModel;
 
 /// The grid spacing, m. With `d0 = 0.5 m`, every beam and capsule is within `d0` of at
 /// least two face neighbours, and a ball of about half of its six.

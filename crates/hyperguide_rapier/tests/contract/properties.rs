@@ -2,11 +2,11 @@
 //! goals, gains and limits, run for a few seconds. Every force is finite, within the
 //! limits, and nothing panics.
 
-use crate::common;
+use hyperguide_testing as common;
 
 use glam::{Quat, Vec3};
-use hyperguide::field::{ActuatorLimits, Goal, Tuning};
-use hyperguide::rapier::{BodySettings, Guidance};
+use hyperguide_field::{ActuatorLimits, Goal, Tuning};
+use hyperguide_rapier::{BodySettings, Guidance};
 use proptest::prelude::*;
 use rapier3d::prelude::*;
 

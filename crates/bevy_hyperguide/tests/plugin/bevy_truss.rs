@@ -5,13 +5,10 @@ use std::time::Duration;
 
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
+use bevy_hyperguide::{GuidanceState, GuidanceTelemetry, ScenarioEntities, ScenarioPlugins};
 use bevy_rapier3d::plugin::context::{DefaultRapierContext, RapierRigidBodySet};
-use hyperguide::bevy::{
-    GuidanceState, GuidanceTelemetry, ScenarioEntities, ScenarioPlugin, plugin_for,
-    rapier_plugin_for,
-};
-use hyperguide::field::{error_angle, error_quaternion};
-use hyperguide::rapier::scenario::truss;
+use hyperguide_field::{error_angle, error_quaternion};
+use hyperguide_rapier::scenario::truss;
 
 #[test]
 fn bevy_and_pure_rapier_reach_the_same_truss() {
@@ -26,9 +23,7 @@ fn bevy_and_pure_rapier_reach_the_same_truss() {
     app.add_plugins((
         MinimalPlugins,
         TransformPlugin,
-        rapier_plugin_for(&scenario),
-        plugin_for(&scenario).unwrap(),
-        ScenarioPlugin(scenario.clone()),
+        ScenarioPlugins::new(scenario.clone()).unwrap(),
     ))
     .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(
         scenario.dt,

@@ -1,9 +1,11 @@
-//! What the demo records and writes: summary.json, trajectory.csv, steps.csv and
-//! profile.png, and the headless progress bar.
+//! The recorder: what the demo measures each step, and the headless progress bar. Its
+//! outputs (summary.json, trajectory.csv, steps.csv) are written by [`outputs`], and
+//! profile.png by [`plot`].
 
-use std::fs::File;
-use std::io::BufWriter;
-use std::path::Path;
+mod outputs;
+mod plot;
+
+pub use outputs::finish;
 
 use bevy::ecs::schedule::SystemSet;
 use bevy::prelude::*;
@@ -12,20 +14,21 @@ use hyperguide::bevy::{GuidanceState, GuidanceTelemetry, ScenarioResource};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
-use super::{Args, Clock, PhysicsStep};
+use crate::{Args, Clock, PhysicsStep};
 
 /// The recorder's set, after the guidance publishes and before rapier steps.
 #[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Record;
 
-pub struct OutputPlugin;
+/// Records every physics step, and shows the headless progress bar.
+pub struct RecordPlugin;
 
-impl Plugin for OutputPlugin {
+impl Plugin for RecordPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<Recording>()
             .add_systems(PhysicsStep, record.in_set(Record))
             .add_systems(Startup, start_progress_bar)
-            .add_systems(Update, update_progress_bar.after(super::advance));
+            .add_systems(Update, update_progress_bar.after(crate::advance));
     }
 }
 
@@ -112,7 +115,7 @@ fn record(
     let Ok(set) = context.single() else { return };
     let r = &mut *recording;
     let report = &telemetry.report;
-    let t = r.step as f64 * f64::from(scenario.0.dt);
+    let t = r.step as f64 * f64::from(scenario.scenario.dt);
     let w0 = *r.w0.get_or_insert(report.w);
     if let Some(previous) = r.previous_w
         && w0 > 0.0
@@ -185,127 +188,6 @@ fn record(
         }
     }
     r.step += 1;
-}
-
-#[derive(Serialize)]
-struct Summary<'a> {
-    scenario: &'a str,
-    assembled: bool,
-    time_to_assemble_s: Option<f64>,
-    min_separation_m: Option<f32>,
-    min_separation_pair: Option<[&'a str; 2]>,
-    max_accel_mps2: f32,
-    max_angular_accel_radps2: f32,
-    final_max_position_error_m: f32,
-    final_max_attitude_error_deg: f32,
-    max_w_rise: f64,
-    stalled: &'a [String],
-    steps: u64,
-}
-
-/// Writes the outputs once, prints the summary, and in headless mode exits.
-pub fn finish(world: &mut World) {
-    if world.resource::<Recording>().written {
-        return;
-    }
-    let args = world.resource::<Args>().clone();
-    let result = write_outputs(world, &args.out);
-    world.resource_mut::<Recording>().written = true;
-    if let Some(bar) = world.get_resource::<Progress>() {
-        bar.0.finish_and_clear();
-    }
-    let code = match result {
-        Ok(summary) => {
-            println!("{summary}");
-            println!("outputs written to {}", args.out.display());
-            AppExit::Success
-        }
-        Err(error) => {
-            eprintln!(
-                "error: could not write outputs to {}: {error}",
-                args.out.display()
-            );
-            AppExit::error()
-        }
-    };
-    if args.headless {
-        world.write_message(code);
-    }
-}
-
-fn write_outputs(world: &mut World, out: &Path) -> Result<String, Box<dyn std::error::Error>> {
-    std::fs::create_dir_all(out)?;
-    let scenario = world.resource::<ScenarioResource>().0.clone();
-    let telemetry = world.resource::<GuidanceTelemetry>().clone();
-    let steps = world.resource::<Clock>().steps;
-    let recording = world.resource::<Recording>();
-    let summary = Summary {
-        scenario: &scenario.name,
-        assembled: recording.assembled,
-        time_to_assemble_s: recording.time_to_assemble,
-        min_separation_m: recording.min_separation.as_ref().map(|m| m.0),
-        min_separation_pair: recording
-            .min_separation
-            .as_ref()
-            .map(|m| [m.1.as_str(), m.2.as_str()]),
-        max_accel_mps2: recording.max_accel,
-        max_angular_accel_radps2: recording.max_angular_accel,
-        final_max_position_error_m: telemetry.report.max_position_error(),
-        final_max_attitude_error_deg: telemetry.report.max_attitude_error_deg(),
-        max_w_rise: recording.max_w_rise,
-        stalled: &recording.stalled,
-        steps,
-    };
-    serde_json::to_writer_pretty(
-        BufWriter::new(File::create(out.join("summary.json"))?),
-        &summary,
-    )?;
-    let mut csv = csv::Writer::from_path(out.join("trajectory.csv"))?;
-    for row in &recording.rows {
-        csv.serialize(row)?;
-    }
-    csv.flush()?;
-    let mut csv = csv::Writer::from_path(out.join("steps.csv"))?;
-    for row in &recording.steps {
-        csv.serialize(row)?;
-    }
-    csv.flush()?;
-    let profile: Vec<super::plot::Sample> = recording
-        .rows
-        .iter()
-        .map(|r| super::plot::Sample {
-            t: r.t,
-            body: &r.body,
-            speed: Vec3::new(r.vx, r.vy, r.vz).length(),
-            accel: Vec3::new(r.ax, r.ay, r.az).length(),
-        })
-        .collect();
-    super::plot::profile(&profile, scenario.duration, &out.join("profile.png"))?;
-    let text = format!(
-        "{}: {} at {} | closest pass {} | peak accel {:.4} m/s² | final errors {:.4} m, {:.3}° | max W rise {:.2e} | {} steps",
-        summary.scenario,
-        if summary.assembled {
-            "assembled"
-        } else {
-            "NOT assembled"
-        },
-        summary
-            .time_to_assemble_s
-            .map_or("-".into(), |t| format!("{t:.1} s")),
-        summary
-            .min_separation_m
-            .map_or("-".into(), |d| format!("{d:.3} m")),
-        summary.max_accel_mps2,
-        summary.final_max_position_error_m,
-        summary.final_max_attitude_error_deg,
-        summary.max_w_rise,
-        summary.steps,
-    );
-    Ok(if summary.stalled.is_empty() {
-        text
-    } else {
-        format!("{text} | stalled: {}", summary.stalled.join(", "))
-    })
 }
 
 /// The headless progress bar.

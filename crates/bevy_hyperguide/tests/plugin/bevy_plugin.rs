@@ -1,19 +1,19 @@
 //! The bevy plugin on a small headless scene: goals changed at run time, an entity
 //! despawned while guided, and entities that cannot be guided; in every timestep mode.
 
-use crate::common;
+use hyperguide_testing as common;
 
 use std::time::Duration;
 
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
-use bevy_rapier3d::prelude::*;
-use hyperguide::bevy::{
+use bevy_hyperguide::{
     BodyConverged, GuidanceDropped, GuidanceGoal, GuidanceRejected, GuidanceTelemetry,
     HyperguidePlugin,
 };
-use hyperguide::field::Barrier;
-use hyperguide::rapier::DropReason;
+use bevy_rapier3d::prelude::*;
+use hyperguide_field::Barrier;
+use hyperguide_rapier::DropReason;
 
 #[derive(Resource, Default)]
 struct Seen {

@@ -2,12 +2,12 @@
 //! bodies that disappear.
 
 use glam::Vec3;
-use hyperguide::rapier::{
+use hyperguide_rapier::{
     BodySettings, DropReason, Guidance, GuidanceConfig, GuidanceError, ObstacleModel,
 };
 use rapier3d::prelude::*;
 
-use crate::common::{self, free_space, goal};
+use hyperguide_testing::{self as common, free_space, goal};
 
 fn config() -> GuidanceConfig {
     common::small_scene_config()
@@ -298,9 +298,10 @@ fn sensors_groups_and_filters_exclude_obstacles() {
     guidance
         .register(&world.bodies, body, goal(0.0, 0.0, 0.0))
         .unwrap();
-    let _ = sensor;
     let report = guidance.step_world(&mut world);
     assert_eq!(report.pairs_evaluated, 0);
+    // The sensor is not even a candidate.
+    assert!(guidance.candidate_pairs().all(|(_, other)| other != sensor));
     assert_eq!(world.bodies[body].user_force(), Vec3::ZERO);
     // Without the filter, the third ball pushes.
     let mut unfiltered = Guidance::new(config()).unwrap();

@@ -1,0 +1,465 @@
+//! The guidance object: guided bodies, and one call per physics step that turns the field
+//! into rapier forces and torques.
+//!
+//! A step runs in four stages, each in its own file:
+//!
+//! | stage | file | what |
+//! |---|---|---|
+//! | snapshot | [`rigid_body`] | read every guided body (in parallel if asked); drop the ones that can no longer be guided |
+//! | pairs | [`pairs`] | update the neighbour list, measure every candidate pair into its slot |
+//! | bodies | [`bodies`] | each body's command from its snapshot and its pairs' pushes |
+//! | totals | [`pairs`], [`bodies`] | apply the commands and add up `W` and the report, in a fixed order |
+//!
+//! The per-slot kernels of the pair and body stages are shared by the serial and the
+//! parallel path (see `parallel.rs`), so both give the same bits.
+
+mod bodies;
+mod pairs;
+mod rigid_body;
+mod settings;
+
+use glam::Vec3;
+use hyperguide_field::{Goal, Wrench};
+use rapier3d::data::Coarena;
+use rapier3d::dynamics::{IntegrationParameters, RigidBodyHandle, RigidBodySet};
+use rapier3d::geometry::{BroadPhaseBvh, Collider, ColliderHandle, ColliderSet, NarrowPhase};
+use rapier3d::pipeline::PhysicsWorld;
+
+use crate::error::{GuidanceError, ParameterScope};
+use crate::neighbours::{CandidateSearch, GuidedColliders, Neighbours};
+use crate::parallel::fill;
+use crate::report::{DroppedBody, StepReport};
+use bodies::{BodyStep, apply_and_total, evaluate, obstacle_wrench};
+use pairs::{PairContext, PairSlot, measure_pairs, pair_totals};
+use rigid_body::{Reading, has_usable_mass, read, replace_applied};
+use settings::{validate_goal, validate_parallel, validate_search, validate_settings};
+
+pub use rigid_body::centre_of_mass_goal;
+pub use settings::{BodySettings, GuidanceConfig, ObstacleFilter, Tolerances};
+
+/// One guided body.
+struct GuidedBody {
+    handle: RigidBodyHandle,
+    goal: Goal,
+    settings: BodySettings,
+    /// What this guidance added to the body's force and torque accumulators last step.
+    applied: Wrench,
+    /// The errors at the last progress, and the time since, for stall detection.
+    progress: Progress,
+}
+
+/// Tracks whether a body is still getting closer to its goal.
+#[derive(Clone, Copy, Debug)]
+struct Progress {
+    position_error: f32,
+    attitude_error_deg: f32,
+    time_since: f32,
+}
+
+/// Guides dynamic rapier bodies to goal poses, without collisions.
+///
+/// Call [`Guidance::step`] (or [`Guidance::step_world`]) once per physics step, *before*
+/// `PhysicsPipeline::step`. It measures every pair within the barrier's influence distance
+/// `d0` with parry, computes the corrected Eq. 15 for each body, and replaces last step's
+/// guidance force and torque with the new ones. Forces the user added stay on the body.
+///
+/// # Cost
+///
+/// The pairs come from a neighbour list built from rapier's broad-phase BVH and reused
+/// until something has moved half its skin ([`CandidateSearch`]); a bounding-sphere test
+/// and the pair's last separating axis skip listed pairs beyond `d0` without the exact
+/// query. Steady-state steps do not allocate. With the `parallel`
+/// feature and [`GuidanceConfig::parallel`], pairs and bodies are evaluated on rayon's pool,
+/// with the serial results. `BENCHMARKS.md` has the measurements.
+///
+/// # Interaction with rapier
+///
+/// - **Forces.** rapier keeps user forces until `reset_forces`. The guidance removes its
+///   own previous contribution and adds the new one; if you call `reset_forces` or
+///   `reset_torques` on a guided body, call [`Guidance::forget_applied`] for it too.
+/// - **Sleeping.** A guided body is woken every step until it has settled (at rest within
+///   a tenth of its tolerances, or within its tolerances once f32 can no longer resolve its
+///   motion at its coordinates), and whenever an obstacle pushes or turns it; a settled one
+///   is allowed to sleep, and is woken when its goal changes.
+/// - **Speed caps.** rapier caps linear speed (400 m/s by default) and, unless
+///   `allow_fast_rotation` is set, rotation to about 45° per step. The guidance's commands
+///   are far below both for sensible gains; if a cap binds, `W` may stop decreasing.
+/// - **Gyroscopic forces.** The torque includes `ω × Iω` when the body integrates
+///   gyroscopic forces (rapier's default), so it follows `ω̇` exactly.
+pub struct Guidance {
+    config: GuidanceConfig,
+    filter: Option<Box<ObstacleFilter>>,
+    bodies: Vec<GuidedBody>,
+    /// Body handle → position in `bodies` (rapier's own dense map, not a hash), and the
+    /// handles in that order.
+    index: Coarena<usize>,
+    handles: Vec<RigidBodyHandle>,
+    neighbours: Neighbours,
+    // Per-step scratch, reused so that steady-state steps do not allocate.
+    readings: Vec<Reading>,
+    pair_slots: Vec<PairSlot>,
+    body_steps: Vec<BodyStep>,
+    report: StepReport,
+    /// Simulated time of the next step's state, s.
+    elapsed: f64,
+}
+
+impl Guidance {
+    /// A guidance with the given settings and no bodies.
+    ///
+    /// # Errors
+    /// As [`GuidanceConfig::validate`].
+    pub fn new(config: GuidanceConfig) -> Result<Self, GuidanceError> {
+        config.validate()?;
+        Ok(Self {
+            config,
+            filter: None,
+            bodies: Vec::new(),
+            index: Coarena::new(),
+            handles: Vec::new(),
+            neighbours: Neighbours::default(),
+            readings: Vec::new(),
+            pair_slots: Vec::new(),
+            body_steps: Vec::new(),
+            report: StepReport::default(),
+            elapsed: 0.0,
+        })
+    }
+
+    /// Ignores every obstacle collider for which `filter` returns `false`, in addition to
+    /// sensors and to colliders that rapier's collision groups keep apart.
+    #[must_use]
+    pub fn with_filter(
+        mut self,
+        filter: impl Fn(ColliderHandle, &Collider) -> bool + Send + Sync + 'static,
+    ) -> Self {
+        self.filter = Some(Box::new(filter));
+        self
+    }
+
+    /// The guidance-wide settings.
+    #[must_use]
+    pub fn config(&self) -> &GuidanceConfig {
+        &self.config
+    }
+
+    /// Changes how the pairs within `d0` are found, from the next step on.
+    ///
+    /// # Errors
+    /// [`GuidanceError::Parameter`] for a negative or non-finite skin.
+    pub fn set_candidate_search(&mut self, search: CandidateSearch) -> Result<(), GuidanceError> {
+        validate_search(search)?;
+        self.config.candidate_search = search;
+        self.neighbours.invalidate();
+        Ok(())
+    }
+
+    /// Turns the parallel evaluation on or off, from the next step on.
+    ///
+    /// # Errors
+    /// [`GuidanceError::ParallelUnavailable`] when turning it on without the `parallel`
+    /// feature.
+    pub fn set_parallel(&mut self, parallel: bool) -> Result<(), GuidanceError> {
+        validate_parallel(parallel)?;
+        self.config.parallel = parallel;
+        Ok(())
+    }
+
+    /// Guides `handle` to `goal` with the default settings. Registering a guided body
+    /// again replaces its goal and settings.
+    ///
+    /// # Errors
+    /// As [`Guidance::register_with`].
+    pub fn register(
+        &mut self,
+        bodies: &RigidBodySet,
+        handle: RigidBodyHandle,
+        goal: Goal,
+    ) -> Result<(), GuidanceError> {
+        self.register_with(bodies, handle, goal, self.config.default_settings)
+    }
+
+    /// Guides `handle` to `goal` with its own settings.
+    ///
+    /// # Errors
+    /// [`GuidanceError::UnknownBody`], [`GuidanceError::NotDynamic`] (fixed and kinematic
+    /// bodies cannot be pushed), [`GuidanceError::NoMass`], or
+    /// [`GuidanceError::Parameter`] for a non-finite goal or invalid gains or limits.
+    pub fn register_with(
+        &mut self,
+        bodies: &RigidBodySet,
+        handle: RigidBodyHandle,
+        goal: Goal,
+        settings: BodySettings,
+    ) -> Result<(), GuidanceError> {
+        let body = bodies
+            .get(handle)
+            .ok_or(GuidanceError::UnknownBody(handle))?;
+        if !body.is_dynamic() {
+            return Err(GuidanceError::NotDynamic {
+                handle,
+                body_type: body.body_type(),
+            });
+        }
+        if !has_usable_mass(body) {
+            return Err(GuidanceError::NoMass {
+                handle,
+                mass: body.mass(),
+            });
+        }
+        let goal = validate_goal(handle, &goal)?;
+        validate_settings(ParameterScope::Body(handle), &settings)?;
+        if let Some(&i) = self.index.get(handle.0) {
+            let guided = &mut self.bodies[i];
+            guided.goal = goal;
+            guided.settings = settings;
+            guided.progress = Progress::START;
+        } else {
+            self.neighbours.invalidate();
+            self.index.insert(handle.0, self.bodies.len());
+            self.handles.push(handle);
+            self.bodies.push(GuidedBody {
+                handle,
+                goal,
+                settings,
+                applied: Wrench::default(),
+                progress: Progress::START,
+            });
+        }
+        Ok(())
+    }
+
+    /// Changes the goal of a guided body. It takes effect at the next step, which also
+    /// wakes the body if it was asleep.
+    ///
+    /// # Errors
+    /// [`GuidanceError::NotGuided`], or [`GuidanceError::Parameter`] for a bad goal.
+    pub fn set_goal(&mut self, handle: RigidBodyHandle, goal: Goal) -> Result<(), GuidanceError> {
+        let goal = validate_goal(handle, &goal)?;
+        let i = *self
+            .index
+            .get(handle.0)
+            .ok_or(GuidanceError::NotGuided(handle))?;
+        self.bodies[i].goal = goal;
+        self.bodies[i].progress = Progress::START;
+        Ok(())
+    }
+
+    /// The goal of a guided body.
+    #[must_use]
+    pub fn goal(&self, handle: RigidBodyHandle) -> Option<&Goal> {
+        self.index.get(handle.0).map(|&i| &self.bodies[i].goal)
+    }
+
+    /// Whether `handle` is guided.
+    #[must_use]
+    pub fn is_guided(&self, handle: RigidBodyHandle) -> bool {
+        self.index.get(handle.0).is_some()
+    }
+
+    /// The guided bodies, in registration order.
+    pub fn handles(&self) -> impl ExactSizeIterator<Item = RigidBodyHandle> + '_ {
+        self.handles.iter().copied()
+    }
+
+    /// Stops guiding `handle` and takes the guidance's force and torque off the body.
+    ///
+    /// # Errors
+    /// [`GuidanceError::NotGuided`].
+    pub fn remove(
+        &mut self,
+        bodies: &mut RigidBodySet,
+        handle: RigidBodyHandle,
+    ) -> Result<(), GuidanceError> {
+        let i = self
+            .index
+            .remove(handle.0, usize::MAX)
+            .ok_or(GuidanceError::NotGuided(handle))?;
+        let guided = self.bodies.remove(i);
+        if let Some(body) = bodies.get_mut(handle) {
+            replace_applied(body, guided.applied, Wrench::default(), false);
+        }
+        self.reindex();
+        Ok(())
+    }
+
+    /// Tells the guidance that the body's force accumulators were reset by the user, so
+    /// that it does not subtract its previous contribution from them next step.
+    pub fn forget_applied(&mut self, handle: RigidBodyHandle) {
+        if let Some(&i) = self.index.get(handle.0) {
+            self.bodies[i].applied = Wrench::default();
+        }
+    }
+
+    /// The report of the last step.
+    #[must_use]
+    pub fn report(&self) -> &StepReport {
+        &self.report
+    }
+
+    /// The candidate pairs of the last step, as (collider of a guided body, obstacle
+    /// collider): every pair that can be within `d0`, and more (see [`CandidateSearch`]).
+    pub fn candidate_pairs(
+        &self,
+    ) -> impl ExactSizeIterator<Item = (ColliderHandle, ColliderHandle)> + '_ {
+        self.neighbours
+            .pairs
+            .iter()
+            .map(|pair| (pair.collider1, pair.collider2))
+    }
+
+    /// [`Guidance::step`] on a rapier [`PhysicsWorld`].
+    pub fn step_world(&mut self, world: &mut PhysicsWorld) -> &StepReport {
+        self.step(
+            &world.integration_parameters,
+            world.gravity,
+            &mut world.bodies,
+            &world.colliders,
+            &world.broad_phase,
+            &world.narrow_phase,
+        )
+    }
+
+    /// Computes and applies this step's guidance forces and torques. Call it once per
+    /// physics step, before `PhysicsPipeline::step`, with the same sets.
+    ///
+    /// # Returns
+    /// The step report: `W`, the closest pair, the largest commands, saturation, and per
+    /// body its errors, convergence and stall; bodies dropped because they were removed,
+    /// became non-finite, or stopped being dynamic are listed in `dropped`.
+    pub fn step(
+        &mut self,
+        params: &IntegrationParameters,
+        gravity: Vec3,
+        bodies: &mut RigidBodySet,
+        colliders: &ColliderSet,
+        broad_phase: &BroadPhaseBvh,
+        narrow_phase: &NarrowPhase,
+    ) -> &StepReport {
+        let dt = params.dt;
+        let parallel = self.config.parallel;
+        self.report.bodies.clear();
+        self.report.dropped.clear();
+
+        // 1. Snapshot: read every body; drop the ones that can no longer be guided.
+        let guided = &self.bodies;
+        self.readings
+            .resize(guided.len(), Err(crate::DropReason::Removed));
+        fill(parallel, &mut self.readings, |i| {
+            read(bodies.get(guided[i].handle))
+        });
+        if self.readings.iter().any(Result::is_err) {
+            self.drop_unguidable(bodies);
+        }
+
+        // 2. Pairs: the candidate list, then every candidate measured.
+        let dispatcher = narrow_phase.query_dispatcher();
+        let update = self.neighbours.update(
+            self.config.candidate_search,
+            self.config.barrier.influence(),
+            dt,
+            GuidedColliders {
+                bodies: &*bodies,
+                colliders,
+                broad_phase,
+                dispatcher,
+                guided: &self.index,
+                handles: &self.handles,
+                filter: self.filter.as_deref(),
+            },
+        );
+        self.report.candidates_rebuilt = update.rebuilt;
+        self.report.rebuilt_search_tree = update.rebuilt_search_tree;
+        if update.rebuilt {
+            self.pair_slots.clear();
+        }
+        let context = PairContext {
+            dispatcher,
+            colliders,
+            model: self.config.obstacle_model,
+            barrier: self.config.barrier,
+            naive: self.config.candidate_search == CandidateSearch::AllPairs,
+            parallel,
+        };
+        measure_pairs(context, &self.neighbours, &mut self.pair_slots);
+
+        // 3. Bodies: each one's command from its snapshot and its pairs' pushes.
+        let tolerances = self.config.tolerances;
+        let substep_dt = dt / params.num_solver_iterations.max(1) as f32;
+        let (guided, readings) = (&self.bodies, &self.readings);
+        let (neighbours, pair_slots) = (&self.neighbours, &self.pair_slots);
+        self.body_steps.resize(guided.len(), BodyStep::scratch());
+        fill(parallel, &mut self.body_steps, |i| {
+            // Every reading is a snapshot once the unguidable bodies are dropped.
+            let Ok(snapshot) = &readings[i] else {
+                return BodyStep::scratch();
+            };
+            let obstacle = obstacle_wrench(neighbours.pairs_of(i), pair_slots, snapshot);
+            evaluate(
+                &guided[i],
+                snapshot,
+                &obstacle,
+                gravity,
+                &tolerances,
+                substep_dt,
+            )
+        });
+
+        // 4. Totals, in a fixed order: apply the commands, add up W and the report.
+        let handles = &self.handles;
+        let pair_energy = pair_totals(
+            &mut self.report,
+            &self.neighbours,
+            &self.pair_slots,
+            colliders,
+            |i| handles[i],
+        );
+        let body_energy = apply_and_total(
+            &mut self.report,
+            &mut self.bodies,
+            &self.body_steps,
+            bodies,
+            &tolerances,
+            dt,
+        );
+        let report = &mut self.report;
+        report.time = self.elapsed;
+        self.elapsed += f64::from(dt);
+        report.w = body_energy + pair_energy;
+        report.converged = !report.bodies.is_empty() && report.bodies.iter().all(|b| b.converged);
+        report.stalled = report.bodies.iter().any(|b| b.stalled);
+        &self.report
+    }
+
+    /// Drops the bodies whose reading this step says they can no longer be guided (removed,
+    /// non-finite, or no longer dynamic), with their readings, and lists them in the report.
+    fn drop_unguidable(&mut self, bodies: &mut RigidBodySet) {
+        let dropped = &mut self.report.dropped;
+        let mut readings = self.readings.iter();
+        self.bodies.retain(|guided| {
+            let Some(&Err(reason)) = readings.next() else {
+                return true;
+            };
+            if let Some(body) = bodies.get_mut(guided.handle) {
+                replace_applied(body, guided.applied, Wrench::default(), false);
+            }
+            dropped.push(DroppedBody {
+                handle: guided.handle,
+                reason,
+            });
+            false
+        });
+        self.readings.retain(Result::is_ok);
+        self.reindex();
+    }
+
+    fn reindex(&mut self) {
+        self.neighbours.invalidate();
+        self.index = Coarena::new();
+        self.handles.clear();
+        for (i, guided) in self.bodies.iter().enumerate() {
+            self.index.insert(guided.handle.0, i);
+            self.handles.push(guided.handle);
+        }
+    }
+}

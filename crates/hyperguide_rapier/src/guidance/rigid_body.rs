@@ -1,0 +1,109 @@
+//! The only code that touches a rapier `RigidBody`: reading its state, swapping the
+//! guidance's wrench in its force accumulators, and deciding whether it can be guided.
+
+use glam::{Mat3, Vec3};
+use hyperguide_field::{BodyState, Goal, MassProperties, Wrench};
+use rapier3d::dynamics::RigidBody;
+use rapier3d::parry::utils::SdpMatrix3;
+
+use crate::report::DropReason;
+
+/// The state of one guided body this step, read from rapier.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Snapshot {
+    pub state: BodyState,
+    pub mass: MassProperties,
+    pub gyroscopic: bool,
+    pub gravity_scale: f32,
+}
+
+/// A guided body as this step reads it: its snapshot, or why it can no longer be guided.
+pub(super) type Reading = Result<Snapshot, DropReason>;
+
+/// Reads a guided body, if it is still in the set and can be guided.
+pub(super) fn read(body: Option<&RigidBody>) -> Reading {
+    let body = body.ok_or(DropReason::Removed)?;
+    match unguidable(body) {
+        Some(reason) => Err(reason),
+        None => Ok(snapshot(body)),
+    }
+}
+
+/// Why a body can no longer be guided, if it cannot.
+pub(super) fn unguidable(body: &RigidBody) -> Option<DropReason> {
+    if !is_finite(body) {
+        Some(DropReason::NonFinite)
+    } else if !(body.is_dynamic() && has_usable_mass(body)) {
+        Some(DropReason::NotGuidable)
+    } else {
+        None
+    }
+}
+
+pub(super) fn has_usable_mass(body: &RigidBody) -> bool {
+    body.mass().is_finite() && body.mass() > 0.0
+}
+
+fn is_finite(body: &RigidBody) -> bool {
+    body.translation().is_finite()
+        && body.rotation().is_finite()
+        && body.linvel().is_finite()
+        && body.angvel().is_finite()
+}
+
+fn snapshot(body: &RigidBody) -> Snapshot {
+    let props = body.mass_properties();
+    let local = &props.local_mprops;
+    Snapshot {
+        state: BodyState {
+            position: body.center_of_mass(),
+            velocity: body.linvel(),
+            rotation: *body.rotation(),
+            angular_velocity: body.angvel(),
+        },
+        mass: MassProperties {
+            mass: body.mass(),
+            world_inertia: sdp_to_mat3(props.effective_angular_inertia()),
+            world_inverse_inertia: sdp_to_mat3(props.effective_world_inv_inertia),
+            principal_inertia: local.principal_inertia(),
+            principal_frame: *body.rotation() * local.principal_inertia_local_frame,
+        },
+        gyroscopic: body.gyroscopic_forces_enabled(),
+        gravity_scale: body.gravity_scale(),
+    }
+}
+
+fn sdp_to_mat3(m: SdpMatrix3<f32>) -> Mat3 {
+    Mat3::from_cols(
+        Vec3::new(m.m11, m.m12, m.m13),
+        Vec3::new(m.m12, m.m22, m.m23),
+        Vec3::new(m.m13, m.m23, m.m33),
+    )
+}
+
+/// Swaps the guidance's previous contribution to the body's force and torque accumulators
+/// for the new one, leaving the user's own forces in place.
+pub(super) fn replace_applied(body: &mut RigidBody, previous: Wrench, next: Wrench, wake: bool) {
+    let user_force = body.user_force() - previous.force;
+    let user_torque = body.user_torque() - previous.torque;
+    body.reset_forces(false);
+    body.reset_torques(false);
+    body.add_force(user_force + next.force, wake);
+    body.add_torque(user_torque + next.torque, wake);
+    if wake && body.is_sleeping() {
+        body.wake_up(true);
+    }
+}
+
+/// The goal of a body's centre of mass, from a goal for its frame (the pose a user places
+/// a body by). The guidance steers centres of mass; the two differ for off-centre shapes.
+#[must_use]
+pub fn centre_of_mass_goal(body: &RigidBody, frame_goal: Goal) -> Goal {
+    let local_com = body.mass_properties().local_mprops.local_com;
+    Goal {
+        position: frame_goal.position + frame_goal.rotation * local_com,
+        velocity: frame_goal.velocity,
+        acceleration: frame_goal.acceleration,
+        rotation: frame_goal.rotation,
+    }
+}

@@ -1,0 +1,164 @@
+//! What a guidance is told: guidance-wide and per-body settings, and their validation.
+
+use hyperguide_field::{ActuatorLimits, Barrier, Gains, Goal, ParameterError};
+use rapier3d::dynamics::RigidBodyHandle;
+use rapier3d::geometry::{Collider, ColliderHandle};
+
+use crate::error::{GuidanceError, ParameterScope};
+use crate::neighbours::CandidateSearch;
+use crate::separation::ObstacleModel;
+
+/// When a body counts as arrived, at rest, or stalled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "scenario", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "scenario", serde(deny_unknown_fields, default))]
+pub struct Tolerances {
+    /// Position error below which a body is at its goal, m.
+    pub position: f32,
+    /// Attitude error below which a body is at its goal, degrees.
+    pub attitude_deg: f32,
+    /// Speed relative to the goal below which a body is at rest, m/s.
+    pub speed: f32,
+    /// Angular speed below which a body is at rest, rad/s.
+    pub angular_speed: f32,
+    /// How long a body away from its goal may go without progress before it is reported
+    /// stalled, s. Progress is a drop of its position or attitude error by the smaller of
+    /// its tolerance and a tenth of the error.
+    pub stall_time: f32,
+    /// Only a body slower than this can be stalled, m/s: a body detouring around an
+    /// obstacle makes no progress for a while but keeps moving.
+    pub stall_speed: f32,
+}
+
+impl Default for Tolerances {
+    /// 1 cm and 0.5° (the truss criterion), at rest below 1 mm/s and 1 mrad/s, stalled
+    /// after 5 s without progress below 1 cm/s.
+    fn default() -> Self {
+        Self {
+            position: 0.01,
+            attitude_deg: 0.5,
+            speed: 1e-3,
+            angular_speed: 1e-3,
+            stall_time: 5.0,
+            stall_speed: 0.01,
+        }
+    }
+}
+
+/// Per-body settings. [`Guidance::register`](super::Guidance::register) uses the
+/// guidance's defaults.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BodySettings {
+    /// The field's gains for this body.
+    pub gains: Gains,
+    /// Its actuator limits.
+    pub limits: ActuatorLimits,
+    /// Cancel gravity with `-m g · gravity_scale`, so the body does not fall (counted
+    /// against `max_force`). Off by default.
+    pub gravity_compensation: bool,
+}
+
+/// Guidance-wide settings.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GuidanceConfig {
+    /// The pair barrier; its influence distance `d0` decides which colliders are obstacles.
+    pub barrier: Barrier,
+    /// How separations are measured.
+    pub obstacle_model: ObstacleModel,
+    /// Arrival, rest and stall criteria.
+    pub tolerances: Tolerances,
+    /// The settings [`Guidance::register`](super::Guidance::register) gives a body.
+    pub default_settings: BodySettings,
+    /// How the pairs within `d0` are found.
+    pub candidate_search: CandidateSearch,
+    /// Measure pairs and evaluate bodies on rayon's thread pool. Needs the `parallel`
+    /// feature; the results are the serial ones, bit for bit.
+    pub parallel: bool,
+}
+
+/// A user filter on obstacle colliders: return `false` to ignore a collider.
+pub type ObstacleFilter = dyn Fn(ColliderHandle, &Collider) -> bool + Send + Sync;
+
+impl GuidanceConfig {
+    /// Checks the barrier, the candidate search, the default settings and the parallel
+    /// switch.
+    ///
+    /// # Errors
+    /// [`GuidanceError::Parameter`] naming the bad field and value, or
+    /// [`GuidanceError::ParallelUnavailable`].
+    pub fn validate(&self) -> Result<(), GuidanceError> {
+        let scope = ParameterScope::Guidance;
+        self.barrier
+            .validate()
+            .map_err(|source| GuidanceError::Parameter {
+                scope,
+                context: "barrier",
+                source,
+            })?;
+        validate_settings(scope, &self.default_settings)?;
+        validate_search(self.candidate_search)?;
+        validate_parallel(self.parallel)
+    }
+}
+
+pub(super) fn validate_parallel(parallel: bool) -> Result<(), GuidanceError> {
+    if parallel && !cfg!(feature = "parallel") {
+        return Err(GuidanceError::ParallelUnavailable);
+    }
+    Ok(())
+}
+
+pub(super) fn validate_goal(handle: RigidBodyHandle, goal: &Goal) -> Result<Goal, GuidanceError> {
+    goal.validate().map_err(|source| GuidanceError::Parameter {
+        scope: ParameterScope::Body(handle),
+        context: "goal",
+        source,
+    })
+}
+
+pub(super) fn validate_search(search: CandidateSearch) -> Result<(), GuidanceError> {
+    let CandidateSearch::NeighbourList { skin } = search else {
+        return Ok(());
+    };
+    let source = if !skin.is_finite() {
+        ParameterError::NotFinite {
+            field: "skin",
+            value: skin,
+        }
+    } else if skin < 0.0 {
+        ParameterError::OutOfRange {
+            field: "skin",
+            value: skin,
+            range: "[0, ∞)",
+        }
+    } else {
+        return Ok(());
+    };
+    Err(GuidanceError::Parameter {
+        scope: ParameterScope::Guidance,
+        context: "candidate_search",
+        source,
+    })
+}
+
+pub(super) fn validate_settings(
+    scope: ParameterScope,
+    settings: &BodySettings,
+) -> Result<(), GuidanceError> {
+    settings
+        .gains
+        .validate()
+        .map_err(|source| GuidanceError::Parameter {
+            scope,
+            context: "gains",
+            source,
+        })?;
+    settings
+        .limits
+        .validate()
+        .map_err(|source| GuidanceError::Parameter {
+            scope,
+            context: "limits",
+            source,
+        })
+}

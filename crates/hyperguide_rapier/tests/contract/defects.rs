@@ -1,0 +1,279 @@
+//! Regression tests for the defects found in review, one each, named for what broke.
+
+use glam::{Quat, Vec3};
+use hyperguide_field::{Barrier, ParameterError};
+use hyperguide_rapier::{
+    DropReason, Guidance, GuidanceConfig, GuidanceError, ParameterScope, StepReport,
+};
+use hyperguide_testing::{self as common, assert_close, free_space, goal};
+use rand::{Rng, SeedableRng, rngs::StdRng};
+use rapier3d::parry::query;
+use rapier3d::prelude::*;
+
+/// A user filter that rejects one collider of a guided–guided pair removes the pair
+/// whichever side the list sees it from: the collider indices' order must not matter.
+#[test]
+fn the_obstacle_filter_applies_to_both_colliders_of_a_guided_pair() {
+    for rejected_first in [true, false] {
+        let mut world = free_space();
+        let (first, first_collider) =
+            world.insert(RigidBodyBuilder::dynamic(), ColliderBuilder::ball(0.25));
+        let (second, second_collider) = world.insert(
+            RigidBodyBuilder::dynamic().translation(Vec3::new(0.7, 0.0, 0.0)),
+            ColliderBuilder::ball(0.25),
+        );
+        let rejected = if rejected_first {
+            first_collider
+        } else {
+            second_collider
+        };
+        let mut guidance = Guidance::new(common::small_scene_config())
+            .unwrap()
+            .with_filter(move |handle, _| handle != rejected);
+        guidance
+            .register(&world.bodies, first, goal(0.0, 0.0, 0.0))
+            .unwrap();
+        guidance
+            .register(&world.bodies, second, goal(0.7, 0.0, 0.0))
+            .unwrap();
+        let report = guidance.step_world(&mut world);
+        assert_eq!(
+            report.pairs_evaluated, 0,
+            "the filtered pair pushed (rejected collider first: {rejected_first})"
+        );
+        assert_eq!(guidance.candidate_pairs().len(), 0);
+        // Both bodies sit at their goals: nothing pushes either.
+        assert_eq!(world.bodies[first].user_force(), Vec3::ZERO);
+        assert_eq!(world.bodies[second].user_force(), Vec3::ZERO);
+    }
+}
+
+/// Pairs measured right at `d0`: the report counts a pair within `d0` exactly when its
+/// measured distance is at most `d0`, so a reported pair never reads `≥ d0`, and a pair
+/// that parry measures clearly inside `d0` is never missed.
+#[test]
+fn pairs_at_the_influence_distance_are_reported_consistently() {
+    let d0 = 0.3;
+    let config = GuidanceConfig {
+        barrier: Barrier::Firas {
+            strength: 0.002,
+            influence: d0,
+        },
+        ..common::small_scene_config()
+    };
+    let mut rng = StdRng::seed_from_u64(4);
+    let (mut inside, mut outside) = (0, 0);
+    for _ in 0..1500 {
+        let beam = ColliderBuilder::cuboid(1.5, 0.1, 0.1);
+        let random_rotation = |rng: &mut StdRng| {
+            Quat::from_euler(
+                glam::EulerRot::XYZ,
+                rng.random_range(-3.1..3.1),
+                rng.random_range(-3.1..3.1),
+                rng.random_range(-3.1..3.1),
+            )
+        };
+        let (q1, q2) = (random_rotation(&mut rng), random_rotation(&mut rng));
+        let direction = Vec3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        )
+        .normalize_or(Vec3::X);
+        // Slide the second beam along `direction` until parry reads the target distance.
+        let target = d0 * (1.0 + rng.random_range(-3e-3..3e-3));
+        let shape = beam.shape.clone();
+        let distance_at = |s: f32| {
+            let p1 = Pose::from_parts(Vec3::ZERO, q1);
+            let p2 = Pose::from_parts(direction * s, q2);
+            query::distance(&p1, &*shape, &p2, &*shape).unwrap()
+        };
+        let (mut low, mut high) = (0.0f32, 4.0f32);
+        for _ in 0..60 {
+            let mid = 0.5 * (low + high);
+            if distance_at(mid) < target {
+                low = mid;
+            } else {
+                high = mid;
+            }
+        }
+        let offset = 0.5 * (low + high);
+        let reference = distance_at(offset);
+
+        let mut world = free_space();
+        let body = world
+            .insert(
+                RigidBodyBuilder::dynamic().rotation(q1.to_scaled_axis()),
+                beam,
+            )
+            .0;
+        world.insert(
+            RigidBodyBuilder::fixed()
+                .translation(direction * offset)
+                .rotation(q2.to_scaled_axis()),
+            ColliderBuilder::cuboid(1.5, 0.1, 0.1),
+        );
+        let mut guidance = Guidance::new(config).unwrap();
+        guidance
+            .register(
+                &world.bodies,
+                body,
+                hyperguide_field::Goal::at(Vec3::ZERO, q1),
+            )
+            .unwrap();
+        let report = guidance.step_world(&mut world);
+        if report.pairs_evaluated > 0 {
+            inside += 1;
+            assert!(
+                report.min_separation <= d0,
+                "a pair reported within d0 reads {} m (parry: {reference} m)",
+                report.min_separation
+            );
+        } else {
+            outside += 1;
+            assert!(
+                reference > d0 * (1.0 - 2e-3),
+                "a pair parry reads at {reference} m (< d0 = {d0}) was not reported"
+            );
+        }
+    }
+    eprintln!("pairs at d0: {inside} reported within, {outside} beyond");
+    assert!(
+        inside > 100 && outside > 100,
+        "{inside} within, {outside} beyond"
+    );
+}
+
+/// Before any step, and in a step with no pair within `d0`, the closest separation is
+/// `∞`, as documented, not 0.
+#[test]
+fn min_separation_is_infinite_when_no_pair_is_near() {
+    assert_eq!(StepReport::default().min_separation, f32::INFINITY);
+    let guidance = Guidance::new(common::small_scene_config()).unwrap();
+    assert_eq!(guidance.report().min_separation, f32::INFINITY);
+}
+
+/// Under gravity without compensation, the reported command is what the body does:
+/// gravity included.
+#[test]
+fn the_reported_acceleration_includes_gravity() {
+    let mut world = free_space();
+    world.gravity = Vec3::new(0.0, -9.81, 0.0);
+    let body = common::ball(&mut world, Vec3::ZERO);
+    let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
+    guidance
+        .register(&world.bodies, body, goal(2.0, 0.0, 0.0))
+        .unwrap();
+    let before = world.bodies[body].linvel();
+    let reported = guidance.step_world(&mut world).bodies[0].commanded_accel;
+    world.step();
+    let measured = (world.bodies[body].linvel() - before) / world.integration_parameters.dt;
+    assert_close!(reported, measured, 1e-3, "reported vs Δv/dt");
+    assert!(reported.y < -9.0, "{reported}");
+}
+
+/// Guidance-wide parameter errors say so, rather than naming an invalid body handle.
+#[test]
+fn guidance_wide_errors_name_the_guidance() {
+    let mut config = common::small_scene_config();
+    config.barrier = Barrier::Firas {
+        strength: 0.002,
+        influence: -1.0,
+    };
+    let error = Guidance::new(config).err().expect("rejected");
+    assert!(
+        matches!(
+            error,
+            GuidanceError::Parameter {
+                scope: ParameterScope::Guidance,
+                context: "barrier",
+                source: ParameterError::NotPositive { .. } | ParameterError::OutOfRange { .. },
+            }
+        ),
+        "{error:?}"
+    );
+    let text = error.to_string();
+    assert!(
+        text.contains("guidance configuration") && !text.contains("RigidBodyHandle"),
+        "{text}"
+    );
+    assert!(
+        std::error::Error::source(&error).is_some(),
+        "the ParameterError is the source"
+    );
+}
+
+/// Bodies that become unguidable in one step for different reasons are each dropped with
+/// their own reason, once, and the others keep being guided.
+#[test]
+fn bodies_dropped_together_keep_their_reasons() {
+    let mut world = free_space();
+    let removed = common::ball(&mut world, Vec3::ZERO);
+    let kept = common::ball(&mut world, Vec3::new(3.0, 0.0, 0.0));
+    let frozen = common::ball(&mut world, Vec3::new(-3.0, 0.0, 0.0));
+    let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
+    for (body, x) in [(removed, 0.0), (kept, 3.0), (frozen, -3.0)] {
+        guidance
+            .register(&world.bodies, body, goal(x, 1.0, 0.0))
+            .unwrap();
+    }
+    common::run(&mut world, &mut guidance, 0.5);
+    world.remove_body(removed);
+    world.bodies[frozen].set_body_type(RigidBodyType::KinematicPositionBased, true);
+    let report = guidance.step_world(&mut world).clone();
+    let reasons: Vec<_> = report
+        .dropped
+        .iter()
+        .map(|d| (d.handle, d.reason))
+        .collect();
+    assert_eq!(
+        reasons,
+        vec![
+            (removed, DropReason::Removed),
+            (frozen, DropReason::NotGuidable)
+        ]
+    );
+    assert_eq!(report.bodies.len(), 1);
+    assert_eq!(report.bodies[0].handle, kept);
+    assert_eq!(guidance.handles().collect::<Vec<_>>(), vec![kept]);
+    world.step();
+    assert!(guidance.step_world(&mut world).dropped.is_empty());
+}
+
+/// Ten metres from the origin, f32 cannot resolve the last millimetre of a slow approach:
+/// a body that has converged there is still allowed to sleep.
+#[test]
+fn a_converged_body_far_from_the_origin_sleeps() {
+    let mut world = free_space();
+    let start = Vec3::new(10.0, 0.0, 0.0);
+    let body = common::ball(&mut world, start);
+    let mut guidance = Guidance::new(GuidanceConfig {
+        default_settings: hyperguide_rapier::scenario::truss()
+            .resolve()
+            .unwrap()
+            .config
+            .default_settings,
+        ..common::small_scene_config()
+    })
+    .unwrap();
+    guidance
+        .register(&world.bodies, body, goal(10.05, 0.0, 0.0))
+        .unwrap();
+    let mut converged_at = None;
+    let mut slept_at = None;
+    for step in 0..60 * 600 {
+        let report = guidance.step_world(&mut world);
+        if report.converged && converged_at.is_none() {
+            converged_at = Some(step);
+        }
+        world.step();
+        if world.bodies[body].is_sleeping() {
+            slept_at = Some(step);
+            break;
+        }
+    }
+    let error = guidance.report().bodies[0].position_error;
+    eprintln!("converged at step {converged_at:?}, asleep at {slept_at:?}, error {error} m");
+    assert!(converged_at.is_some(), "never converged");
+    assert!(slept_at.is_some(), "converged at {error} m but never slept");
+}

@@ -1,0 +1,13 @@
+//! The rapier adapter's tests, in one binary: `cargo test -p hyperguide_rapier` exercises
+//! `Guidance` and the scenarios without building bevy.
+
+#[path = "../../benches/support/lattice.rs"]
+mod lattice;
+
+mod candidates;
+mod defects;
+mod faults;
+mod guidance;
+mod properties;
+mod random_scenes;
+mod scenario_files;

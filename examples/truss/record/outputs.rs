@@ -1,0 +1,134 @@
+//! The demo's outputs: summary.json, trajectory.csv and steps.csv, then profile.png, and
+//! the one-line summary it prints.
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::Path;
+
+use bevy::prelude::*;
+use hyperguide::bevy::{GuidanceTelemetry, ScenarioResource};
+use serde::Serialize;
+
+use super::{Progress, Recording, plot};
+use crate::{Args, Clock};
+
+#[derive(Serialize)]
+struct Summary<'a> {
+    scenario: &'a str,
+    assembled: bool,
+    time_to_assemble_s: Option<f64>,
+    min_separation_m: Option<f32>,
+    min_separation_pair: Option<[&'a str; 2]>,
+    max_accel_mps2: f32,
+    max_angular_accel_radps2: f32,
+    final_max_position_error_m: f32,
+    final_max_attitude_error_deg: f32,
+    max_w_rise: f64,
+    stalled: &'a [String],
+    steps: u64,
+}
+
+/// Writes the outputs once, prints the summary, and in headless mode exits.
+pub fn finish(world: &mut World) {
+    if world.resource::<Recording>().written {
+        return;
+    }
+    let args = world.resource::<Args>().clone();
+    let result = write_outputs(world, &args.out);
+    world.resource_mut::<Recording>().written = true;
+    if let Some(bar) = world.get_resource::<Progress>() {
+        bar.0.finish_and_clear();
+    }
+    let code = match result {
+        Ok(summary) => {
+            println!("{summary}");
+            println!("outputs written to {}", args.out.display());
+            AppExit::Success
+        }
+        Err(error) => {
+            eprintln!(
+                "error: could not write outputs to {}: {error}",
+                args.out.display()
+            );
+            AppExit::error()
+        }
+    };
+    if args.headless {
+        world.write_message(code);
+    }
+}
+
+fn write_outputs(world: &mut World, out: &Path) -> Result<String, Box<dyn std::error::Error>> {
+    std::fs::create_dir_all(out)?;
+    let scenario = world.resource::<ScenarioResource>().scenario.clone();
+    let telemetry = world.resource::<GuidanceTelemetry>().clone();
+    let steps = world.resource::<Clock>().steps;
+    let recording = world.resource::<Recording>();
+    let summary = Summary {
+        scenario: &scenario.name,
+        assembled: recording.assembled,
+        time_to_assemble_s: recording.time_to_assemble,
+        min_separation_m: recording.min_separation.as_ref().map(|m| m.0),
+        min_separation_pair: recording
+            .min_separation
+            .as_ref()
+            .map(|m| [m.1.as_str(), m.2.as_str()]),
+        max_accel_mps2: recording.max_accel,
+        max_angular_accel_radps2: recording.max_angular_accel,
+        final_max_position_error_m: telemetry.report.max_position_error(),
+        final_max_attitude_error_deg: telemetry.report.max_attitude_error_deg(),
+        max_w_rise: recording.max_w_rise,
+        stalled: &recording.stalled,
+        steps,
+    };
+    serde_json::to_writer_pretty(
+        BufWriter::new(File::create(out.join("summary.json"))?),
+        &summary,
+    )?;
+    let mut csv = csv::Writer::from_path(out.join("trajectory.csv"))?;
+    for row in &recording.rows {
+        csv.serialize(row)?;
+    }
+    csv.flush()?;
+    let mut csv = csv::Writer::from_path(out.join("steps.csv"))?;
+    for row in &recording.steps {
+        csv.serialize(row)?;
+    }
+    csv.flush()?;
+    let profile: Vec<plot::Sample> = recording
+        .rows
+        .iter()
+        .map(|r| plot::Sample {
+            t: r.t,
+            body: &r.body,
+            speed: Vec3::new(r.vx, r.vy, r.vz).length(),
+            accel: Vec3::new(r.ax, r.ay, r.az).length(),
+        })
+        .collect();
+    plot::profile(&profile, scenario.duration, &out.join("profile.png"))?;
+    let text = format!(
+        "{}: {} at {} | closest pass {} | peak accel {:.4} m/s² | final errors {:.4} m, {:.3}° | max W rise {:.2e} | {} steps",
+        summary.scenario,
+        if summary.assembled {
+            "assembled"
+        } else {
+            "NOT assembled"
+        },
+        summary
+            .time_to_assemble_s
+            .map_or("-".into(), |t| format!("{t:.1} s")),
+        summary
+            .min_separation_m
+            .map_or("-".into(), |d| format!("{d:.3} m")),
+        summary.max_accel_mps2,
+        summary.final_max_position_error_m,
+        summary.final_max_attitude_error_deg,
+        summary.max_w_rise,
+        summary.steps,
+    );
+    Ok(if summary.stalled.is_empty() {
+        text
+    } else {
+        format!("{text} | stalled: {}", summary.stalled.join(", "))
+    })
+}
