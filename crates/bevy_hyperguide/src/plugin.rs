@@ -348,7 +348,7 @@ fn step_dt(mode: TimestepMode, time: &Time, behind: &SimulationToRenderTime) -> 
                 steps += 1;
                 diff -= dt;
             }
-            (steps > 0).then(|| steps as f32 * dt * time_scale)
+            (steps > 0).then_some(steps as f32 * dt * time_scale)
         }
     }
 }

@@ -165,15 +165,6 @@ pub fn ball(world: &mut PhysicsWorld, at: Vec3) -> RigidBodyHandle {
         .0
 }
 
-/// The two-body scene: balls of radius 0.25 m at `(-3, 0, 0)` and `(3, 0.1, 0)` in free
-/// space, each to be sent to the other's side, so that they must pass each other.
-pub fn two_balls() -> (PhysicsWorld, RigidBodyHandle, RigidBodyHandle) {
-    let mut world = free_space();
-    let a = ball(&mut world, Vec3::new(-3.0, 0.0, 0.0));
-    let b = ball(&mut world, Vec3::new(3.0, 0.1, 0.0));
-    (world, a, b)
-}
-
 /// Runs `seconds` of guidance and physics at the world's `dt`.
 pub fn run(world: &mut PhysicsWorld, guidance: &mut hyperguide_rapier::Guidance, seconds: f32) {
     let steps = (seconds / world.integration_parameters.dt).round() as usize;

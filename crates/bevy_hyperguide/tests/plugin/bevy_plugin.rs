@@ -63,14 +63,7 @@ fn app(schedule: Schedule) -> App {
     )))
     .init_resource::<Seen>()
     .add_systems(Last, collect);
-    // The first update creates rapier's context; free space from then on.
-    app.update();
-    let world = app.world_mut();
-    world
-        .query::<&mut RapierConfiguration>()
-        .single_mut(world)
-        .unwrap()
-        .gravity = Vec3::ZERO;
+    crate::start_in_free_space(&mut app);
     app
 }
 
@@ -141,7 +134,7 @@ fn scene(schedule: Schedule) {
     assert!(report.converged, "{report:?}");
     assert!(telemetry.report.min_separation > 0.0);
     let transform = app.world().get::<Transform>(mover).unwrap();
-    assert!(transform.translation.distance(Vec3::new(3.0, 2.0, 0.0)) < 0.01);
+    hyperguide_testing::assert_close!(transform.translation, Vec3::new(3.0, 2.0, 0.0), 0.01);
     let seen = app.world().resource::<Seen>();
     assert!(seen.converged.contains(&mover) && seen.converged.contains(&crosser));
 }

@@ -25,13 +25,7 @@ fn app(mode: TimestepMode, frame: f32) -> App {
     .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(
         frame,
     )));
-    app.update();
-    let world = app.world_mut();
-    world
-        .query::<&mut RapierConfiguration>()
-        .single_mut(world)
-        .unwrap()
-        .gravity = Vec3::ZERO;
+    crate::start_in_free_space(&mut app);
     app
 }
 
@@ -46,9 +40,10 @@ fn guided_ball(app: &mut App, at: Vec3, goal: Vec3) -> Entity {
         .id()
 }
 
-/// An entity whose rapier body is replaced between two steps (its handle removed, so
-/// bevy_rapier builds a new body) is guided under the new handle only: no spurious
-/// drop, and removing its goal still stops the guidance.
+/// An entity whose rapier body is replaced between two steps (its body and collider
+/// handles removed in one frame, so bevy_rapier removes both and builds them anew) is
+/// guided under the new handle only: no spurious drop, and removing its goal still stops
+/// the guidance.
 #[test]
 fn an_entity_re_added_under_a_new_handle_is_guided_once() {
     let fixed = TimestepMode::Fixed {
@@ -67,7 +62,7 @@ fn an_entity_re_added_under_a_new_handle_is_guided_once() {
         .unwrap();
     app.world_mut()
         .entity_mut(ball)
-        .remove::<RapierRigidBodyHandle>();
+        .remove::<(RapierRigidBodyHandle, RapierColliderHandle)>();
     let mut dropped = Vec::new();
     for _ in 0..10 {
         app.update();

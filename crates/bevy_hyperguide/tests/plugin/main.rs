@@ -4,3 +4,18 @@
 mod bevy_plugin;
 mod bevy_truss;
 mod defects;
+
+use bevy::prelude::*;
+use bevy_rapier3d::prelude::RapierConfiguration;
+
+/// Runs the first update, which creates rapier's context, and turns its gravity off: the
+/// tests' scenes are in free space from then on.
+fn start_in_free_space(app: &mut App) {
+    app.update();
+    let world = app.world_mut();
+    world
+        .query::<&mut RapierConfiguration>()
+        .single_mut(world)
+        .expect("bevy_rapier's default context")
+        .gravity = Vec3::ZERO;
+}

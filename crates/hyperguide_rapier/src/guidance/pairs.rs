@@ -11,11 +11,6 @@ use crate::parallel::update;
 use crate::report::{ColliderPair, StepReport};
 use crate::separation::{ObstacleModel, Separation};
 
-/// parry's f32 GJK stops within about this fraction of the distance. The exact query
-/// searches this much beyond `d0`, so that a pair just inside `d0` is measured rather than
-/// rejected by GJK's own early exit; the result is then held to `d0` itself.
-const QUERY_PADDING: f32 = 2e-3;
-
 /// One measured candidate pair.
 #[derive(Clone, Copy, Debug)]
 pub(super) enum PairOutcome {
@@ -104,10 +99,11 @@ fn measure(
     else {
         return PairOutcome::Apart;
     };
-    let search = d0 * (1.0 + QUERY_PADDING);
+    // GJK's distance is an upper bound that can end just beyond `d0` (it stops within
+    // about 1e-3 of the distance): a pair is within `d0` only if its measure is.
     match context
         .model
-        .separation_from(context.dispatcher, first, second, search, axis, test_axis)
+        .separation_from(context.dispatcher, first, second, d0, axis, test_axis)
     {
         Ok(Some(separation)) if separation.distance <= d0 => PairOutcome::Within(separation),
         Ok(_) => PairOutcome::Apart,

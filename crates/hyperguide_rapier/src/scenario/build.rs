@@ -53,7 +53,6 @@ pub struct ResolvedBody {
 
 impl ResolvedBody {
     /// Its rapier collider.
-    #[must_use]
     pub fn collider(&self) -> ColliderBuilder {
         let builder = ColliderBuilder::new(self.shape.clone());
         match self.mass {

@@ -60,8 +60,8 @@ pub enum BuildError {
     /// The guidance refused its settings or a body.
     #[error(transparent)]
     Guidance(#[from] crate::GuidanceError),
-    /// parry cannot build the convex hull of these points (they are flat or too few).
-    #[error("degenerate convex hull: parry cannot build it from these points")]
+    /// The convex hull is not solid: fewer than four finite points, or all in one plane.
+    #[error("degenerate convex hull: it needs at least four finite points, not all in one plane")]
     DegenerateHull,
 }
 

@@ -165,10 +165,17 @@ pub enum ShapeSpec {
 }
 
 impl ShapeSpec {
-    /// The parry shape, or `None` for a convex hull parry cannot build.
+    /// The parry shape, or `None` for a convex hull that is not solid: fewer than four
+    /// finite points, all in one plane (parry would build such a flat hull), or points
+    /// parry cannot hull.
     #[must_use]
     pub fn shared_shape(&self) -> Option<rapier3d::geometry::SharedShape> {
         use rapier3d::geometry::SharedShape;
+        if let Self::ConvexHull { points } = self
+            && !validate::is_solid_hull(points)
+        {
+            return None;
+        }
         Some(match self {
             Self::Cuboid { half_extents: h } => SharedShape::cuboid(h.x, h.y, h.z),
             Self::Ball { radius } => SharedShape::ball(*radius),

@@ -58,14 +58,20 @@ pub(super) fn unit_quat<'de, D: Deserializer<'de>>(d: D) -> Result<Quat, D::Erro
 
 pub(super) fn hull_points<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vec3>, D::Error> {
     let points = Vec::<Vec3>::deserialize(d)?;
-    let finite = points.iter().all(|p| p.is_finite());
-    let solid =
-        finite && spans_a_volume(&points) && ConvexPolyhedron::from_convex_hull(&points).is_some();
+    let solid = is_solid_hull(&points);
     check::<D, _>(
         points,
         solid,
         "must hold at least four finite points that are not all in one plane",
     )
+}
+
+/// Whether parry can build a solid convex hull of the points: finite, and not all in one
+/// plane.
+pub(super) fn is_solid_hull(points: &[Vec3]) -> bool {
+    points.iter().all(|p| p.is_finite())
+        && spans_a_volume(points)
+        && ConvexPolyhedron::from_convex_hull(points).is_some()
 }
 
 /// Whether the points are not all on one plane (parry builds flat hulls without

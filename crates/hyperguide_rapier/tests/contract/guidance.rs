@@ -7,26 +7,10 @@ use hyperguide_rapier::{
 };
 use rapier3d::prelude::*;
 
-use hyperguide_testing::{self as common, free_space, goal};
+use hyperguide_testing::{self as common, assert_close, ball, free_space, goal, run};
 
 fn config() -> GuidanceConfig {
     common::small_scene_config()
-}
-
-fn ball(world: &mut PhysicsWorld, at: Vec3) -> RigidBodyHandle {
-    world
-        .insert(
-            RigidBodyBuilder::dynamic().translation(at),
-            ColliderBuilder::ball(0.25),
-        )
-        .0
-}
-
-fn run(world: &mut PhysicsWorld, guidance: &mut Guidance, seconds: f32) {
-    for _ in 0..(seconds * 60.0) as usize {
-        guidance.step_world(world);
-        world.step();
-    }
 }
 
 #[test]
@@ -44,18 +28,12 @@ fn user_forces_stay_and_guidance_force_is_replaced_not_accumulated() {
         let report = guidance.report().body(body).unwrap();
         let expected = Vec3::new(0.0, 0.0, 3.0) + mass * report.commanded_accel;
         let force = world.bodies[body].user_force();
-        assert!(
-            (force - expected).length() < 1e-5,
-            "force {force}, expected {expected}"
-        );
+        assert_close!(force, expected, 1e-5);
         world.step();
     }
     guidance.remove(&mut world.bodies, body).unwrap();
     let force = world.bodies[body].user_force();
-    assert!(
-        (force - Vec3::new(0.0, 0.0, 3.0)).length() < 1e-5,
-        "after removal: {force}"
-    );
+    assert_close!(force, Vec3::new(0.0, 0.0, 3.0), 1e-5, "after removal");
 }
 
 #[test]
@@ -385,8 +363,8 @@ fn superquadric_model_matches_spheres_and_misreads_crossing_beams() {
         .unwrap()
         .unwrap();
     let approximate = paper.separation(dispatcher, ca, cb, 10.0).unwrap().unwrap();
-    assert!((exact.distance - 0.4).abs() < 1e-5);
-    assert!((approximate.distance - exact.distance).abs() < 1e-4);
+    assert_close!(exact.distance, 0.4, 1e-5);
+    assert_close!(approximate.distance, exact.distance, 1e-4);
 
     // Two 4 × 0.2 × 0.2 m beams crossing at 45°, the second centred 1 m off the first: they
     // intersect near x = -1, but the first beam's point nearest the second's centre is
