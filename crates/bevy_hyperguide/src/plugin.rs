@@ -376,6 +376,11 @@ fn guide(
     let Ok((simulation, colliders, mut set, configuration, behind)) = context.single_mut() else {
         return;
     };
+    // bevy_rapier applies a changed `ExternalForce` by resetting the body's forces, which
+    // removed the guidance's previous contribution too, whether or not it steps now.
+    for handle in &reset_by_bevy_rapier {
+        state.guidance.forget_applied(handle.0);
+    }
     if !configuration.physics_pipeline_active {
         return;
     }
@@ -383,11 +388,6 @@ fn guide(
         return;
     };
     state.stepped = true;
-    // bevy_rapier applies a changed `ExternalForce` by resetting the body's forces, which
-    // removed the guidance's previous contribution too.
-    for handle in &reset_by_bevy_rapier {
-        state.guidance.forget_applied(handle.0);
-    }
     let mut params = simulation.integration_parameters;
     params.dt = dt;
     state.guidance.step(

@@ -127,7 +127,8 @@ impl Guidance {
     }
 
     /// Ignores every obstacle collider for which `filter` returns `false`, in addition to
-    /// sensors and to colliders that rapier's collision groups keep apart.
+    /// sensors and to colliders that rapier's collision groups keep apart. A pair of two
+    /// guided bodies pushes both, so it is ignored when the filter rejects either collider.
     #[must_use]
     pub fn with_filter(
         mut self,
