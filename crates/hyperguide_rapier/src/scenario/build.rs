@@ -115,7 +115,6 @@ pub struct ScenarioWorld {
     pub body_colliders: Vec<ColliderHandle>,
     /// The collider of each of [`Scenario::obstacles`], in order.
     pub obstacle_colliders: Vec<ColliderHandle>,
-    step_count: usize,
 }
 
 fn shape_of(shape: &ShapeSpec) -> Result<SharedShape, BuildError> {
@@ -268,7 +267,6 @@ impl Scenario {
             bodies,
             body_colliders,
             obstacle_colliders,
-            step_count: resolved.step_count,
         })
     }
 }
@@ -277,7 +275,7 @@ impl ScenarioWorld {
     /// The number of steps in the scenario's duration.
     #[must_use]
     pub fn step_count(&self) -> usize {
-        self.step_count
+        self.scenario.step_count()
     }
 
     /// One physics step: guidance, then rapier.
@@ -291,7 +289,7 @@ impl ScenarioWorld {
     /// step and before rapier integrates it (so the report and the world's state are at the
     /// same time).
     pub fn run_with(&mut self, mut observe: impl FnMut(&Self, &StepReport)) {
-        for _ in 0..self.step_count {
+        for _ in 0..self.step_count() {
             self.guidance.step_world(&mut self.world);
             observe(self, self.guidance.report());
             self.world.step();
