@@ -61,7 +61,7 @@ impl Tuning {
         let v_coast = positive("coast_speed", self.coast_speed)?;
         let smoothing_length = positive("smoothing_length", self.smoothing_length)?;
         let alpha_max = positive("max_angular_accel", self.max_angular_accel)?;
-        let w_coast = positive("coast_angular_speed", self.coast_angular_speed)?;
+        positive("coast_angular_speed", self.coast_angular_speed)?;
         let (reference, angular_weight) = match self.reference_specific_inertia {
             None => (1.0, AngularWeight::Scalar(1.0)),
             Some(value) => (
@@ -76,9 +76,7 @@ impl Tuning {
             shape: AttractiveShape::Hyperbolic { smoothing_length },
             attitude_gain: 2.0 * reference * alpha_max,
             angular_weight,
-            angular_damping: AngularDamping::Ratio(
-                (alpha_max / w_coast) / (2.0 * alpha_max.sqrt()),
-            ),
+            angular_damping: AngularDamping::Ratio(self.rotational_damping_ratio()),
         })
     }
 

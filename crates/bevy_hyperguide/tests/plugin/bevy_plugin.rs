@@ -76,16 +76,7 @@ fn run(app: &mut App, seconds: f32) {
 fn scene(schedule: Schedule) {
     let mut app = app(schedule);
     let world = app.world_mut();
-    let ball = |world: &mut World, at: Vec3, goal: Vec3| {
-        world
-            .spawn((
-                RigidBody::Dynamic,
-                Collider::ball(0.25),
-                Transform::from_translation(at),
-                GuidanceGoal::new(goal, Quat::IDENTITY),
-            ))
-            .id()
-    };
+    let ball = crate::guided_ball;
     let mover = ball(world, Vec3::ZERO, Vec3::new(3.0, 0.0, 0.0));
     let doomed = ball(world, Vec3::new(-3.0, 3.0, 0.0), Vec3::new(3.0, 3.0, 0.0));
     // Other bodies cross the mover's path: a guided ball coming the other way.

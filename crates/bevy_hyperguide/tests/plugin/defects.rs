@@ -2,6 +2,7 @@
 
 use std::time::Duration;
 
+use crate::guided_ball;
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use bevy_hyperguide::{
@@ -29,17 +30,6 @@ fn app(mode: TimestepMode, frame: f32) -> App {
     app
 }
 
-fn guided_ball(app: &mut App, at: Vec3, goal: Vec3) -> Entity {
-    app.world_mut()
-        .spawn((
-            RigidBody::Dynamic,
-            Collider::ball(0.25),
-            Transform::from_translation(at),
-            GuidanceGoal::new(goal, Quat::IDENTITY),
-        ))
-        .id()
-}
-
 /// An entity whose rapier body is replaced between two steps (its body and collider
 /// handles removed in one frame, so bevy_rapier removes both and builds them anew) is
 /// guided under the new handle only: no spurious drop, and removing its goal still stops
@@ -51,7 +41,7 @@ fn an_entity_re_added_under_a_new_handle_is_guided_once() {
         substeps: 1,
     };
     let mut app = app(fixed, 1.0 / 60.0);
-    let ball = guided_ball(&mut app, Vec3::ZERO, Vec3::new(2.0, 0.0, 0.0));
+    let ball = guided_ball(app.world_mut(), Vec3::ZERO, Vec3::new(2.0, 0.0, 0.0));
     for _ in 0..10 {
         app.update();
     }
@@ -100,7 +90,7 @@ fn interpolated_timesteps_advance_the_guidance_by_the_simulated_time() {
             substeps: 1,
         };
         let mut app = app(mode, frame);
-        guided_ball(&mut app, Vec3::ZERO, Vec3::new(1.0, 0.0, 0.0));
+        guided_ball(app.world_mut(), Vec3::ZERO, Vec3::new(1.0, 0.0, 0.0));
         let frames = 120;
         for _ in 0..frames {
             app.update();

@@ -6,7 +6,20 @@ mod bevy_truss;
 mod defects;
 
 use bevy::prelude::*;
-use bevy_rapier3d::prelude::RapierConfiguration;
+use bevy_hyperguide::GuidanceGoal;
+use bevy_rapier3d::prelude::{Collider, RapierConfiguration, RigidBody};
+
+/// Spawns a dynamic ball of radius 0.25 m at `at`, guided to `goal`.
+fn guided_ball(world: &mut World, at: Vec3, goal: Vec3) -> Entity {
+    world
+        .spawn((
+            RigidBody::Dynamic,
+            Collider::ball(0.25),
+            Transform::from_translation(at),
+            GuidanceGoal::new(goal, Quat::IDENTITY),
+        ))
+        .id()
+}
 
 /// Runs the first update, which creates rapier's context, and turns its gravity off: the
 /// tests' scenes are in free space from then on.
