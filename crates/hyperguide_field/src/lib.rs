@@ -75,14 +75,15 @@
 //!
 //! One idea per file: [`attractive`] wells, [`attitude`], pair [`barrier`]s,
 //! [`superquadric`] obstacles, the [`gains`] with the law and `W`, their friendly
-//! [`tuning`], [`actuation`] (wrenches and actuator limits), the [`body`] state, and a
-//! reference [`free_body`] integrator.
+//! [`tuning`], [`actuation`] (wrenches and actuator limits), the zero-work gyroscopic
+//! [`deflection`], the [`body`] state, and a reference [`free_body`] integrator.
 
 pub mod actuation;
 pub mod attitude;
 pub mod attractive;
 pub mod barrier;
 pub mod body;
+pub mod deflection;
 pub mod error;
 pub mod free_body;
 pub mod gains;
@@ -97,6 +98,7 @@ pub use attitude::{attitude_gradient, attitude_potential, error_angle, error_qua
 pub use attractive::AttractiveShape;
 pub use barrier::{Barrier, MIN_DISTANCE_FRACTION};
 pub use body::{BodyState, Goal, MassProperties};
+pub use deflection::Deflection;
 pub use error::ParameterError;
 pub use free_body::FreeBody;
 pub use gains::{AngularDamping, AngularWeight, Gains, LyapunovBody, lyapunov};

@@ -4,7 +4,8 @@
 
 use glam::{Quat, Vec3};
 use hyperguide_field::{
-    ActuatorLimits, AngularWeight, BodyState, Gains, Goal, MassProperties, ObstacleWrench, Tuning,
+    ActuatorLimits, AngularWeight, BodyState, Deflection, Gains, Goal, MassProperties,
+    ObstacleWrench, Tuning,
 };
 use proptest::prelude::*;
 
@@ -94,5 +95,34 @@ proptest! {
         prop_assert_eq!(actuation.force_saturated, wrench.force.length() > max_force);
         let energy = gains.energy(&state, &mass, &goal);
         prop_assert!(energy.is_finite() && energy >= 0.0, "W = {}", energy);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(10_000))]
+
+    /// The gyroscopic deflection does no work: its acceleration is normal to `ė` for every
+    /// pair geometry and every saturation, so it leaves `dW/dt` as the law has it.
+    #[test]
+    fn the_deflection_does_no_work(
+        e_dot in vec3(10.0),
+        normals in proptest::collection::vec((vec3(1.0), 0.0f32..3.0, -5.0f32..5.0), 1..6),
+        up in vec3(1.0),
+        max_accel in 1e-3f32..1e2,
+    ) {
+        let deflection = Deflection {
+            up: up.try_normalize().unwrap_or(Vec3::Y),
+            ..Deflection::default()
+        };
+        let turn: Vec3 = normals
+            .iter()
+            .map(|&(n, d, c)| deflection.turn_rate(d, n.try_normalize().unwrap_or(Vec3::X), c))
+            .sum();
+        let a = Deflection::acceleration(turn, e_dot, max_accel);
+        prop_assert!(a.is_finite());
+        prop_assert!(a.length() <= max_accel * (1.0 + 1e-5));
+        // Power per unit mass, against the size of the terms: zero up to f32 rounding.
+        let power = a.dot(e_dot);
+        prop_assert!(power.abs() <= 1e-5 * (1.0 + a.length() * e_dot.length()), "a · ė = {power}");
     }
 }

@@ -7,7 +7,11 @@
 //! within the barrier's influence distance `d0` of a guided body (through a neighbour list
 //! built from rapier's broad-phase BVH), measures each pair exactly with parry, and applies the corrected
 //! Eq. 15 of the paper as a force and a torque. The repulsion acts at the witness points,
-//! so obstacles turn bodies as well as push them.
+//! so obstacles turn bodies as well as push them. Two additions keep bodies from getting
+//! stuck, both on by default and off with [`Deflection::OFF`] and [`Escape::OFF`]: a
+//! zero-work gyroscopic [`Deflection`] that turns closing bodies around each other with
+//! one handedness, and an [`Escape`] that leads a body around static colliders that block
+//! its way.
 //!
 //! ```
 //! use glam::{Quat, Vec3};
@@ -40,6 +44,7 @@
 //! | module | what |
 //! |---|---|
 //! | `guidance/` | [`Guidance`] and its step, in stages: settings, rigid-body access, pairs, bodies |
+//! | `escape/` | the escape from static traps: line of sight, the route planner, pursuit |
 //! | `neighbours` | the candidate search: the neighbour list over rapier's BVH |
 //! | `separation` | exact (and superquadric) pair distances |
 //! | `parallel` | the one code path for serial and parallel evaluation |
@@ -47,6 +52,7 @@
 //! | [`scenario`] | scene descriptions, files, and the one builder for rapier and bevy |
 
 mod error;
+mod escape;
 mod guidance;
 mod neighbours;
 mod parallel;
@@ -56,9 +62,11 @@ pub mod scenario;
 mod separation;
 
 pub use error::{GuidanceError, ParameterScope};
+pub use escape::Escape;
+pub use hyperguide_field::Deflection;
 pub use guidance::{
     BodySettings, Guidance, GuidanceConfig, ObstacleFilter, Tolerances, centre_of_mass_goal,
 };
 pub use neighbours::CandidateSearch;
-pub use report::{BodyReport, ColliderPair, DropReason, DroppedBody, StepReport};
+pub use report::{BodyReport, ColliderPair, DropReason, DroppedBody, StallEvent, StepReport};
 pub use separation::{ObstacleModel, Separation};

@@ -135,9 +135,17 @@ pub(crate) struct Neighbours {
     valid: bool,
     /// The tree searched while rapier's broad phase lacks some collider.
     fresh_tree: Bvh,
+    /// Solid colliders without a parent or on a fixed body, at the last rebuild.
+    static_colliders: usize,
 }
 
 impl Neighbours {
+    /// Whether the scene had static colliders at the last rebuild: without them, there is
+    /// nothing to escape from.
+    pub fn has_static_colliders(&self) -> bool {
+        self.static_colliders > 0
+    }
+
     /// Forces a rebuild at the next step (the guided bodies changed).
     pub fn invalidate(&mut self) {
         self.valid = false;
@@ -242,7 +250,7 @@ impl Neighbours {
         keep_within: Option<f32>,
     ) {
         let colliders = world.colliders;
-        self.track(colliders);
+        self.track(world.bodies, colliders);
         self.pairs.clear();
         let (tracked, pairs) = (&self.tracked, &mut self.pairs);
         let accept = |handle: ColliderHandle, collider: &Collider| {
@@ -353,9 +361,14 @@ impl Neighbours {
     }
 
     /// Records every collider's signature, pose and bounding sphere. Reuses the storage.
-    fn track(&mut self, colliders: &ColliderSet) {
+    fn track(&mut self, bodies: &RigidBodySet, colliders: &ColliderSet) {
         self.tracked.iter_mut().for_each(|t| *t = None);
+        self.static_colliders = 0;
         for (handle, collider) in colliders.iter() {
+            let fixed = collider
+                .parent()
+                .is_none_or(|parent| bodies.get(parent).is_none_or(|b| b.is_fixed()));
+            self.static_colliders += usize::from(fixed && !collider.is_sensor());
             let i = index(handle);
             if i >= self.tracked.len() {
                 self.tracked.resize(i + 1, None);

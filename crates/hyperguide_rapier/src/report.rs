@@ -64,9 +64,33 @@ pub struct BodyReport {
     pub saturated: bool,
     /// Within tolerance of its goal and at rest.
     pub converged: bool,
-    /// Away from its goal, slow, and without progress toward it for longer than the stall
-    /// time: at rest (or jittering) in a local minimum of the field.
+    /// Away from its goal, slow, and at its recent rate of progress further from arriving
+    /// than the stall horizon ([`Tolerances`](crate::Tolerances)): stuck, not merely slow.
+    /// This step's judgement, not a latch; [`Guidance::stall_history`](crate::Guidance::stall_history)
+    /// keeps the history.
     pub stalled: bool,
+    /// Following a route around static colliders that block its way to its goal.
+    pub escaping: bool,
+    /// While escaping, the point on the route the well pulls toward instead of the goal.
+    pub sub_goal: Option<glam::Vec3>,
+    /// Routes started, replanned and ended for this body so far (see
+    /// [`Escape`](crate::Escape)).
+    pub escape_switches: u32,
+    /// The last plan found no route to the goal around the static colliders.
+    pub no_route: bool,
+    /// The gyroscopic deflection turned this body this step.
+    pub deflecting: bool,
+}
+
+/// A stretch of time during which a body was stalled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StallEvent {
+    /// The body.
+    pub handle: RigidBodyHandle,
+    /// The time of the first step it was stalled, s.
+    pub since: f64,
+    /// The time of the first step it was no longer stalled, s; `None` while it still is.
+    pub until: Option<f64>,
 }
 
 /// The result of one [`Guidance::step`](crate::Guidance::step).
@@ -76,7 +100,8 @@ pub struct StepReport {
     pub time: f64,
     /// The Lyapunov function `W = Σ bodies + Σ pairs φ(d)`.
     pub w: f64,
-    /// The smallest separation over the pairs within `d0` this step, m (`f32::INFINITY`
+    /// The smallest separation over the pairs within reach this step (`d0`, or the
+    /// deflection's range if larger), m (`f32::INFINITY`
     /// when there is none, and before the first step). As exact as parry's f32 queries:
     /// GJK stops within about 1e-3 of the distance.
     pub min_separation: f32,
@@ -96,8 +121,14 @@ pub struct StepReport {
     pub saturated: usize,
     /// Every body within tolerance of its goal and at rest (false with no bodies).
     pub converged: bool,
-    /// Some body is stalled (see [`BodyReport::stalled`]).
+    /// Some body is stalled this step (see [`BodyReport::stalled`]).
     pub stalled: bool,
+    /// Bodies following a route around static colliders this step.
+    pub escaping: usize,
+    /// Bodies the deflection turned this step.
+    pub deflecting: usize,
+    /// The escape switches of all guided bodies so far.
+    pub escape_switches: u64,
     /// Per guided body, in registration order.
     pub bodies: Vec<BodyReport>,
     /// Bodies dropped from guidance during this step.
@@ -128,6 +159,9 @@ impl Default for StepReport {
             saturated: 0,
             converged: false,
             stalled: false,
+            escaping: 0,
+            deflecting: 0,
+            escape_switches: 0,
             bodies: Vec::new(),
             dropped: Vec::new(),
             rebuilt_search_tree: false,

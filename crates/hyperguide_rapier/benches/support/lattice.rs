@@ -12,7 +12,7 @@ use hyperguide_field::{Barrier, Tuning};
 use hyperguide_rapier::scenario::{
     BodySpec, GainsSpec, LimitsSpec, MassSpec, PoseSpec, Scenario, ShapeSpec,
 };
-use hyperguide_rapier::{ObstacleModel, Tolerances};
+use hyperguide_rapier::{Deflection, Escape, ObstacleModel, Tolerances};
 use rand::{Rng, SeedableRng, rngs::StdRng};
 
 /// The grid spacing, m. With `d0 = 0.5 m`, every beam and capsule is within `d0` of at
@@ -108,6 +108,8 @@ pub fn lattice(count: usize, shapes: LatticeShapes, seed: u64) -> Scenario {
         },
         obstacle_model: ObstacleModel::Exact,
         tolerances: Tolerances::default(),
+        deflection: Deflection::default(),
+        escape: Escape::default(),
         bodies,
         obstacles: Vec::new(),
     }

@@ -3,14 +3,14 @@
 //! the progress and stall bookkeeping, and the bodies' totals, in registration order.
 
 use glam::Vec3;
-use hyperguide_field::{ObstacleWrench, Wrench, error_angle, error_quaternion};
+use hyperguide_field::{Deflection, Goal, ObstacleWrench, Wrench, error_angle, error_quaternion};
 use rapier3d::dynamics::{RigidBodyHandle, RigidBodySet};
 
 use super::pairs::{PairOutcome, PairSlot};
 use super::rigid_body::{Snapshot, replace_applied};
 use super::settings::Tolerances;
 use super::{GuidedBody, Progress};
-use crate::report::{BodyReport, StepReport};
+use crate::report::{BodyReport, StallEvent, StepReport};
 
 /// A body may fall asleep once its errors are below this fraction of its tolerances, or
 /// once f32 can no longer resolve its motion toward the goal (see [`evaluate`]).
@@ -48,6 +48,11 @@ impl BodyStep {
                 saturated: false,
                 converged: false,
                 stalled: false,
+                escaping: false,
+                sub_goal: None,
+                escape_switches: 0,
+                no_route: false,
+                deflecting: false,
             },
             settled: false,
             pressed: false,
@@ -55,47 +60,77 @@ impl BodyStep {
     }
 }
 
+/// What a body's pairs do to it: the barrier's push, and the deflection's turn rate.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Push {
+    pub wrench: ObstacleWrench,
+    /// `Σ Ω_k`, rad/s (see [`Deflection`]).
+    pub turn: Vec3,
+}
+
 /// The pushes of a body's pairs within `d0`, added up in list order, each at its witness
-/// point.
-pub(super) fn obstacle_wrench(
+/// point, and the turn rates of its closing pairs within the deflection's range.
+/// `velocity_of(k, second)` is the velocity of the pair's other body.
+pub(super) fn obstacle_push(
     pairs: &[(usize, bool)],
     slots: &[PairSlot],
     snap: &Snapshot,
-) -> ObstacleWrench {
+    deflection: &Deflection,
+    velocity_of: impl Fn(usize, bool) -> Vec3,
+) -> Push {
     let centre = snap.state.position;
-    let mut wrench = ObstacleWrench::default();
+    let mut push = Push::default();
     for &(k, second) in pairs {
         let slot = &slots[k];
         if let PairOutcome::Within(separation) = slot.outcome {
-            if second {
-                wrench.add(-slot.force, separation.witness2, centre);
+            // The normal points from the pair's second collider toward its first.
+            let (force, witness, normal) = if second {
+                (-slot.force, separation.witness2, -separation.normal)
             } else {
-                wrench.add(slot.force, separation.witness1, centre);
+                (slot.force, separation.witness1, separation.normal)
+            };
+            if force != Vec3::ZERO {
+                push.wrench.add(force, witness, centre);
             }
+            let closing = -(snap.state.velocity - velocity_of(k, second)).dot(normal);
+            push.turn += deflection.turn_rate(separation.distance, normal, closing);
         }
     }
-    wrench
+    push
 }
 
-/// One body's command from its state and the obstacles' push: the corrected Eq. 15, the
-/// actuator limits, and the report.
+/// One body's command from its state and its pairs' push: the corrected Eq. 15 toward its
+/// goal (or its escape's sub-goal), the actuator limits, the deflection within what the
+/// limits leave, and the report.
 pub(super) fn evaluate(
     guided: &GuidedBody,
     snap: &Snapshot,
-    obstacle: &ObstacleWrench,
+    push: &Push,
     gravity: Vec3,
     tolerances: &Tolerances,
     substep_dt: f32,
 ) -> BodyStep {
     let (state, mass, goal) = (&snap.state, &snap.mass, &guided.goal);
     let settings = &guided.settings;
-    let command = settings.gains.command(state, mass, goal, obstacle);
+    let sub_goal = guided.escape.sub_goal();
+    let target = sub_goal.map_or(*goal, |position| Goal::at(position, goal.rotation));
+    let obstacle = &push.wrench;
+    let command = settings.gains.command(state, mass, &target, obstacle);
     let mut wrench = command.wrench(state, mass, snap.gyroscopic);
     let weight = mass.mass * snap.gravity_scale * gravity;
     if settings.gravity_compensation {
         wrench.force -= weight;
     }
-    let actuation = settings.limits.apply(wrench);
+    let mut actuation = settings.limits.apply(wrench);
+    // The deflection is saturated on its own, within the force the limits leave: scaled,
+    // it stays normal to ė and does no work.
+    let e_dot = state.velocity - target.velocity;
+    let deflection = Deflection::acceleration(push.turn, e_dot, settings.gains.max_accel());
+    let budget = (settings.limits.max_force - actuation.wrench.force.length()).max(0.0);
+    let deflecting = deflection != Vec3::ZERO;
+    if deflecting {
+        actuation.wrench.force += (mass.mass * deflection).clamp_length_max(budget);
+    }
 
     // What the body will do under the (possibly scaled) wrench: gravity acts on it whether
     // or not it is compensated, and rapier adds the gyroscopic term itself.
@@ -139,15 +174,20 @@ pub(super) fn evaluate(
             saturated: actuation.force_saturated || actuation.torque_saturated,
             converged,
             stalled: false,
+            escaping: sub_goal.is_some(),
+            sub_goal,
+            escape_switches: guided.escape.switches,
+            no_route: guided.escape.no_route,
+            deflecting,
         },
         settled,
-        pressed: obstacle.force != Vec3::ZERO || obstacle.torque != Vec3::ZERO,
+        pressed: obstacle.force != Vec3::ZERO || obstacle.torque != Vec3::ZERO || deflecting,
     }
 }
 
 /// Applies each body's step in registration order: swaps its wrench in, updates its
-/// progress and stall, fills the report's body figures, and returns the bodies' part of
-/// `W`.
+/// progress, stall and stall history, fills the report's body figures, and returns the
+/// bodies' part of `W`.
 pub(super) fn apply_and_total(
     report: &mut StepReport,
     guided: &mut [GuidedBody],
@@ -155,14 +195,22 @@ pub(super) fn apply_and_total(
     bodies: &mut RigidBodySet,
     tolerances: &Tolerances,
     dt: f32,
+    stall_history: &mut Vec<StallEvent>,
 ) -> f64 {
     report.max_accel = 0.0;
     report.max_angular_accel = 0.0;
     report.saturated = 0;
+    report.escaping = 0;
+    report.deflecting = 0;
+    report.escape_switches = 0;
     let mut energy = 0.0f64;
     for (guided, step) in guided.iter_mut().zip(steps) {
         let mut body_report = step.report;
-        body_report.stalled = guided.progress.stalled(&body_report, tolerances, dt);
+        let was_stalled = guided.progress.stalled;
+        body_report.stalled = guided.progress.judge(&body_report, tolerances, dt);
+        if body_report.stalled != was_stalled {
+            record_stall(stall_history, guided.handle, body_report.stalled, report.time);
+        }
 
         // A settled body may sleep, unless an obstacle presses on it: it must be awake
         // to make way.
@@ -180,51 +228,71 @@ pub(super) fn apply_and_total(
             .max_angular_accel
             .max(body_report.commanded_angular_accel.length());
         report.saturated += usize::from(body_report.saturated);
+        report.escaping += usize::from(body_report.escaping);
+        report.deflecting += usize::from(body_report.deflecting);
+        report.escape_switches += u64::from(body_report.escape_switches);
         report.bodies.push(body_report);
     }
     energy
 }
 
+/// Opens a stall event, or closes the body's open one.
+fn record_stall(history: &mut Vec<StallEvent>, handle: RigidBodyHandle, stalled: bool, time: f64) {
+    if stalled {
+        history.push(StallEvent {
+            handle,
+            since: time,
+            until: None,
+        });
+    } else if let Some(open) = history
+        .iter_mut()
+        .rev()
+        .find(|e| e.handle == handle && e.until.is_none())
+    {
+        open.until = Some(time);
+    }
+}
+
 impl Progress {
     pub(super) const START: Self = Self {
-        position_error: f32::INFINITY,
-        attitude_error_deg: f32::INFINITY,
-        time_since: 0.0,
+        checkpoint: f32::INFINITY,
+        previous: f32::INFINITY,
+        age: 0.0,
+        stalled: false,
     };
 
-    /// Records this step's errors, and returns whether the body is stalled: away from its
-    /// goal, slow, and without progress for the stall time.
-    fn stalled(&mut self, report: &BodyReport, tolerances: &Tolerances, dt: f32) -> bool {
-        let (position_error, attitude_error_deg) =
-            (report.position_error, report.attitude_error_deg);
-        let step = |best: f32, tolerance: f32| tolerance.min(0.1 * best);
-        let closer = position_error
-            < self.position_error - step(self.position_error, tolerances.position)
-            || attitude_error_deg
-                < self.attitude_error_deg - step(self.attitude_error_deg, tolerances.attitude_deg);
-        if closer {
-            *self = Self {
-                position_error,
-                attitude_error_deg,
-                time_since: 0.0,
-            };
-        } else {
-            self.time_since += dt;
+    /// Records this step's error and returns whether the body is stalled: away from its
+    /// goal, slower than the stall speed, and, at the rate its error fell since the
+    /// checkpoint before last (one to two stall times ago), further from arriving than the
+    /// stall horizon. The error is counted in tolerances, so "arriving" is an error of 1.
+    fn judge(&mut self, report: &BodyReport, tolerances: &Tolerances, dt: f32) -> bool {
+        let error = (report.position_error / tolerances.position)
+            .max(report.attitude_error_deg / tolerances.attitude_deg);
+        if !self.checkpoint.is_finite() {
+            self.checkpoint = error;
         }
-        let at_goal =
-            position_error <= tolerances.position && attitude_error_deg <= tolerances.attitude_deg;
-        !at_goal
+        self.age += dt;
+        if self.age >= tolerances.stall_time {
+            self.previous = self.checkpoint;
+            self.checkpoint = error;
+            self.age = 0.0;
+        }
+        let rate = (self.previous - error) / (tolerances.stall_time + self.age);
+        self.stalled = error > 1.0
             && report.speed <= tolerances.stall_speed
-            && self.time_since >= tolerances.stall_time
+            && self.previous.is_finite()
+            && rate * tolerances.stall_horizon < error - 1.0;
+        self.stalled
     }
 }
 
 #[cfg(test)]
 mod tests {
     use glam::Quat;
-    use hyperguide_field::{BodyState, Goal, MassProperties};
+    use hyperguide_field::{BodyState, MassProperties};
 
     use super::super::settings::BodySettings;
+    use crate::escape::EscapeState;
     use super::*;
 
     /// Two pairs pushing opposite ends of a body the opposite way add up to a couple: no
@@ -238,6 +306,7 @@ mod tests {
             settings: BodySettings::default(),
             applied: Wrench::default(),
             progress: Progress::START,
+            escape: EscapeState::START,
         };
         let snap = Snapshot {
             state: BodyState::at_rest(Vec3::ZERO, Quat::IDENTITY),
@@ -245,10 +314,10 @@ mod tests {
             gyroscopic: true,
             gravity_scale: 1.0,
         };
-        let mut couple = ObstacleWrench::default();
-        couple.add(Vec3::Y, Vec3::X, Vec3::ZERO);
-        couple.add(-Vec3::Y, -Vec3::X, Vec3::ZERO);
-        assert_eq!(couple.force, Vec3::ZERO);
+        let mut couple = Push::default();
+        couple.wrench.add(Vec3::Y, Vec3::X, Vec3::ZERO);
+        couple.wrench.add(-Vec3::Y, -Vec3::X, Vec3::ZERO);
+        assert_eq!(couple.wrench.force, Vec3::ZERO);
         let step = evaluate(
             &guided,
             &snap,

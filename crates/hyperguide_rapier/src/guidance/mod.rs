@@ -7,7 +7,8 @@
 //! |---|---|---|
 //! | snapshot | [`rigid_body`] | read every guided body (in parallel if asked); drop the ones that can no longer be guided |
 //! | pairs | [`pairs`] | update the neighbour list, measure every candidate pair into its slot |
-//! | bodies | [`bodies`] | each body's command from its snapshot and its pairs' pushes |
+//! | escape | [`crate::escape`] | for bodies whose way a static collider blocks, a route and a sub-goal on it |
+//! | bodies | [`bodies`] | each body's command from its snapshot and its pairs' pushes and turns |
 //! | totals | [`pairs`], [`bodies`] | apply the commands and add up `W` and the report, in a fixed order |
 //!
 //! The per-slot kernels of the pair and body stages are shared by the serial and the
@@ -23,15 +24,17 @@ use hyperguide_field::{Goal, Wrench};
 use rapier3d::data::Coarena;
 use rapier3d::dynamics::{IntegrationParameters, RigidBodyHandle, RigidBodySet};
 use rapier3d::geometry::{BroadPhaseBvh, Collider, ColliderHandle, ColliderSet, NarrowPhase};
-use rapier3d::pipeline::PhysicsWorld;
+use rapier3d::parry::query::QueryDispatcher;
+use rapier3d::pipeline::{PhysicsWorld, QueryFilter};
 
 use crate::error::{GuidanceError, ParameterScope};
+use crate::escape::{EscapeState, EscapeStep, Sight};
 use crate::neighbours::{CandidateSearch, GuidedColliders, Neighbours};
 use crate::parallel::fill;
-use crate::report::{DroppedBody, StepReport};
-use bodies::{BodyStep, apply_and_total, evaluate, obstacle_wrench};
+use crate::report::{DroppedBody, StallEvent, StepReport};
+use bodies::{BodyStep, apply_and_total, evaluate, obstacle_push};
 use pairs::{PairContext, PairSlot, measure_pairs, pair_totals};
-use rigid_body::{Reading, has_usable_mass, read, replace_applied};
+use rigid_body::{Reading, bounding_radius, has_usable_mass, read, replace_applied};
 use settings::{validate_goal, validate_parallel, validate_search, validate_settings};
 
 pub use rigid_body::centre_of_mass_goal;
@@ -44,16 +47,21 @@ struct GuidedBody {
     settings: BodySettings,
     /// What this guidance added to the body's force and torque accumulators last step.
     applied: Wrench,
-    /// The errors at the last progress, and the time since, for stall detection.
+    /// Its recent errors, for stall detection.
     progress: Progress,
+    /// Its route around static colliders, if one blocks its way.
+    escape: EscapeState,
 }
 
-/// Tracks whether a body is still getting closer to its goal.
+/// Tracks whether a body is still getting closer to its goal: its error, in tolerances,
+/// at the last two checkpoints, a stall time apart.
 #[derive(Clone, Copy, Debug)]
 struct Progress {
-    position_error: f32,
-    attitude_error_deg: f32,
-    time_since: f32,
+    checkpoint: f32,
+    previous: f32,
+    /// Time since the last checkpoint, s.
+    age: f32,
+    stalled: bool,
 }
 
 /// Guides dynamic rapier bodies to goal poses, without collisions.
@@ -100,6 +108,7 @@ pub struct Guidance {
     pair_slots: Vec<PairSlot>,
     body_steps: Vec<BodyStep>,
     report: StepReport,
+    stall_history: Vec<StallEvent>,
     /// Simulated time of the next step's state, s.
     elapsed: f64,
 }
@@ -122,6 +131,7 @@ impl Guidance {
             pair_slots: Vec::new(),
             body_steps: Vec::new(),
             report: StepReport::default(),
+            stall_history: Vec::new(),
             elapsed: 0.0,
         })
     }
@@ -215,6 +225,7 @@ impl Guidance {
             guided.goal = goal;
             guided.settings = settings;
             guided.progress = Progress::START;
+            guided.escape.reset();
         } else {
             self.neighbours.invalidate();
             self.index.insert(handle.0, self.bodies.len());
@@ -225,6 +236,7 @@ impl Guidance {
                 settings,
                 applied: Wrench::default(),
                 progress: Progress::START,
+                escape: EscapeState::START,
             });
         }
         Ok(())
@@ -243,6 +255,7 @@ impl Guidance {
             .ok_or(GuidanceError::NotGuided(handle))?;
         self.bodies[i].goal = goal;
         self.bodies[i].progress = Progress::START;
+        self.bodies[i].escape.reset();
         Ok(())
     }
 
@@ -296,6 +309,13 @@ impl Guidance {
     #[must_use]
     pub fn report(&self) -> &StepReport {
         &self.report
+    }
+
+    /// Every stretch of time a guided body was stalled, in the order they began; an open
+    /// one (`until: None`) is still going on.
+    #[must_use]
+    pub fn stall_history(&self) -> &[StallEvent] {
+        &self.stall_history
     }
 
     /// The candidate pairs of the last step, as (collider of a guided body, obstacle
@@ -355,9 +375,10 @@ impl Guidance {
 
         // 2. Pairs: the candidate list, then every candidate measured.
         let dispatcher = narrow_phase.query_dispatcher();
+        let reach = self.config.reach();
         let update = self.neighbours.update(
             self.config.candidate_search,
-            self.config.barrier.influence(),
+            reach,
             dt,
             GuidedColliders {
                 bodies: &*bodies,
@@ -379,27 +400,54 @@ impl Guidance {
             colliders,
             model: self.config.obstacle_model,
             barrier: self.config.barrier,
+            reach,
             naive: self.config.candidate_search == CandidateSearch::AllPairs,
             parallel,
         };
         measure_pairs(context, &self.neighbours, &mut self.pair_slots);
 
+        // Escape: routes for the bodies whose way a static collider blocks.
+        if self.config.escape.enabled && self.neighbours.has_static_colliders() {
+            self.update_escapes(&*bodies, colliders, broad_phase, dispatcher);
+        }
+
         // 3. Bodies: each one's command from its snapshot and its pairs' pushes.
         let tolerances = self.config.tolerances;
+        let deflection = self.config.deflection;
         let substep_dt = dt / params.num_solver_iterations.max(1) as f32;
         let (guided, readings) = (&self.bodies, &self.readings);
         let (neighbours, pair_slots) = (&self.neighbours, &self.pair_slots);
+        let world_bodies = &*bodies;
+        // The velocity of the other body of pair `k`, seen from one of its ends.
+        let velocity_of = |k: usize, second: bool| {
+            let pair = &neighbours.pairs[k];
+            let other = if second { Some(pair.body1) } else { pair.body2 };
+            match other.map(|j| &readings[j]) {
+                Some(Ok(snapshot)) => snapshot.state.velocity,
+                _ => colliders
+                    .get(pair.collider2)
+                    .and_then(Collider::parent)
+                    .and_then(|h| world_bodies.get(h))
+                    .map_or(Vec3::ZERO, |b| b.linvel()),
+            }
+        };
         self.body_steps.resize(guided.len(), BodyStep::scratch());
         fill(parallel, &mut self.body_steps, |i| {
             // Every reading is a snapshot once the unguidable bodies are dropped.
             let Ok(snapshot) = &readings[i] else {
                 return BodyStep::scratch();
             };
-            let obstacle = obstacle_wrench(neighbours.pairs_of(i), pair_slots, snapshot);
+            let push = obstacle_push(
+                neighbours.pairs_of(i),
+                pair_slots,
+                snapshot,
+                &deflection,
+                velocity_of,
+            );
             evaluate(
                 &guided[i],
                 snapshot,
-                &obstacle,
+                &push,
                 gravity,
                 &tolerances,
                 substep_dt,
@@ -415,6 +463,7 @@ impl Guidance {
             colliders,
             |i| handles[i],
         );
+        self.report.time = self.elapsed;
         let body_energy = apply_and_total(
             &mut self.report,
             &mut self.bodies,
@@ -422,14 +471,58 @@ impl Guidance {
             bodies,
             &tolerances,
             dt,
+            &mut self.stall_history,
         );
         let report = &mut self.report;
-        report.time = self.elapsed;
         self.elapsed += f64::from(dt);
         report.w = body_energy + pair_energy;
         report.converged = !report.bodies.is_empty() && report.bodies.iter().all(|b| b.converged);
         report.stalled = report.bodies.iter().any(|b| b.stalled);
         &self.report
+    }
+
+    /// The escape stage: each guided body checks its line of sight among the static
+    /// colliders when due, and plans, follows or ends its route (SPEC §6).
+    fn update_escapes(
+        &mut self,
+        bodies: &RigidBodySet,
+        colliders: &ColliderSet,
+        broad_phase: &BroadPhaseBvh,
+        dispatcher: &dyn QueryDispatcher,
+    ) {
+        let filter = self.filter.as_deref();
+        let accept = |handle: ColliderHandle, collider: &Collider| {
+            filter.is_none_or(|accept| accept(handle, collider))
+        };
+        let query = broad_phase.as_query_pipeline(
+            dispatcher,
+            bodies,
+            colliders,
+            QueryFilter::only_fixed().exclude_sensors().predicate(&accept),
+        );
+        let escape = self.config.escape;
+        let margin = self.config.barrier.influence() + escape.clearance;
+        for (i, guided) in self.bodies.iter_mut().enumerate() {
+            let Ok(snapshot) = &self.readings[i] else {
+                continue;
+            };
+            let position = snapshot.state.position;
+            let sight = Sight {
+                query: &query,
+                radius: bounding_radius(&bodies[guided.handle], colliders, position),
+                margin,
+            };
+            let step = EscapeStep {
+                time: self.elapsed,
+                check_interval: escape.check_interval,
+                lookahead: escape.lookahead_for(&guided.settings.gains),
+                stalled: guided.progress.stalled,
+                seed: i as u64,
+            };
+            guided
+                .escape
+                .update(&sight, &step, position, guided.goal.position);
+        }
     }
 
     /// Drops the bodies whose reading this step says they can no longer be guided (removed,

@@ -14,9 +14,9 @@ use crate::separation::{ObstacleModel, Separation};
 /// One measured candidate pair.
 #[derive(Clone, Copy, Debug)]
 pub(super) enum PairOutcome {
-    /// Farther apart than `d0`.
+    /// Farther apart than the reach (`d0`, or the deflection's range if larger).
     Apart,
-    /// At or within `d0`.
+    /// At or within the reach.
     Within(Separation),
     /// parry cannot measure this pair of shapes.
     Unsupported,
@@ -26,7 +26,8 @@ pub(super) enum PairOutcome {
 #[derive(Clone, Copy, Debug)]
 pub(super) struct PairSlot {
     pub outcome: PairOutcome,
-    /// For a pair within `d0`: the barrier's push on the first collider, and `φ(d)`.
+    /// For a pair within reach: the barrier's push on the first collider, and `φ(d)`
+    /// (both zero beyond `d0`).
     pub force: Vec3,
     pub energy: f32,
     /// The last separating direction found (see [`ObstacleModel::separation_from`]).
@@ -49,6 +50,8 @@ pub(super) struct PairContext<'a> {
     pub colliders: &'a ColliderSet,
     pub model: ObstacleModel,
     pub barrier: Barrier,
+    /// Pairs up to this far apart are measured: `d0`, or the deflection's range.
+    pub reach: f32,
     /// The naive baseline: every pair goes to the exact query, from scratch, with none of
     /// the shortcuts.
     pub naive: bool,
@@ -61,19 +64,19 @@ pub(super) fn measure_pairs(
     neighbours: &Neighbours,
     slots: &mut Vec<PairSlot>,
 ) {
-    let d0 = context.barrier.influence();
+    let reach = context.reach;
     slots.resize(neighbours.pairs.len(), PairSlot::NEW);
     update(context.parallel, slots, |k, slot| {
         let pair = &neighbours.pairs[k];
         if context.naive {
             let mut fresh = Vec3::ZERO;
-            slot.outcome = measure(context, pair, d0, &mut fresh, false);
-        } else if neighbours.clearly_apart(pair, d0) {
+            slot.outcome = measure(context, pair, reach, &mut fresh, false);
+        } else if neighbours.clearly_apart(pair, reach) {
             slot.outcome = PairOutcome::Apart;
         } else {
-            // A pair within d0 last step very likely still is: skip the axis test.
+            // A pair within reach last step very likely still is: skip the axis test.
             let test_axis = !matches!(slot.outcome, PairOutcome::Within(_));
-            slot.outcome = measure(context, pair, d0, &mut slot.axis, test_axis);
+            slot.outcome = measure(context, pair, reach, &mut slot.axis, test_axis);
         }
         if let PairOutcome::Within(separation) = slot.outcome {
             slot.force = context

@@ -4,6 +4,7 @@
 use glam::{Mat3, Vec3};
 use hyperguide_field::{BodyState, Goal, MassProperties, Wrench};
 use rapier3d::dynamics::RigidBody;
+use rapier3d::geometry::ColliderSet;
 use rapier3d::parry::utils::SdpMatrix3;
 
 use crate::report::DropReason;
@@ -106,4 +107,17 @@ pub fn centre_of_mass_goal(body: &RigidBody, frame_goal: Goal) -> Goal {
         acceleration: frame_goal.acceleration,
         rotation: frame_goal.rotation,
     }
+}
+
+/// The radius of the smallest sphere about `centre` that holds every collider of `body`,
+/// m: what the escape keeps away from static colliders.
+pub(super) fn bounding_radius(body: &RigidBody, colliders: &ColliderSet, centre: Vec3) -> f32 {
+    body.colliders()
+        .iter()
+        .filter_map(|&handle| colliders.get(handle))
+        .map(|collider| {
+            let sphere = collider.shape().compute_bounding_sphere(collider.position());
+            sphere.center.distance(centre) + sphere.radius
+        })
+        .fold(0.0, f32::max)
 }

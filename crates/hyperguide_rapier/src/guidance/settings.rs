@@ -1,10 +1,11 @@
 //! What a guidance is told: guidance-wide and per-body settings, and their validation.
 
-use hyperguide_field::{ActuatorLimits, Barrier, Gains, Goal, ParameterError};
+use hyperguide_field::{ActuatorLimits, Barrier, Deflection, Gains, Goal, ParameterError};
 use rapier3d::dynamics::RigidBodyHandle;
 use rapier3d::geometry::{Collider, ColliderHandle};
 
 use crate::error::{GuidanceError, ParameterScope};
+use crate::escape::Escape;
 use crate::neighbours::CandidateSearch;
 use crate::separation::ObstacleModel;
 
@@ -21,18 +22,23 @@ pub struct Tolerances {
     pub speed: f32,
     /// Angular speed below which a body is at rest, rad/s.
     pub angular_speed: f32,
-    /// How long a body away from its goal may go without progress before it is reported
-    /// stalled, s. Progress is a drop of its position or attitude error by the smaller of
-    /// its tolerance and a tenth of the error.
+    /// The window over which a body's progress is judged, s: a body is stalled once, over
+    /// the last one to two windows, its error has fallen too slowly to arrive within
+    /// `stall_horizon`. A body stuck for good is flagged within two windows.
     pub stall_time: f32,
     /// Only a body slower than this can be stalled, m/s: a body detouring around an
     /// obstacle makes no progress for a while but keeps moving.
     pub stall_speed: f32,
+    /// A body that, at its recent rate of progress, would arrive within this time is not
+    /// stalled, however slow it is, s. The error is measured in tolerances (the larger of
+    /// position error / `position` and attitude error / `attitude_deg`), so the judgement
+    /// scales with the scene.
+    pub stall_horizon: f32,
 }
 
 impl Default for Tolerances {
-    /// 1 cm and 0.5° (the truss criterion), at rest below 1 mm/s and 1 mrad/s, stalled
-    /// after 5 s without progress below 1 cm/s.
+    /// 1 cm and 0.5° (the truss criterion), at rest below 1 mm/s and 1 mrad/s; stalled
+    /// below 1 cm/s when 5 s windows show it would need more than 60 s to arrive.
     fn default() -> Self {
         Self {
             position: 0.01,
@@ -41,6 +47,7 @@ impl Default for Tolerances {
             angular_speed: 1e-3,
             stall_time: 5.0,
             stall_speed: 0.01,
+            stall_horizon: 60.0,
         }
     }
 }
@@ -74,14 +81,20 @@ pub struct GuidanceConfig {
     /// Measure pairs and evaluate bodies on rayon's thread pool. Needs the `parallel`
     /// feature; the results are the serial ones, bit for bit.
     pub parallel: bool,
+    /// The zero-work gyroscopic deflection that turns closing bodies around each other
+    /// and around obstacles (on by default; [`Deflection::OFF`] for the paper's law).
+    pub deflection: Deflection,
+    /// The escape from static traps: a route around static colliders that block the way
+    /// (on by default; [`Escape::OFF`] for the paper's law).
+    pub escape: Escape,
 }
 
 /// A user filter on obstacle colliders: return `false` to ignore a collider.
 pub type ObstacleFilter = dyn Fn(ColliderHandle, &Collider) -> bool + Send + Sync;
 
 impl GuidanceConfig {
-    /// Checks the barrier, the candidate search, the default settings and the parallel
-    /// switch.
+    /// Checks the barrier, the candidate search, the default settings, the tolerances,
+    /// the deflection, the escape and the parallel switch.
     ///
     /// # Errors
     /// [`GuidanceError::Parameter`] naming the bad field and value, or
@@ -97,7 +110,50 @@ impl GuidanceConfig {
             })?;
         validate_settings(scope, &self.default_settings)?;
         validate_search(self.candidate_search)?;
+        let part = |context: &'static str| {
+            move |source| GuidanceError::Parameter {
+                scope,
+                context,
+                source,
+            }
+        };
+        self.tolerances.validate().map_err(part("tolerances"))?;
+        self.deflection.validate().map_err(part("deflection"))?;
+        self.escape.validate().map_err(part("escape"))?;
         validate_parallel(self.parallel)
+    }
+
+    /// How far apart a pair can be and still matter: the barrier's `d0`, or the
+    /// deflection's range if it is on and larger, m.
+    #[must_use]
+    pub fn reach(&self) -> f32 {
+        self.barrier.influence().max(self.deflection.reach())
+    }
+}
+
+impl Tolerances {
+    /// Checks that every tolerance is finite and positive.
+    ///
+    /// # Errors
+    /// [`ParameterError`] naming the bad field.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        for (field, value) in [
+            ("position", self.position),
+            ("attitude_deg", self.attitude_deg),
+            ("speed", self.speed),
+            ("angular_speed", self.angular_speed),
+            ("stall_time", self.stall_time),
+            ("stall_speed", self.stall_speed),
+            ("stall_horizon", self.stall_horizon),
+        ] {
+            if !value.is_finite() {
+                return Err(ParameterError::NotFinite { field, value });
+            }
+            if value <= 0.0 {
+                return Err(ParameterError::NotPositive { field, value });
+            }
+        }
+        Ok(())
     }
 }
 

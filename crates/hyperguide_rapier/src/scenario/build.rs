@@ -156,6 +156,8 @@ impl Scenario {
             barrier: self.barrier,
             obstacle_model: self.obstacle_model,
             tolerances: self.tolerances,
+            deflection: self.deflection,
+            escape: self.escape,
             default_settings: defaults,
             ..GuidanceConfig::default()
         };

@@ -32,9 +32,10 @@ mod truss;
 mod validate;
 
 use glam::{Quat, Vec3};
-use hyperguide_field::{ActuatorLimits, Barrier, Gains, ParameterError, Tuning};
+use hyperguide_field::{ActuatorLimits, Barrier, Deflection, Gains, ParameterError, Tuning};
 use serde::{Deserialize, Serialize};
 
+use crate::escape::Escape;
 use crate::guidance::Tolerances;
 use crate::separation::ObstacleModel;
 
@@ -75,8 +76,14 @@ pub struct Scenario {
     #[serde(default)]
     pub obstacle_model: ObstacleModel,
     /// Arrival, rest and stall criteria.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "validate::tolerances")]
     pub tolerances: Tolerances,
+    /// The gyroscopic deflection (default on).
+    #[serde(default, deserialize_with = "validate::deflection")]
+    pub deflection: Deflection,
+    /// The escape from static traps (default on).
+    #[serde(default, deserialize_with = "validate::escape")]
+    pub escape: Escape,
     /// The guided bodies; names must be unique.
     #[serde(deserialize_with = "validate::unique_bodies")]
     pub bodies: Vec<BodySpec>,

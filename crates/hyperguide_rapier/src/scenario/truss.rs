@@ -1,9 +1,10 @@
 //! The built-in seven-beam Warren truss (SPEC §7), the paper's numerical result.
 
 use glam::{Mat3, Quat, Vec3};
-use hyperguide_field::{AngularDamping, AngularWeight, AttractiveShape, Barrier, Gains};
+use hyperguide_field::{AngularDamping, AngularWeight, AttractiveShape, Barrier, Deflection, Gains};
 
 use super::{BodySpec, GainsSpec, LimitsSpec, MassSpec, PoseSpec, Scenario, ShapeSpec};
+use crate::escape::Escape;
 use crate::guidance::Tolerances;
 use crate::separation::ObstacleModel;
 
@@ -111,6 +112,8 @@ pub fn truss() -> Scenario {
         },
         obstacle_model: ObstacleModel::Exact,
         tolerances: Tolerances::default(),
+        deflection: Deflection::default(),
+        escape: Escape::default(),
         bodies,
         obstacles: Vec::new(),
     }

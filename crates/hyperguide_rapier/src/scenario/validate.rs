@@ -5,11 +5,13 @@ use std::collections::HashSet;
 use std::fmt::Display;
 
 use glam::{Quat, Vec3};
-use hyperguide_field::Barrier;
+use hyperguide_field::{Barrier, Deflection};
 use rapier3d::parry::shape::ConvexPolyhedron;
 use serde::de::{Deserialize, Deserializer, Error};
 
 use super::{BodySpec, GainsSpec, LimitsSpec};
+use crate::escape::Escape;
+use crate::guidance::Tolerances;
 
 fn check<'de, D: Deserializer<'de>, T>(
     value: T,
@@ -124,6 +126,24 @@ pub(super) fn barrier<'de, D: Deserializer<'de>>(d: D) -> Result<Barrier, D::Err
     let barrier = Barrier::deserialize(d)?;
     barrier.validate().map_err(D::Error::custom)?;
     Ok(barrier)
+}
+
+pub(super) fn tolerances<'de, D: Deserializer<'de>>(d: D) -> Result<Tolerances, D::Error> {
+    let tolerances = Tolerances::deserialize(d)?;
+    tolerances.validate().map_err(D::Error::custom)?;
+    Ok(tolerances)
+}
+
+pub(super) fn deflection<'de, D: Deserializer<'de>>(d: D) -> Result<Deflection, D::Error> {
+    let deflection = Deflection::deserialize(d)?;
+    deflection.validate().map_err(D::Error::custom)?;
+    Ok(deflection)
+}
+
+pub(super) fn escape<'de, D: Deserializer<'de>>(d: D) -> Result<Escape, D::Error> {
+    let escape = Escape::deserialize(d)?;
+    escape.validate().map_err(D::Error::custom)?;
+    Ok(escape)
 }
 
 pub(super) fn unique_bodies<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<BodySpec>, D::Error> {

@@ -6,7 +6,7 @@ use hyperguide_testing as common;
 
 use glam::{Quat, Vec3};
 use hyperguide_field::{Barrier, Tuning};
-use hyperguide_rapier::Tolerances;
+use hyperguide_rapier::{Deflection, Escape, Tolerances};
 use hyperguide_rapier::scenario::{
     BodySpec, GainsSpec, LimitsSpec, MassSpec, ObstacleSpec, PoseSpec, Scenario, ShapeSpec,
 };
@@ -132,6 +132,8 @@ pub fn random_scene(seed: u64) -> Scenario {
         },
         obstacle_model: Default::default(),
         tolerances: Tolerances::default(),
+        deflection: Deflection::default(),
+        escape: Escape::default(),
         bodies,
         obstacles,
     }

@@ -1,0 +1,187 @@
+//! The gyroscopic deflection: a force that turns a body's velocity around an obstacle it
+//! is closing on, and does no work (SPEC §6).
+//!
+//! Each pair within the deflection's range adds a turn rate `Ω_k` along a *handed* axis,
+//! and the body's command gains `a_defl = Ω × ė` with `Ω = Σ Ω_k`: the skew-symmetric
+//! `G v` of Chang & Marsden's gyroscopic avoidance. `a_defl · ė = 0` for every `Ω`, so `W`
+//! keeps exactly the rate the paper's law gives it; and since scaling `a_defl` keeps it
+//! normal to `ė`, it is saturated apart from the rest of the command without losing that.
+//!
+//! The axis is the `up` direction with its part along the pair's normal removed. Every
+//! body turns the same way about it (counter-clockwise seen from `up`), whichever side it
+//! is on: two bodies head-on pass each other, and a symmetric swap turns into a
+//! roundabout, as ORCA's right-hand convention does it.
+
+use glam::Vec3;
+
+use crate::error::{ParameterError, positive};
+
+/// The settings of the gyroscopic deflection.
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Deflection {
+    /// Turn the deflection on.
+    pub enabled: bool,
+    /// The separation within which a closing pair deflects, m. The guidance searches
+    /// pairs out to the larger of this and the barrier's `d0`.
+    pub range: f32,
+    /// The largest turn rate one pair asks for, rad/s.
+    pub max_turn_rate: f32,
+    /// The direction bodies turn about (counter-clockwise seen from it); normalised.
+    pub up: Vec3,
+}
+
+impl Default for Deflection {
+    /// On, within 2 m, at most 1 rad/s per pair, turning about `+y`.
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            range: 2.0,
+            max_turn_rate: 1.0,
+            up: Vec3::Y,
+        }
+    }
+}
+
+impl Deflection {
+    /// No deflection: the paper's law alone.
+    pub const OFF: Self = Self {
+        enabled: false,
+        range: 2.0,
+        max_turn_rate: 1.0,
+        up: Vec3::Y,
+    };
+
+    /// Checks that the range and the turn rate are positive and `up` is a direction.
+    ///
+    /// # Errors
+    /// [`ParameterError`] naming the bad field.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        positive("range", self.range)?;
+        if self.range.is_infinite() {
+            return Err(ParameterError::NotFinite {
+                field: "range",
+                value: self.range,
+            });
+        }
+        positive("max_turn_rate", self.max_turn_rate)?;
+        let length = self.up.length();
+        if !length.is_finite() || length < 1e-6 {
+            return Err(ParameterError::NotFinite {
+                field: "up",
+                value: length,
+            });
+        }
+        Ok(())
+    }
+
+    /// How far the guidance must look for pairs: the range when on, else 0.
+    #[must_use]
+    pub fn reach(&self) -> f32 {
+        if self.enabled { self.range } else { 0.0 }
+    }
+
+    /// One pair's turn rate vector, rad/s.
+    ///
+    /// # Arguments
+    /// * `distance`: the pair's separation, m.
+    /// * `normal`: the unit normal pointing from the obstacle toward this body.
+    /// * `closing_speed`: `-(v_this - v_other) · normal`, m/s; positive when closing.
+    ///
+    /// # Returns
+    /// `min(max_turn_rate, c / d) · (1 - d / range)` along the handed axis: the rate
+    /// that turns the velocity by about a radian before contact, fading to 0 at the
+    /// range. Zero when off, out of range, or not closing.
+    #[must_use]
+    pub fn turn_rate(&self, distance: f32, normal: Vec3, closing_speed: f32) -> Vec3 {
+        if !self.enabled || distance >= self.range || closing_speed <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let urgency = closing_speed / distance.max(1e-3 * self.range);
+        let fade = 1.0 - distance.max(0.0) / self.range;
+        self.max_turn_rate.min(urgency) * fade * self.axis(normal)
+    }
+
+    /// The handed axis for a pair with this normal: `up` without its part along the
+    /// normal, or (for a normal along `up`) the same construction from the first world
+    /// axis not parallel to it.
+    #[must_use]
+    pub fn axis(&self, normal: Vec3) -> Vec3 {
+        let up = self.up.normalize_or_zero();
+        [up, Vec3::X, Vec3::Z]
+            .into_iter()
+            .map(|a| a - a.dot(normal) * normal)
+            .find(|a| a.length_squared() > 1e-4)
+            .map_or(Vec3::ZERO, Vec3::normalize)
+    }
+
+    /// The deflecting acceleration `Ω × ė` for the summed turn rate `turn`, scaled down
+    /// to at most `max_accel` (m/s²). It is normal to `ė` whatever the scaling.
+    #[must_use]
+    pub fn acceleration(turn: Vec3, e_dot: Vec3, max_accel: f32) -> Vec3 {
+        let a = turn.cross(e_dot);
+        let length = a.length();
+        if length > max_accel && length > 0.0 {
+            a * (max_accel.max(0.0) / length)
+        } else {
+            a
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn head_on_bodies_turn_to_opposite_sides() {
+        let deflection = Deflection::default();
+        // A at -x moving +x, B at +x moving -x; normals point from the other to self.
+        let (va, vb) = (Vec3::X, -Vec3::X);
+        let ta = deflection.turn_rate(1.0, -Vec3::X, 2.0);
+        let tb = deflection.turn_rate(1.0, Vec3::X, 2.0);
+        let (aa, ab) = (
+            Deflection::acceleration(ta, va, 10.0),
+            Deflection::acceleration(tb, vb, 10.0),
+        );
+        assert!(aa.length() > 0.1 && ab.length() > 0.1);
+        assert!(aa.dot(ab) < 0.0, "they pass on opposite sides: {aa} {ab}");
+        assert!(aa.dot(va).abs() < 1e-6 && ab.dot(vb).abs() < 1e-6);
+    }
+
+    #[test]
+    fn nothing_when_opening_out_of_range_or_off() {
+        let d = Deflection::default();
+        assert_eq!(d.turn_rate(1.0, Vec3::X, -0.5), Vec3::ZERO);
+        assert_eq!(d.turn_rate(d.range, Vec3::X, 0.5), Vec3::ZERO);
+        assert_eq!(Deflection::OFF.turn_rate(0.5, Vec3::X, 0.5), Vec3::ZERO);
+    }
+
+    #[test]
+    fn a_normal_along_up_still_has_an_axis() {
+        let axis = Deflection::default().axis(Vec3::Y);
+        assert!((axis.length() - 1.0).abs() < 1e-6);
+        assert!(axis.dot(Vec3::Y).abs() < 1e-6);
+    }
+
+    #[test]
+    fn bad_settings_name_their_field() {
+        let bad = Deflection {
+            range: -1.0,
+            ..Deflection::default()
+        };
+        assert!(matches!(
+            bad.validate(),
+            Err(ParameterError::NotPositive { field: "range", .. })
+        ));
+        let bad = Deflection {
+            up: Vec3::ZERO,
+            ..Deflection::default()
+        };
+        assert!(matches!(
+            bad.validate(),
+            Err(ParameterError::NotFinite { field: "up", .. })
+        ));
+    }
+}

@@ -1,0 +1,490 @@
+//! The scene families: seeded generators of the scenes that trap potential fields.
+
+use std::f32::consts::{PI, TAU};
+
+use glam::{Quat, Vec3};
+use hyperguide_field::{Barrier, Deflection, Tuning};
+use hyperguide_rapier::scenario::{
+    BodySpec, GainsSpec, LimitsSpec, MassSpec, ObstacleSpec, PoseSpec, Scenario, ShapeSpec, truss,
+};
+use hyperguide_rapier::{Escape, ObstacleModel, Tolerances};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+/// The families, in the order of the table.
+pub const FAMILIES: [&str; 6] = ["wall", "cup", "clutter", "swap", "tight", "truss"];
+
+/// One generated scene, and what the time ratio is measured against.
+pub struct Scene {
+    pub scenario: Scenario,
+    /// The longest straight-line distance from a start to its goal, m.
+    pub straight_distance: f32,
+    /// The coast speed of the gains, m/s.
+    pub coast_speed: f32,
+    /// Every body is a ball (the scenes the ORCA peer can run).
+    pub balls_only: bool,
+}
+
+impl Scene {
+    /// The straight-line time at coast speed, s.
+    pub fn straight_time(&self) -> f32 {
+        self.straight_distance / self.coast_speed
+    }
+
+    /// The deadline: 3 × the straight-line time + 60 s.
+    pub fn deadline(&self) -> f32 {
+        3.0 * self.straight_time() + 60.0
+    }
+}
+
+/// The scene of `family` for `seed`.
+pub fn scene(family: &str, seed: u64) -> Scene {
+    let mut rng = StdRng::seed_from_u64(seed ^ family_salt(family));
+    match family {
+        "wall" => wall(&mut rng, seed),
+        "cup" => cup(&mut rng, seed),
+        "clutter" => clutter(&mut rng, seed),
+        "swap" => swap(&mut rng, seed),
+        "tight" => tight(&mut rng, seed),
+        "truss" => truss_order(&mut rng),
+        other => panic!("unknown family `{other}`"),
+    }
+}
+
+fn family_salt(family: &str) -> u64 {
+    family
+        .bytes()
+        .fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
+}
+
+/// The gains of every family but the truss: 1 m/s² at most, coasting at 0.5 m/s,
+/// critically damped within 1 m.
+pub const TUNING: Tuning = Tuning {
+    max_accel: 1.0,
+    coast_speed: 0.5,
+    smoothing_length: 1.0,
+    max_angular_accel: 1.0,
+    coast_angular_speed: 0.5,
+    reference_specific_inertia: None,
+};
+
+const BARRIER: Barrier = Barrier::Firas {
+    strength: 0.01,
+    influence: 0.5,
+};
+
+/// The three body kinds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Kind {
+    Ball,
+    Beam,
+    Capsule,
+}
+
+impl Kind {
+    fn random(rng: &mut StdRng) -> Self {
+        [Self::Ball, Self::Beam, Self::Capsule][rng.random_range(0..3)]
+    }
+
+    fn shape(self) -> ShapeSpec {
+        match self {
+            Self::Ball => ShapeSpec::Ball { radius: 0.3 },
+            // 3 × 0.2 × 0.2 m, long along its local z.
+            Self::Beam => ShapeSpec::Cuboid {
+                half_extents: Vec3::new(0.1, 0.1, 1.5),
+            },
+            Self::Capsule => ShapeSpec::Capsule {
+                half_height: 0.5,
+                radius: 0.25,
+            },
+        }
+    }
+
+    fn mass(self) -> MassSpec {
+        MassSpec::Total(match self {
+            Self::Ball => 1.0,
+            Self::Beam => 10.0,
+            Self::Capsule => 2.0,
+        })
+    }
+
+    /// The bounding radius about the centre, m.
+    pub fn radius(self) -> f32 {
+        match self {
+            Self::Ball => 0.3,
+            Self::Beam => Vec3::new(0.1, 0.1, 1.5).length(),
+            Self::Capsule => 0.75,
+        }
+    }
+}
+
+fn body(name: String, kind: Kind, start: Vec3, goal: Vec3, goal_rotation: Quat) -> BodySpec {
+    BodySpec {
+        name,
+        shape: kind.shape(),
+        mass: kind.mass(),
+        start: PoseSpec {
+            position: start,
+            rotation: Quat::IDENTITY,
+        },
+        velocity: Vec3::ZERO,
+        angular_velocity: Vec3::ZERO,
+        goal: PoseSpec {
+            position: goal,
+            rotation: goal_rotation,
+        },
+        gains: None,
+        limits: None,
+        gravity_compensation: false,
+    }
+}
+
+fn plate(name: &str, centre: Vec3, rotation: Quat, half_extents: Vec3) -> ObstacleSpec {
+    ObstacleSpec {
+        name: name.to_owned(),
+        shape: ShapeSpec::Cuboid { half_extents },
+        pose: PoseSpec {
+            position: centre,
+            rotation,
+        },
+    }
+}
+
+fn scenario(name: String, bodies: Vec<BodySpec>, obstacles: Vec<ObstacleSpec>) -> Scenario {
+    Scenario {
+        name,
+        description: String::new(),
+        dt: 1.0 / 60.0,
+        duration: 1.0,
+        gravity: Vec3::ZERO,
+        gains: GainsSpec::Tuning(TUNING),
+        limits: LimitsSpec::default(),
+        barrier: BARRIER,
+        obstacle_model: ObstacleModel::Exact,
+        tolerances: Tolerances::default(),
+        deflection: Deflection::default(),
+        escape: Escape::default(),
+        bodies,
+        obstacles,
+    }
+}
+
+fn finish(scenario: Scenario, coast_speed: f32) -> Scene {
+    let straight_distance = scenario
+        .bodies
+        .iter()
+        .map(|b| b.start.position.distance(b.goal.position))
+        .fold(0.0, f32::max);
+    let balls_only = scenario
+        .bodies
+        .iter()
+        .all(|b| matches!(b.shape, ShapeSpec::Ball { .. }));
+    Scene {
+        scenario,
+        straight_distance,
+        coast_speed,
+        balls_only,
+    }
+}
+
+fn yaw(rng: &mut StdRng) -> Quat {
+    Quat::from_rotation_y(rng.random_range(-PI..PI))
+}
+
+/// A flat plate 2–8 m across, square to the path, with the approach offset from 0 (exactly
+/// symmetric in every fourth seed) to ± the half-width.
+fn wall(rng: &mut StdRng, seed: u64) -> Scene {
+    let kind = Kind::random(rng);
+    let width = rng.random_range(2.0..8.0f32);
+    let height = rng.random_range(2.0..8.0f32);
+    let offset = if seed % 4 == 0 {
+        Vec3::ZERO
+    } else {
+        Vec3::new(
+            rng.random_range(-0.5..0.5) * width,
+            rng.random_range(-0.5..0.5) * height,
+            0.0,
+        )
+    };
+    let start = offset + Vec3::new(0.0, 0.0, -rng.random_range(5.0..8.0));
+    let goal = offset + Vec3::new(0.0, 0.0, rng.random_range(5.0..8.0));
+    let rotation = if kind == Kind::Ball { Quat::IDENTITY } else { yaw(rng) };
+    let wall = plate(
+        "wall",
+        Vec3::ZERO,
+        Quat::IDENTITY,
+        Vec3::new(0.5 * width, 0.5 * height, 0.05),
+    );
+    finish(
+        scenario(
+            format!("wall {seed}"),
+            vec![body("body".into(), kind, start, goal, rotation)],
+            vec![wall],
+        ),
+        TUNING.coast_speed,
+    )
+}
+
+/// A cup of five plates, open toward the body, of random size, depth and orientation; the
+/// goal is behind it and the approach is straight or oblique.
+fn cup(rng: &mut StdRng, seed: u64) -> Scene {
+    let kind = Kind::random(rng);
+    let half_width = rng.random_range(1.0..2.5f32).max(kind.radius() + 0.6);
+    let depth = rng.random_range(1.0..3.0f32);
+    let t = 0.05;
+    // The cup's frame: its opening faces -z; tilted by up to 30° about a random axis.
+    let tilt = Quat::from_axis_angle(
+        Vec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), 0.0)
+            .try_normalize()
+            .unwrap_or(Vec3::X),
+        rng.random_range(0.0..PI / 6.0),
+    );
+    let local = [
+        (Vec3::new(0.0, 0.0, depth), Vec3::new(half_width, half_width, t)),
+        (
+            Vec3::new(half_width, 0.0, 0.5 * depth),
+            Vec3::new(t, half_width, 0.5 * depth),
+        ),
+        (
+            Vec3::new(-half_width, 0.0, 0.5 * depth),
+            Vec3::new(t, half_width, 0.5 * depth),
+        ),
+        (
+            Vec3::new(0.0, half_width, 0.5 * depth),
+            Vec3::new(half_width, t, 0.5 * depth),
+        ),
+        (
+            Vec3::new(0.0, -half_width, 0.5 * depth),
+            Vec3::new(half_width, t, 0.5 * depth),
+        ),
+    ];
+    let obstacles = local
+        .iter()
+        .enumerate()
+        .map(|(i, &(centre, half))| plate(&format!("cup {i}"), tilt * centre, tilt, half))
+        .collect();
+    // Straight into the mouth, or oblique by up to 40°.
+    let angle = if seed % 3 == 0 {
+        0.0
+    } else {
+        rng.random_range(-0.7..0.7)
+    };
+    let approach = Quat::from_rotation_y(angle) * tilt * -Vec3::Z;
+    let start = approach * rng.random_range(5.0..8.0);
+    let goal = tilt * Vec3::new(0.0, 0.0, depth + rng.random_range(3.0..6.0));
+    let rotation = if kind == Kind::Ball { Quat::IDENTITY } else { yaw(rng) };
+    finish(
+        scenario(
+            format!("cup {seed}"),
+            vec![body("body".into(), kind, start, goal, rotation)],
+            obstacles,
+        ),
+        TUNING.coast_speed,
+    )
+}
+
+/// Random static boxes, balls and capsules at 5–30 % volume fill of a 24 × 8 × 8 m
+/// corridor, kept off a random bent free path from start to goal.
+fn clutter(rng: &mut StdRng, seed: u64) -> Scene {
+    let kind = Kind::random(rng);
+    let (length, half) = (24.0f32, 4.0f32);
+    let fill = rng.random_range(0.05..0.30f32);
+    let volume = length * 4.0 * half * half;
+    // The free path: start, three bends, goal.
+    let mut path = vec![Vec3::new(0.0, 0.0, -0.5 * length)];
+    for k in 1..4 {
+        path.push(Vec3::new(
+            rng.random_range(-0.6..0.6) * half,
+            rng.random_range(-0.6..0.6) * half,
+            -0.5 * length + length * k as f32 / 4.0,
+        ));
+    }
+    path.push(Vec3::new(0.0, 0.0, 0.5 * length));
+    // The path's clearance: the body's inflated radius as the escape sees it, and a little.
+    let keep = kind.radius() + BARRIER.influence() + Escape::default().clearance + 0.3;
+    let mut obstacles = Vec::new();
+    let mut filled = 0.0;
+    let mut attempts = 0;
+    while filled < fill * volume && attempts < 4000 {
+        attempts += 1;
+        let centre = Vec3::new(
+            rng.random_range(-half..half),
+            rng.random_range(-half..half),
+            rng.random_range(-0.5 * length..0.5 * length),
+        );
+        let size = rng.random_range(0.2..1.0f32);
+        let (shape, reach, v) = match rng.random_range(0..3) {
+            0 => {
+                let h = Vec3::new(size, rng.random_range(0.2..1.0), rng.random_range(0.2..1.0));
+                (ShapeSpec::Cuboid { half_extents: h }, h.length(), 8.0 * h.x * h.y * h.z)
+            }
+            1 => (
+                ShapeSpec::Ball { radius: size },
+                size,
+                4.0 / 3.0 * PI * size.powi(3),
+            ),
+            _ => {
+                let hh = rng.random_range(0.2..1.0f32);
+                (
+                    ShapeSpec::Capsule {
+                        half_height: hh,
+                        radius: 0.5 * size,
+                    },
+                    hh + 0.5 * size,
+                    PI * (0.5 * size).powi(2) * (2.0 * hh + 4.0 / 3.0 * 0.5 * size),
+                )
+            }
+        };
+        let clear = path
+            .windows(2)
+            .all(|s| segment_distance(centre, s[0], s[1]) > reach + keep);
+        if !clear {
+            continue;
+        }
+        obstacles.push(ObstacleSpec {
+            name: format!("clutter {}", obstacles.len()),
+            shape,
+            pose: PoseSpec {
+                position: centre,
+                rotation: Quat::from_axis_angle(
+                    Vec3::new(rng.random(), rng.random(), rng.random())
+                        .try_normalize()
+                        .unwrap_or(Vec3::Y),
+                    rng.random_range(0.0..TAU),
+                ),
+            },
+        });
+        filled += v;
+    }
+    let rotation = if kind == Kind::Ball { Quat::IDENTITY } else { yaw(rng) };
+    let mut scenario = scenario(
+        format!("clutter {seed}"),
+        vec![body(
+            "body".into(),
+            kind,
+            path[0],
+            path[path.len() - 1],
+            rotation,
+        )],
+        obstacles,
+    );
+    scenario.description = format!("fill {:.1} %", 100.0 * filled / volume);
+    finish(scenario, TUNING.coast_speed)
+}
+
+fn segment_distance(p: Vec3, a: Vec3, b: Vec3) -> f32 {
+    let ab = b - a;
+    let t = ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+    p.distance(a + t * ab)
+}
+
+/// 4 to 16 bodies going to antipodal points of a circle (or, in every third jittered
+/// seed, a sphere). Even seeds are balls only, odd seeds other shapes. Half the seeds are
+/// exactly symmetric (one shape, even spacing, no jitter); the others are jittered by up
+/// to 20 cm, and the odd ones among them mix shapes.
+fn swap(rng: &mut StdRng, seed: u64) -> Scene {
+    let count = rng.random_range(4..=16usize);
+    let symmetric = seed % 4 < 2;
+    let balls = seed % 2 == 0;
+    let sphere = seed % 3 == 0 && !symmetric;
+    let one = Kind::random(rng);
+    let kinds: Vec<Kind> = (0..count)
+        .map(|_| match (balls, symmetric) {
+            (true, _) => Kind::Ball,
+            (false, true) => one,
+            (false, false) => Kind::random(rng),
+        })
+        .collect();
+    let largest = kinds.iter().map(|k| k.radius()).fold(0.0, f32::max);
+    // Room on the circle: neighbours start clear of each other's deflection range.
+    let radius = (count as f32 * (2.0 * largest + 1.5) / TAU).max(6.0);
+    let bodies = (0..count)
+        .map(|i| {
+            let direction = if sphere {
+                fibonacci(i, count)
+            } else {
+                let angle = TAU * i as f32 / count as f32;
+                Vec3::new(angle.cos(), 0.0, angle.sin())
+            };
+            let jitter = if symmetric {
+                Vec3::ZERO
+            } else {
+                0.2 * Vec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                )
+            };
+            let start = radius * direction + jitter;
+            let rotation = if kinds[i] == Kind::Ball || symmetric {
+                Quat::IDENTITY
+            } else {
+                yaw(rng)
+            };
+            body(format!("b{i}"), kinds[i], start, -start, rotation)
+        })
+        .collect();
+    finish(
+        scenario(format!("swap {seed}"), bodies, Vec::new()),
+        TUNING.coast_speed,
+    )
+}
+
+fn fibonacci(i: usize, count: usize) -> Vec3 {
+    let golden = PI * (3.0 - 5.0f32.sqrt());
+    let y = 1.0 - 2.0 * (i as f32 + 0.5) / count as f32;
+    let r = (1.0 - y * y).sqrt();
+    let theta = golden * i as f32;
+    Vec3::new(r * theta.cos(), y, r * theta.sin())
+}
+
+/// Beams head-on, crossing at right angles, or four ways, whose actuators give only ¼ to ½
+/// of the gains' `a_max`.
+fn tight(rng: &mut StdRng, seed: u64) -> Scene {
+    let share = rng.random_range(0.25..0.5f32);
+    let half = rng.random_range(8.0..12.0f32);
+    let directions: &[Vec3] = match seed % 3 {
+        0 => &[Vec3::X, Vec3::NEG_X],
+        1 => &[Vec3::X, Vec3::Z],
+        _ => &[Vec3::X, Vec3::NEG_X, Vec3::Z, Vec3::NEG_Z],
+    };
+    let bodies = directions
+        .iter()
+        .enumerate()
+        .map(|(i, &d)| {
+            let mut spec = body(
+                format!("beam {i}"),
+                Kind::Beam,
+                -half * d,
+                half * d,
+                Quat::IDENTITY,
+            );
+            // 10 kg at `share` of 1 m/s²; torque for the same angular share.
+            spec.limits = Some(LimitsSpec {
+                max_force: Some(10.0 * TUNING.max_accel * share),
+                max_torque: Some(7.5 * TUNING.max_angular_accel * share),
+            });
+            spec
+        })
+        .collect();
+    let mut scenario = scenario(format!("tight {seed}"), bodies, Vec::new());
+    scenario.description = format!("actuators at {:.0} % of a_max", 100.0 * share);
+    finish(scenario, TUNING.coast_speed)
+}
+
+/// The truss (SPEC §7), its beams starting in a random order along the start line.
+fn truss_order(rng: &mut StdRng) -> Scene {
+    let mut scenario = truss();
+    let mut starts: Vec<PoseSpec> = scenario.bodies.iter().map(|b| b.start).collect();
+    for i in (1..starts.len()).rev() {
+        starts.swap(i, rng.random_range(0..=i));
+    }
+    for (body, start) in scenario.bodies.iter_mut().zip(starts) {
+        body.start = start;
+    }
+    let coast = match scenario.gains {
+        GainsSpec::Raw(gains) => gains.coast_speed(),
+        GainsSpec::Tuning(tuning) => tuning.coast_speed,
+    };
+    finish(scenario, coast)
+}

@@ -1,0 +1,316 @@
+//! trapbench: success rates in the scenes that trap potential fields.
+//!
+//! ```sh
+//! cargo run --release -p hyperguide_rapier --example trapbench -- [--seeds N] [--family NAME] [--json FILE]
+//! ```
+//!
+//! Each family's seeds run three ways in one go: the plain law (deflection and escape
+//! off), the full guidance (the defaults), and, on the `swap` family's ball-only seeds,
+//! the ORCA peer dodgy_3d driving the same rapier balls. A run succeeds when every body
+//! arrives (converges within the scenario tolerances) by 3 × the straight-line time at
+//! coast speed + 60 s, and no pair ever comes within 1 cm or touches.
+
+mod families;
+mod peer;
+
+use std::io::Write;
+use std::time::Instant;
+
+use hyperguide_rapier::scenario::ScenarioWorld;
+use hyperguide_rapier::{Deflection, Escape};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use families::{FAMILIES, Scene, scene};
+
+/// Closer than this counts as a contact, m.
+const CONTACT: f32 = 0.01;
+
+/// What one run of one scene did.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Outcome {
+    /// Every body arrived by the deadline.
+    pub arrived: bool,
+    /// Some pair came within 1 cm, or touched.
+    pub contact: bool,
+    /// The smallest separation seen over the pairs the guidance measured, m.
+    pub min_separation: f32,
+    /// Arrival time over the straight-line time at coast speed.
+    pub time_ratio: Option<f64>,
+    /// The largest position error at the end, m.
+    pub final_error: f32,
+    /// Stall events (a body flagged stalled, from when it was not).
+    pub stalls: u32,
+    /// Stalls of a body that then arrived without any escape switch in between.
+    pub false_stalls: u32,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Variant {
+    Plain,
+    Full,
+}
+
+/// Runs a scene under the guidance, with or without the deflection and the escape.
+fn run_guided(scene: &Scene, variant: Variant) -> Outcome {
+    let mut scenario = scene.scenario.clone();
+    if variant == Variant::Plain {
+        scenario.deflection = Deflection::OFF;
+        scenario.escape = Escape::OFF;
+    }
+    let dt = scenario.dt;
+    let mut world: ScenarioWorld = scenario.build().expect("a generated scene builds");
+    let steps = (scene.deadline() / dt).ceil() as usize;
+    let count = world.bodies.len();
+    let mut outcome = Outcome {
+        min_separation: f32::INFINITY,
+        ..Outcome::default()
+    };
+    // Per body: the escape switches at each stall's start, and at its arrival.
+    let mut stall_starts: Vec<Vec<u32>> = vec![Vec::new(); count];
+    let mut arrived: Vec<Option<u32>> = vec![None; count];
+    let mut was_stalled = vec![false; count];
+    let mut resting = 0usize;
+    for _ in 0..steps {
+        let report = world.guidance.step_world(&mut world.world);
+        outcome.final_error = report.max_position_error();
+        outcome.min_separation = outcome.min_separation.min(report.min_separation);
+        outcome.contact |= report.min_separation < CONTACT || report.overlapping_pairs > 0;
+        for (i, body) in report.bodies.iter().enumerate() {
+            if body.stalled && !was_stalled[i] {
+                stall_starts[i].push(body.escape_switches);
+            }
+            was_stalled[i] = body.stalled;
+            if body.converged && arrived[i].is_none() {
+                arrived[i] = Some(body.escape_switches);
+            }
+        }
+        if report.converged {
+            outcome.arrived = true;
+            outcome.time_ratio = Some(report.time / f64::from(scene.straight_time()));
+            break;
+        }
+        // The plain law in a static scene at rest stays at rest: its run is decided.
+        let at_rest = report
+            .bodies
+            .iter()
+            .all(|b| b.speed < 1e-5 && b.angular_speed < 1e-5);
+        resting = if at_rest { resting + 1 } else { 0 };
+        if variant == Variant::Plain && resting > 60 {
+            break;
+        }
+        world.world.step();
+        outcome.contact |= world
+            .world
+            .narrow_phase
+            .contact_pairs()
+            .any(|pair| pair.has_any_active_contact());
+    }
+    for (starts, arrival) in stall_starts.iter().zip(&arrived) {
+        outcome.stalls += starts.len() as u32;
+        if let Some(at) = arrival {
+            outcome.false_stalls += starts.iter().filter(|&&s| s == *at).count() as u32;
+        }
+    }
+    outcome
+}
+
+/// A family's figures under one variant.
+#[derive(Clone, Debug, Serialize)]
+struct Figures {
+    runs: usize,
+    success_rate: f64,
+    contact_rate: f64,
+    min_separation_m: Option<f64>,
+    median_time_ratio: Option<f64>,
+    stalls: u32,
+    false_stalls: u32,
+}
+
+fn figures(outcomes: &[Outcome]) -> Figures {
+    let runs = outcomes.len();
+    let rate = |f: &dyn Fn(&Outcome) -> bool| {
+        if runs == 0 {
+            0.0
+        } else {
+            outcomes.iter().filter(|o| f(o)).count() as f64 / runs as f64
+        }
+    };
+    let mut ratios: Vec<f64> = outcomes.iter().filter_map(|o| o.time_ratio).collect();
+    ratios.sort_by(f64::total_cmp);
+    let min = outcomes
+        .iter()
+        .map(|o| o.min_separation)
+        .fold(f32::INFINITY, f32::min);
+    Figures {
+        runs,
+        success_rate: rate(&|o| o.arrived && !o.contact),
+        contact_rate: rate(&|o| o.contact),
+        min_separation_m: min.is_finite().then_some(f64::from(min)),
+        median_time_ratio: (!ratios.is_empty()).then(|| ratios[ratios.len() / 2]),
+        stalls: outcomes.iter().map(|o| o.stalls).sum(),
+        false_stalls: outcomes.iter().map(|o| o.false_stalls).sum(),
+    }
+}
+
+#[derive(Serialize)]
+struct Family {
+    name: String,
+    seeds: usize,
+    plain: Figures,
+    full: Figures,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    orca: Option<Figures>,
+    seconds: f64,
+}
+
+#[derive(Serialize)]
+struct Results {
+    families: Vec<Family>,
+}
+
+struct Args {
+    seeds: usize,
+    family: Option<String>,
+    json: Option<String>,
+    /// Print every run's outcome.
+    verbose: bool,
+}
+
+fn parse() -> Result<Args, String> {
+    let mut args = Args {
+        seeds: 200,
+        family: None,
+        json: None,
+        verbose: false,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let mut value = || it.next().ok_or(format!("`{flag}` needs a value"));
+        match flag.as_str() {
+            "--seeds" => {
+                let v = value()?;
+                args.seeds = v
+                    .parse()
+                    .ok()
+                    .filter(|&n| n > 0)
+                    .ok_or(format!("`--seeds` must be a positive integer, got `{v}`"))?;
+            }
+            "--family" => {
+                let v = value()?;
+                if !FAMILIES.contains(&v.as_str()) {
+                    return Err(format!(
+                        "`--family` must be one of {}, got `{v}`",
+                        FAMILIES.join(", ")
+                    ));
+                }
+                args.family = Some(v);
+            }
+            "--json" => args.json = Some(value()?),
+            "--verbose" => args.verbose = true,
+            "--help" | "-h" => {
+                return Err(
+                    "usage: trapbench [--seeds N] [--family wall|cup|clutter|swap|tight|truss] [--json FILE] [--verbose]"
+                        .into(),
+                );
+            }
+            other => return Err(format!("unknown argument `{other}` (try --help)")),
+        }
+    }
+    Ok(args)
+}
+
+fn cell(value: Option<f64>, digits: usize) -> String {
+    value.map_or("–".into(), |v| format!("{v:.digits$}"))
+}
+
+fn row(name: &str, who: &str, f: &Figures) -> String {
+    format!(
+        "| {name} | {who} | {} | {:.3} | {:.3} | {} | {} | {} | {} |",
+        f.runs,
+        f.success_rate,
+        f.contact_rate,
+        cell(f.min_separation_m, 3),
+        cell(f.median_time_ratio, 2),
+        f.stalls,
+        f.false_stalls,
+    )
+}
+
+fn main() {
+    let args = match parse() {
+        Ok(args) => args,
+        Err(message) => {
+            eprintln!("{message}");
+            std::process::exit(2);
+        }
+    };
+    let names: Vec<&str> = FAMILIES
+        .iter()
+        .copied()
+        .filter(|f| args.family.as_deref().is_none_or(|only| only == *f))
+        .collect();
+    let started = Instant::now();
+    let mut families = Vec::new();
+    for name in names {
+        let clock = Instant::now();
+        let seeds: Vec<u64> = (0..args.seeds as u64).collect();
+        let results: Vec<(Outcome, Outcome, Option<Outcome>)> = seeds
+            .par_iter()
+            .map(|&seed| {
+                let scene = scene(name, seed);
+                let plain = run_guided(&scene, Variant::Plain);
+                let full = run_guided(&scene, Variant::Full);
+                let orca = (name == "swap" && scene.balls_only).then(|| peer::run_orca(&scene));
+                if args.verbose {
+                    eprintln!(
+                        "{} ({}): plain {plain:?}\n  full {full:?}\n  orca {orca:?}",
+                        scene.scenario.name, scene.scenario.description
+                    );
+                }
+                (plain, full, orca)
+            })
+            .collect();
+        let plain: Vec<Outcome> = results.iter().map(|r| r.0).collect();
+        let full: Vec<Outcome> = results.iter().map(|r| r.1).collect();
+        let orca: Vec<Outcome> = results.iter().filter_map(|r| r.2).collect();
+        let family = Family {
+            name: name.to_owned(),
+            seeds: args.seeds,
+            plain: figures(&plain),
+            full: figures(&full),
+            orca: (!orca.is_empty()).then(|| figures(&orca)),
+            seconds: clock.elapsed().as_secs_f64(),
+        };
+        eprintln!("{name}: {} seeds in {:.0} s", args.seeds, family.seconds);
+        families.push(family);
+    }
+
+    println!(
+        "| family | guidance | runs | success | contact | min sep (m) | median time ratio | stalls | false stalls |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for f in &families {
+        println!("{}", row(&f.name, "plain law", &f.plain));
+        println!("{}", row(&f.name, "full", &f.full));
+        if let Some(orca) = &f.orca {
+            println!("{}", row(&f.name, "dodgy_3d (ORCA), ball seeds", orca));
+        }
+    }
+    println!(
+        "\n{} families in {:.0} s",
+        families.len(),
+        started.elapsed().as_secs_f64()
+    );
+    if let Some(path) = &args.json {
+        let results = Results { families };
+        let written = std::fs::File::create(path).and_then(|mut file| {
+            let text = serde_json::to_string_pretty(&results).map_err(std::io::Error::other)?;
+            file.write_all(text.as_bytes())
+        });
+        if let Err(error) = written {
+            eprintln!("cannot write `{path}`: {error}");
+            std::process::exit(1);
+        }
+    }
+}

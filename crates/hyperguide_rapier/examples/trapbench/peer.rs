@@ -1,0 +1,100 @@
+//! The peer: dodgy_3d's ORCA choosing the velocities of the same rapier balls.
+//!
+//! Each step every ball is an ORCA agent with its bounding radius plus 5 cm, every other
+//! ball is its neighbour, and its preferred velocity points at its goal at up to the coast
+//! speed (slowing within 1 s of it). A force tracks ORCA's velocity within the same
+//! `a_max` the guidance has, so both drive the same bodies with the same authority.
+
+use std::borrow::Cow;
+
+use glam::Vec3;
+use hyperguide_rapier::scenario::ShapeSpec;
+
+use super::families::{Scene, TUNING};
+use super::{CONTACT, Outcome};
+
+pub fn run_orca(scene: &Scene) -> Outcome {
+    let scenario = &scene.scenario;
+    let dt = scenario.dt;
+    let mut world = scenario.build().expect("a generated scene builds");
+    let radius: Vec<f32> = scenario
+        .bodies
+        .iter()
+        .map(|b| match b.shape {
+            ShapeSpec::Ball { radius } => radius,
+            _ => unreachable!("the peer runs ball-only scenes"),
+        })
+        .collect();
+    let goals: Vec<Vec3> = scenario.bodies.iter().map(|b| b.goal.position).collect();
+    let tolerances = scenario.tolerances;
+    let options = dodgy_3d::AvoidanceOptions { time_horizon: 2.0 };
+    let to_peer = |v: Vec3| dodgy_3d::Vec3::new(v.x, v.y, v.z);
+    let steps = (scene.deadline() / dt).ceil() as usize;
+    let mut outcome = Outcome {
+        min_separation: f32::INFINITY,
+        ..Outcome::default()
+    };
+    for step in 0..steps {
+        let agents: Vec<dodgy_3d::Agent> = world
+            .bodies
+            .iter()
+            .zip(&radius)
+            .map(|(&h, &r)| {
+                let body = &world.world.bodies[h];
+                dodgy_3d::Agent {
+                    position: to_peer(body.center_of_mass()),
+                    velocity: to_peer(body.linvel()),
+                    radius: r + 0.05,
+                    avoidance_responsibility: 0.5,
+                }
+            })
+            .collect();
+        let mut arrived = true;
+        outcome.final_error = 0.0;
+        for (i, &handle) in world.bodies.iter().enumerate() {
+            let body = &world.world.bodies[handle];
+            let (position, velocity) = (body.center_of_mass(), body.linvel());
+            for (j, other) in agents.iter().enumerate().skip(i + 1) {
+                let p = Vec3::new(other.position.x, other.position.y, other.position.z);
+                let gap = position.distance(p) - radius[i] - radius[j];
+                outcome.min_separation = outcome.min_separation.min(gap);
+                outcome.contact |= gap < CONTACT;
+            }
+            let to_goal = goals[i] - position;
+            outcome.final_error = outcome.final_error.max(to_goal.length());
+            arrived &= to_goal.length() <= tolerances.position && velocity.length() <= tolerances.speed;
+            let neighbours: Vec<Cow<'_, dodgy_3d::Agent>> = agents
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != i)
+                .map(|(_, a)| Cow::Borrowed(a))
+                .collect();
+            let preferred = to_peer(to_goal.clamp_length_max(TUNING.coast_speed));
+            let chosen = agents[i].compute_avoiding_velocity(
+                &neighbours,
+                preferred,
+                TUNING.coast_speed,
+                dt,
+                &options,
+            );
+            let chosen = Vec3::new(chosen.x, chosen.y, chosen.z);
+            let mass = body.mass();
+            let force = (mass * (chosen - velocity) / dt).clamp_length_max(mass * TUNING.max_accel);
+            let body = &mut world.world.bodies[handle];
+            body.reset_forces(false);
+            body.add_force(force, true);
+        }
+        if arrived {
+            outcome.arrived = true;
+            outcome.time_ratio = Some(step as f64 * f64::from(dt) / f64::from(scene.straight_time()));
+            break;
+        }
+        world.world.step();
+        outcome.contact |= world
+            .world
+            .narrow_phase
+            .contact_pairs()
+            .any(|pair| pair.has_any_active_contact());
+    }
+    outcome
+}

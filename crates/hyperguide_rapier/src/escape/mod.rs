@@ -1,0 +1,261 @@
+//! Escape from the traps of static obstacles: when a static collider blocks a body's
+//! straight line to its goal, the well is led along a route around it (SPEC §6).
+//!
+//! A body whose line of sight to its goal is blocked (checked every
+//! [`Escape::check_interval`], and whenever it is stalled) gets a route from
+//! [`planner::plan`]. While it follows the route, the well's goal is a sub-goal on the
+//! route, [`Escape::lookahead`] ahead of the body and in its sight (pure pursuit); the
+//! attitude goal stays the body's own. As soon as the goal itself is in sight the route is
+//! dropped and the paper's law runs as written. Where nothing static blocks the way,
+//! nothing changes.
+//!
+//! Each start, replan and end of a route is a *switch*, counted in the report: `W` (with
+//! the real goals) is non-increasing between switches when no route is active; while one
+//! is, the well pulls toward the sub-goal and `W` may rise.
+
+mod planner;
+mod sight;
+
+use glam::Vec3;
+use hyperguide_field::{AttractiveShape, Gains, ParameterError};
+
+pub(crate) use sight::Sight;
+
+/// The settings of the escape from static traps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "scenario", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "scenario", serde(deny_unknown_fields, default))]
+pub struct Escape {
+    /// Turn the escape on.
+    pub enabled: bool,
+    /// How much farther than the barrier's `d0` a route keeps the body's bounding sphere
+    /// from static colliders, m.
+    pub clearance: f32,
+    /// How far ahead along the route the sub-goal leads the body, m; `0` means twice the
+    /// well's smoothing length (2 m for a well without one), where the hyperbolic well
+    /// pulls with 89 % of its largest acceleration.
+    pub lookahead: f32,
+    /// How often a body that is not escaping checks its line of sight to its goal, s.
+    pub check_interval: f32,
+}
+
+impl Default for Escape {
+    /// On, 0.25 m beyond `d0`, the automatic lookahead, checking twice a second.
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            clearance: 0.25,
+            lookahead: 0.0,
+            check_interval: 0.5,
+        }
+    }
+}
+
+impl Escape {
+    /// No escape: the paper's law alone.
+    pub const OFF: Self = Self {
+        enabled: false,
+        clearance: 0.25,
+        lookahead: 0.0,
+        check_interval: 0.5,
+    };
+
+    /// Checks that the distances are finite and not negative and the interval positive.
+    ///
+    /// # Errors
+    /// [`ParameterError`] naming the bad field.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        for (field, value) in [
+            ("clearance", self.clearance),
+            ("lookahead", self.lookahead),
+        ] {
+            if !value.is_finite() {
+                return Err(ParameterError::NotFinite { field, value });
+            }
+            if value < 0.0 {
+                return Err(ParameterError::OutOfRange {
+                    field,
+                    value,
+                    range: "[0, ∞)",
+                });
+            }
+        }
+        let interval = self.check_interval;
+        if !interval.is_finite() {
+            return Err(ParameterError::NotFinite {
+                field: "check_interval",
+                value: interval,
+            });
+        }
+        if interval <= 0.0 {
+            return Err(ParameterError::NotPositive {
+                field: "check_interval",
+                value: interval,
+            });
+        }
+        Ok(())
+    }
+
+    /// The lookahead for a body with these gains, m.
+    pub(crate) fn lookahead_for(&self, gains: &Gains) -> f32 {
+        if self.lookahead > 0.0 {
+            return self.lookahead;
+        }
+        match gains.shape {
+            AttractiveShape::Hyperbolic { smoothing_length } => 2.0 * smoothing_length,
+            _ => 2.0,
+        }
+    }
+}
+
+/// One body's escape: its route, and where it is on it.
+#[derive(Clone, Debug)]
+pub(crate) struct EscapeState {
+    /// The route, from where it was planned to the goal; empty when not escaping.
+    route: Vec<Vec3>,
+    /// The segment `route[segment]..route[segment + 1]` the body is along.
+    segment: usize,
+    sub_goal: Option<Vec3>,
+    /// When to check the line of sight next, s.
+    next_check: f64,
+    /// Starts, replans and ends of routes so far.
+    pub switches: u32,
+    /// The last plan found no route: the goal cannot be reached around the static
+    /// colliders with the body's bounding sphere.
+    pub no_route: bool,
+}
+
+/// What one step of the escape needs besides the body.
+pub(crate) struct EscapeStep {
+    pub time: f64,
+    pub check_interval: f32,
+    pub lookahead: f32,
+    /// The body was stalled last step.
+    pub stalled: bool,
+    /// Seeds the planner's random points: the body's number.
+    pub seed: u64,
+}
+
+impl EscapeState {
+    pub const START: Self = Self {
+        route: Vec::new(),
+        segment: 0,
+        sub_goal: None,
+        next_check: 0.0,
+        switches: 0,
+        no_route: false,
+    };
+
+    /// Where the well leads the body instead of its goal, while it escapes.
+    pub fn sub_goal(&self) -> Option<Vec3> {
+        self.sub_goal
+    }
+
+    /// Drops the route (the goal changed); the next step checks the line of sight.
+    pub fn reset(&mut self) {
+        if !self.route.is_empty() {
+            self.switches += 1;
+        }
+        self.route.clear();
+        self.sub_goal = None;
+        self.next_check = 0.0;
+        self.no_route = false;
+    }
+
+    /// One step: checks the line of sight when due, plans, follows or ends the route.
+    pub fn update(&mut self, sight: &Sight<'_>, step: &EscapeStep, position: Vec3, goal: Vec3) {
+        if self.route.is_empty() {
+            if step.time < self.next_check {
+                return;
+            }
+            self.next_check = step.time + f64::from(step.check_interval);
+            self.no_route = false;
+            if !sight.clear_to_goal(position, goal) {
+                self.replan(sight, step, position, goal);
+            }
+            return;
+        }
+        if sight.clear_to_goal(position, goal) {
+            self.route.clear();
+            self.sub_goal = None;
+            self.switches += 1;
+            return;
+        }
+        let stuck = step.stalled && step.time >= self.next_check;
+        match self.follow(sight, position, step.lookahead) {
+            Some(sub_goal) if !stuck => self.sub_goal = Some(sub_goal),
+            _ => {
+                self.next_check = step.time + f64::from(step.check_interval);
+                self.replan(sight, step, position, goal);
+            }
+        }
+    }
+
+    fn replan(&mut self, sight: &Sight<'_>, step: &EscapeStep, position: Vec3, goal: Vec3) {
+        self.switches += 1;
+        let seed = step.seed.wrapping_mul(0x1_0000_0001) ^ u64::from(self.switches);
+        match planner::plan(sight, position, goal, seed) {
+            Some(route) => {
+                self.route = route;
+                self.segment = 0;
+                self.sub_goal = self.follow(sight, position, step.lookahead);
+                if self.sub_goal.is_none() {
+                    self.route.clear();
+                    self.no_route = true;
+                }
+            }
+            None => {
+                self.route.clear();
+                self.sub_goal = None;
+                self.no_route = true;
+            }
+        }
+    }
+
+    /// The pursuit point: `lookahead` along the route beyond the body's projection on it,
+    /// or the farthest route vertex before that in the body's sight.
+    fn follow(&mut self, sight: &Sight<'_>, position: Vec3, lookahead: f32) -> Option<Vec3> {
+        let route = &self.route;
+        let last = route.len().checked_sub(1)?;
+        // Move on to the next segment once the body has passed the end of this one.
+        let mut t = 0.0;
+        while self.segment < last {
+            let (a, b) = (route[self.segment], route[self.segment + 1]);
+            let ab = b - a;
+            t = ((position - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
+            if t >= 1.0 && self.segment + 1 < last {
+                self.segment += 1;
+            } else {
+                break;
+            }
+        }
+        if self.segment >= last {
+            return None;
+        }
+        let (a, b) = (route[self.segment], route[self.segment + 1]);
+        let projection = a.lerp(b, t);
+        // Walk `lookahead` along the route from the projection.
+        let (mut point, mut next, mut remaining) = (projection, self.segment + 1, lookahead);
+        let carrot = loop {
+            let to_vertex = point.distance(route[next]);
+            if remaining <= to_vertex {
+                break point + (route[next] - point).normalize_or_zero() * remaining;
+            }
+            remaining -= to_vertex;
+            point = route[next];
+            if next == last {
+                break point;
+            }
+            next += 1;
+        };
+        if sight.clear(position, carrot) {
+            return Some(carrot);
+        }
+        // Back off to the farthest vertex in sight, then to the projection.
+        (self.segment + 1..next)
+            .rev()
+            .map(|k| route[k])
+            .chain([projection])
+            .find(|&p| sight.clear(position, p))
+    }
+}
