@@ -77,6 +77,9 @@ fn run_guided(scene: &Scene, variant: Variant) -> Outcome {
         outcome.min_separation = outcome.min_separation.min(report.min_separation);
         outcome.contact |= report.min_separation < CONTACT || report.overlapping_pairs > 0;
         for (i, body) in report.bodies.iter().enumerate() {
+            if std::env::var_os("TRAPBENCH_DEBUG").is_some() && body.stalled != was_stalled[i] {
+                eprintln!("t {:.2} body {i} stalled {} err {:.4} att {:.3} speed {:.5}", report.time, body.stalled, body.position_error, body.attitude_error_deg, body.speed);
+            }
             if body.stalled && !was_stalled[i] {
                 stall_starts[i].push(body.escape_switches);
             }

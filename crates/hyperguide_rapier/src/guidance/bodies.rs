@@ -262,9 +262,11 @@ impl Progress {
     };
 
     /// Records this step's error and returns whether the body is stalled: away from its
-    /// goal, slower than the stall speed, and, at the rate its error fell since the
-    /// checkpoint before last (one to two stall times ago), further from arriving than the
-    /// stall horizon. The error is counted in tolerances, so "arriving" is an error of 1.
+    /// goal, slower than the stall speed, and its error (in tolerances) fell by less than
+    /// the stall progress, or than a tenth of what is left to arrive if that is less,
+    /// since the checkpoint before last, one to two stall times ago. (The second keeps a
+    /// body's slow exponential approach of its tolerance from reading as a stall.) A
+    /// stalled body stays stalled up to twice the stall speed.
     fn judge(&mut self, report: &BodyReport, tolerances: &Tolerances, dt: f32) -> bool {
         let error = (report.position_error / tolerances.position)
             .max(report.attitude_error_deg / tolerances.attitude_deg);
@@ -277,11 +279,11 @@ impl Progress {
             self.checkpoint = error;
             self.age = 0.0;
         }
-        let rate = (self.previous - error) / (tolerances.stall_time + self.age);
+        // Hysteresis: a stalled body jittering about the stall speed stays stalled.
+        let slow_limit = if self.stalled { 2.0 } else { 1.0 } * tolerances.stall_speed;
         self.stalled = error > 1.0
-            && report.speed <= tolerances.stall_speed
-            && self.previous.is_finite()
-            && rate * tolerances.stall_horizon < error - 1.0;
+            && report.speed <= slow_limit
+            && self.previous - error < tolerances.stall_progress.min(0.1 * (error - 1.0));
         self.stalled
     }
 }

@@ -22,23 +22,25 @@ pub struct Tolerances {
     pub speed: f32,
     /// Angular speed below which a body is at rest, rad/s.
     pub angular_speed: f32,
-    /// The window over which a body's progress is judged, s: a body is stalled once, over
-    /// the last one to two windows, its error has fallen too slowly to arrive within
-    /// `stall_horizon`. A body stuck for good is flagged within two windows.
+    /// The window over which a body's progress is judged, s: a body is stalled once its
+    /// error has fallen by less than `stall_progress` (or a tenth of what is left to
+    /// arrive, if less) since the checkpoint before last, one to two windows ago. A body stuck for good is flagged within two windows of
+    /// slowing below `stall_speed`.
     pub stall_time: f32,
     /// Only a body slower than this can be stalled, m/s: a body detouring around an
     /// obstacle makes no progress for a while but keeps moving.
     pub stall_speed: f32,
-    /// A body that, at its recent rate of progress, would arrive within this time is not
-    /// stalled, however slow it is, s. The error is measured in tolerances (the larger of
-    /// position error / `position` and attitude error / `attitude_deg`), so the judgement
-    /// scales with the scene.
-    pub stall_horizon: f32,
+    /// The least fall of a body's error over the window that counts as progress, in
+    /// tolerances: the error is the larger of position error / `position` and attitude
+    /// error / `attitude_deg`, so the judgement scales with the scene. With the defaults
+    /// (a tenth of 1 cm over 5–10 s), a body closing at 0.2 mm/s or more is never
+    /// stalled, however slowly it moves.
+    pub stall_progress: f32,
 }
 
 impl Default for Tolerances {
     /// 1 cm and 0.5° (the truss criterion), at rest below 1 mm/s and 1 mrad/s; stalled
-    /// below 1 cm/s when 5 s windows show it would need more than 60 s to arrive.
+    /// below 1 cm/s when its error fell by less than a tenth of a tolerance over 5–10 s.
     fn default() -> Self {
         Self {
             position: 0.01,
@@ -47,7 +49,7 @@ impl Default for Tolerances {
             angular_speed: 1e-3,
             stall_time: 5.0,
             stall_speed: 0.01,
-            stall_horizon: 60.0,
+            stall_progress: 0.1,
         }
     }
 }
@@ -144,7 +146,7 @@ impl Tolerances {
             ("angular_speed", self.angular_speed),
             ("stall_time", self.stall_time),
             ("stall_speed", self.stall_speed),
-            ("stall_horizon", self.stall_horizon),
+            ("stall_progress", self.stall_progress),
         ] {
             if !value.is_finite() {
                 return Err(ParameterError::NotFinite { field, value });

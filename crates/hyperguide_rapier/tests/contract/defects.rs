@@ -3,7 +3,7 @@
 use glam::{Quat, Vec3};
 use hyperguide_field::{Barrier, ParameterError};
 use hyperguide_rapier::{
-    DropReason, Guidance, GuidanceConfig, GuidanceError, ParameterScope, StepReport,
+    Deflection, DropReason, Guidance, GuidanceConfig, GuidanceError, ParameterScope, StepReport,
 };
 use hyperguide_testing::{self as common, assert_close, free_space, goal};
 use rand::{Rng, SeedableRng, rngs::StdRng};
@@ -50,7 +50,8 @@ fn the_obstacle_filter_applies_to_both_colliders_of_a_guided_pair() {
 
 /// Pairs measured right at `d0`: the report counts a pair within `d0` exactly when its
 /// measured distance is at most `d0`, so a reported pair never reads `≥ d0`, and a pair
-/// that parry measures clearly inside `d0` is never missed.
+/// that parry measures clearly inside `d0` is never missed. (The deflection is off, so
+/// that `d0` is the reach.)
 #[test]
 fn pairs_at_the_influence_distance_are_reported_consistently() {
     let d0 = 0.3;
@@ -59,6 +60,7 @@ fn pairs_at_the_influence_distance_are_reported_consistently() {
             strength: 0.002,
             influence: d0,
         },
+        deflection: Deflection::OFF,
         ..common::small_scene_config()
     };
     let mut rng = StdRng::seed_from_u64(4);

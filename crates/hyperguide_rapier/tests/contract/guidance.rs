@@ -3,7 +3,7 @@
 
 use glam::Vec3;
 use hyperguide_rapier::{
-    BodySettings, DropReason, Guidance, GuidanceConfig, GuidanceError, ObstacleModel,
+    BodySettings, DropReason, Escape, Guidance, GuidanceConfig, GuidanceError, ObstacleModel,
 };
 use rapier3d::prelude::*;
 
@@ -198,7 +198,8 @@ fn guided_pair_is_measured_once_and_pushes_both() {
     assert!(min > 0.0);
 }
 
-/// A beam made of two colliders (a compound body) avoids a fixed post with both parts.
+/// A beam made of two colliders (a compound body) avoids a fixed post with both parts,
+/// under the barrier alone (the escape would steer it clear of the post).
 #[test]
 fn compound_bodies_avoid_obstacles_with_every_collider() {
     let mut world = free_space();
@@ -218,7 +219,11 @@ fn compound_bodies_avoid_obstacles_with_every_collider() {
             ColliderBuilder::cuboid(0.2, 0.2, 2.0),
         )
         .1;
-    let mut guidance = Guidance::new(config()).unwrap();
+    let mut guidance = Guidance::new(GuidanceConfig {
+        escape: Escape::OFF,
+        ..config()
+    })
+    .unwrap();
     guidance
         .register(&world.bodies, body, goal(4.0, 0.3, 0.0))
         .unwrap();
@@ -314,8 +319,8 @@ fn first_step_searches_a_fresh_tree() {
     assert!(!guidance.step_world(&mut world).rebuilt_search_tree);
 }
 
-/// A ball whose goal lies straight behind a wall settles in the field's local minimum in
-/// front of it; that is reported as a stall, not left silent.
+/// Under the paper's law alone, a ball whose goal lies straight behind a wall settles in
+/// the field's local minimum in front of it; that is reported as a stall, not left silent.
 #[test]
 fn local_minimum_is_reported_as_a_stall() {
     let mut world = free_space();
@@ -324,7 +329,11 @@ fn local_minimum_is_reported_as_a_stall() {
         RigidBodyBuilder::fixed(),
         ColliderBuilder::cuboid(0.2, 2.0, 2.0),
     );
-    let mut guidance = Guidance::new(config()).unwrap();
+    let mut guidance = Guidance::new(GuidanceConfig {
+        escape: Escape::OFF,
+        ..config()
+    })
+    .unwrap();
     guidance
         .register(&world.bodies, body, goal(3.0, 0.0, 0.0))
         .unwrap();
