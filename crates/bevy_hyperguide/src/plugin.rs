@@ -17,8 +17,8 @@ use bevy_rapier3d::prelude::{
 use bevy_rapier3d::rapier::prelude::RigidBodyHandle;
 use hyperguide_field::{ActuatorLimits, Barrier, Gains};
 use hyperguide_rapier::{
-    BodySettings, DropReason, Guidance, GuidanceConfig, GuidanceError, ObstacleModel, Tolerances,
-    centre_of_mass_goal,
+    BodySettings, Deflection, DropReason, Escape, Guidance, GuidanceConfig, GuidanceError,
+    ObstacleModel, Tolerances, centre_of_mass_goal,
 };
 
 use crate::components::{GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits};
@@ -113,6 +113,22 @@ impl HyperguidePlugin {
     #[must_use]
     pub fn with_obstacle_model(mut self, model: ObstacleModel) -> Self {
         self.config.obstacle_model = model;
+        self
+    }
+
+    /// The zero-work gyroscopic deflection that turns closing bodies around each other
+    /// (on by default; `Deflection::OFF` for the paper's law alone).
+    #[must_use]
+    pub fn with_deflection(mut self, deflection: Deflection) -> Self {
+        self.config.deflection = deflection;
+        self
+    }
+
+    /// The escape from static traps: routes around fixed colliders that block a body's
+    /// way (on by default; `Escape::OFF` for the paper's law alone).
+    #[must_use]
+    pub fn with_escape(mut self, escape: Escape) -> Self {
+        self.config.escape = escape;
         self
     }
 

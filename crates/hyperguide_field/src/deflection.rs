@@ -1,8 +1,9 @@
 //! The gyroscopic deflection: a force that turns a body's velocity around an obstacle it
-//! is closing on, and does no work (SPEC §6).
+//! is closing on, and does no work (SPEC §10).
 //!
-//! Each pair within the deflection's range adds a turn rate `Ω_k` along a *handed* axis,
-//! and the body's command gains `a_defl = Ω × ė` with `Ω = Σ Ω_k`: the skew-symmetric
+//! Each pair closing on the body fast enough to meet it within the deflection's time
+//! horizon adds a turn rate `Ω_k` along a *handed* axis, and the body's command gains
+//! `a_defl = Ω × ė` with `Ω = Σ Ω_k`: the skew-symmetric
 //! `G v` of Chang & Marsden's gyroscopic avoidance. `a_defl · ė = 0` for every `Ω`, so `W`
 //! keeps exactly the rate the paper's law gives it; and since scaling `a_defl` keeps it
 //! normal to `ė`, it is saturated apart from the rest of the command without losing that.
@@ -23,9 +24,13 @@ use crate::error::{ParameterError, positive};
 pub struct Deflection {
     /// Turn the deflection on.
     pub enabled: bool,
-    /// The separation within which a closing pair deflects, m. The guidance searches
+    /// The separation within which a closing pair can deflect, m. The guidance searches
     /// pairs out to the larger of this and the barrier's `d0`.
     pub range: f32,
+    /// A pair deflects only if, at its closing speed, it would meet within this time, s:
+    /// slow approaches (bodies settling side by side at their goals) are left to the
+    /// paper's law, and the range that matters grows with the closing speed.
+    pub horizon: f32,
     /// The largest turn rate one pair asks for, rad/s.
     pub max_turn_rate: f32,
     /// The direction bodies turn about (counter-clockwise seen from it); normalised.
@@ -33,11 +38,12 @@ pub struct Deflection {
 }
 
 impl Default for Deflection {
-    /// On, within 2 m, at most 1 rad/s per pair, turning about `+y`.
+    /// On, within 2 m and 3 s of contact, at most 1 rad/s per pair, turning about `+y`.
     fn default() -> Self {
         Self {
             enabled: true,
             range: 2.0,
+            horizon: 3.0,
             max_turn_rate: 1.0,
             up: Vec3::Y,
         }
@@ -49,6 +55,7 @@ impl Deflection {
     pub const OFF: Self = Self {
         enabled: false,
         range: 2.0,
+        horizon: 3.0,
         max_turn_rate: 1.0,
         up: Vec3::Y,
     };
@@ -65,6 +72,7 @@ impl Deflection {
                 value: self.range,
             });
         }
+        positive("horizon", self.horizon)?;
         positive("max_turn_rate", self.max_turn_rate)?;
         let length = self.up.length();
         if !length.is_finite() || length < 1e-6 {
@@ -90,16 +98,24 @@ impl Deflection {
     /// * `closing_speed`: `-(v_this - v_other) · normal`, m/s; positive when closing.
     ///
     /// # Returns
-    /// `min(max_turn_rate, c / d) · (1 - d / range)` along the handed axis: the rate
-    /// that turns the velocity by about a radian before contact, fading to 0 at the
-    /// range. Zero when off, out of range, or not closing.
+    /// With the time to contact `t = d / c`: `min(max_turn_rate, 1 / t) · (1 - t / horizon)`
+    /// along the handed axis, the rate that turns the velocity by about a radian before
+    /// contact, fading to 0 at the horizon. Zero when off, beyond the range or the
+    /// horizon, or not closing, and for non-finite inputs.
     #[must_use]
     pub fn turn_rate(&self, distance: f32, normal: Vec3, closing_speed: f32) -> Vec3 {
-        if !self.enabled || distance >= self.range || closing_speed <= 0.0 {
+        // Written so that NaN fails every test: a body read as NaN turns nothing.
+        if !(self.enabled && distance < self.range && closing_speed > 0.0 && normal.is_finite())
+            || !closing_speed.is_finite()
+        {
             return Vec3::ZERO;
         }
-        let urgency = closing_speed / distance.max(1e-3 * self.range);
-        let fade = 1.0 - distance.max(0.0) / self.range;
+        let time_to_contact = distance.max(0.0) / closing_speed;
+        if time_to_contact >= self.horizon {
+            return Vec3::ZERO;
+        }
+        let urgency = 1.0 / time_to_contact.max(1e-3);
+        let fade = 1.0 - time_to_contact / self.horizon;
         self.max_turn_rate.min(urgency) * fade * self.axis(normal)
     }
 
@@ -151,8 +167,11 @@ mod tests {
     }
 
     #[test]
-    fn nothing_when_opening_out_of_range_or_off() {
+    fn nothing_when_opening_out_of_range_off_or_not_finite() {
         let d = Deflection::default();
+        assert_eq!(d.turn_rate(1.0, Vec3::X, f32::NAN), Vec3::ZERO);
+        assert_eq!(d.turn_rate(f32::NAN, Vec3::X, 0.5), Vec3::ZERO);
+        assert_eq!(d.turn_rate(1.0, Vec3::NAN, 0.5), Vec3::ZERO);
         assert_eq!(d.turn_rate(1.0, Vec3::X, -0.5), Vec3::ZERO);
         assert_eq!(d.turn_rate(d.range, Vec3::X, 0.5), Vec3::ZERO);
         assert_eq!(Deflection::OFF.turn_rate(0.5, Vec3::X, 0.5), Vec3::ZERO);

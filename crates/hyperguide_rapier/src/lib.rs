@@ -63,10 +63,10 @@ mod separation;
 
 pub use error::{GuidanceError, ParameterScope};
 pub use escape::Escape;
-pub use hyperguide_field::Deflection;
 pub use guidance::{
     BodySettings, Guidance, GuidanceConfig, ObstacleFilter, Tolerances, centre_of_mass_goal,
 };
+pub use hyperguide_field::Deflection;
 pub use neighbours::CandidateSearch;
 pub use report::{BodyReport, ColliderPair, DropReason, DroppedBody, StallEvent, StepReport};
 pub use separation::{ObstacleModel, Separation};

@@ -2,6 +2,8 @@
 //! the guidance, the small scenes the adapter and plugin tests share, and
 //! [`assert_close!`]. Not published.
 
+pub mod traps;
+
 use glam::{Quat, Vec3};
 use hyperguide_field::{Barrier, Goal, Tuning};
 use hyperguide_rapier::{BodySettings, GuidanceConfig};

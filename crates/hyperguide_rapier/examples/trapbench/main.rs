@@ -10,113 +10,14 @@
 //! arrives (converges within the scenario tolerances) by 3 × the straight-line time at
 //! coast speed + 60 s, and no pair ever comes within 1 cm or touches.
 
-mod families;
 mod peer;
 
 use std::io::Write;
 use std::time::Instant;
 
-use hyperguide_rapier::scenario::ScenarioWorld;
-use hyperguide_rapier::{Deflection, Escape};
+use hyperguide_testing::traps::{FAMILIES, Outcome, Variant, run_guided, scene};
 use rayon::prelude::*;
 use serde::Serialize;
-
-use families::{FAMILIES, Scene, scene};
-
-/// Closer than this counts as a contact, m.
-const CONTACT: f32 = 0.01;
-
-/// What one run of one scene did.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Outcome {
-    /// Every body arrived by the deadline.
-    pub arrived: bool,
-    /// Some pair came within 1 cm, or touched.
-    pub contact: bool,
-    /// The smallest separation seen over the pairs the guidance measured, m.
-    pub min_separation: f32,
-    /// Arrival time over the straight-line time at coast speed.
-    pub time_ratio: Option<f64>,
-    /// The largest position error at the end, m.
-    pub final_error: f32,
-    /// Stall events (a body flagged stalled, from when it was not).
-    pub stalls: u32,
-    /// Stalls of a body that then arrived without any escape switch in between.
-    pub false_stalls: u32,
-}
-
-#[derive(Clone, Copy, PartialEq)]
-enum Variant {
-    Plain,
-    Full,
-}
-
-/// Runs a scene under the guidance, with or without the deflection and the escape.
-fn run_guided(scene: &Scene, variant: Variant) -> Outcome {
-    let mut scenario = scene.scenario.clone();
-    if variant == Variant::Plain {
-        scenario.deflection = Deflection::OFF;
-        scenario.escape = Escape::OFF;
-    }
-    let dt = scenario.dt;
-    let mut world: ScenarioWorld = scenario.build().expect("a generated scene builds");
-    let steps = (scene.deadline() / dt).ceil() as usize;
-    let count = world.bodies.len();
-    let mut outcome = Outcome {
-        min_separation: f32::INFINITY,
-        ..Outcome::default()
-    };
-    // Per body: the escape switches at each stall's start, and at its arrival.
-    let mut stall_starts: Vec<Vec<u32>> = vec![Vec::new(); count];
-    let mut arrived: Vec<Option<u32>> = vec![None; count];
-    let mut was_stalled = vec![false; count];
-    let mut resting = 0usize;
-    for _ in 0..steps {
-        let report = world.guidance.step_world(&mut world.world);
-        outcome.final_error = report.max_position_error();
-        outcome.min_separation = outcome.min_separation.min(report.min_separation);
-        outcome.contact |= report.min_separation < CONTACT || report.overlapping_pairs > 0;
-        for (i, body) in report.bodies.iter().enumerate() {
-            if std::env::var_os("TRAPBENCH_DEBUG").is_some() && body.stalled != was_stalled[i] {
-                eprintln!("t {:.2} body {i} stalled {} err {:.4} att {:.3} speed {:.5}", report.time, body.stalled, body.position_error, body.attitude_error_deg, body.speed);
-            }
-            if body.stalled && !was_stalled[i] {
-                stall_starts[i].push(body.escape_switches);
-            }
-            was_stalled[i] = body.stalled;
-            if body.converged && arrived[i].is_none() {
-                arrived[i] = Some(body.escape_switches);
-            }
-        }
-        if report.converged {
-            outcome.arrived = true;
-            outcome.time_ratio = Some(report.time / f64::from(scene.straight_time()));
-            break;
-        }
-        // The plain law in a static scene at rest stays at rest: its run is decided.
-        let at_rest = report
-            .bodies
-            .iter()
-            .all(|b| b.speed < 1e-5 && b.angular_speed < 1e-5);
-        resting = if at_rest { resting + 1 } else { 0 };
-        if variant == Variant::Plain && resting > 60 {
-            break;
-        }
-        world.world.step();
-        outcome.contact |= world
-            .world
-            .narrow_phase
-            .contact_pairs()
-            .any(|pair| pair.has_any_active_contact());
-    }
-    for (starts, arrival) in stall_starts.iter().zip(&arrived) {
-        outcome.stalls += starts.len() as u32;
-        if let Some(at) = arrival {
-            outcome.false_stalls += starts.iter().filter(|&&s| s == *at).count() as u32;
-        }
-    }
-    outcome
-}
 
 /// A family's figures under one variant.
 #[derive(Clone, Debug, Serialize)]
@@ -262,8 +163,8 @@ fn main() {
             .par_iter()
             .map(|&seed| {
                 let scene = scene(name, seed);
-                let plain = run_guided(&scene, Variant::Plain);
-                let full = run_guided(&scene, Variant::Full);
+                let plain = run_guided(&scene, Variant::Plain, None);
+                let full = run_guided(&scene, Variant::Full, None);
                 let orca = (name == "swap" && scene.balls_only).then(|| peer::run_orca(&scene));
                 if args.verbose {
                     eprintln!(

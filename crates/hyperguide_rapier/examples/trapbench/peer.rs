@@ -10,8 +10,7 @@ use std::borrow::Cow;
 use glam::Vec3;
 use hyperguide_rapier::scenario::ShapeSpec;
 
-use super::families::{Scene, TUNING};
-use super::{CONTACT, Outcome};
+use hyperguide_testing::traps::{CONTACT, Outcome, Scene, TUNING};
 
 pub fn run_orca(scene: &Scene) -> Outcome {
     let scenario = &scene.scenario;
@@ -62,7 +61,8 @@ pub fn run_orca(scene: &Scene) -> Outcome {
             }
             let to_goal = goals[i] - position;
             outcome.final_error = outcome.final_error.max(to_goal.length());
-            arrived &= to_goal.length() <= tolerances.position && velocity.length() <= tolerances.speed;
+            arrived &=
+                to_goal.length() <= tolerances.position && velocity.length() <= tolerances.speed;
             let neighbours: Vec<Cow<'_, dodgy_3d::Agent>> = agents
                 .iter()
                 .enumerate()
@@ -86,7 +86,8 @@ pub fn run_orca(scene: &Scene) -> Outcome {
         }
         if arrived {
             outcome.arrived = true;
-            outcome.time_ratio = Some(step as f64 * f64::from(dt) / f64::from(scene.straight_time()));
+            outcome.time_ratio =
+                Some(step as f64 * f64::from(dt) / f64::from(scene.straight_time()));
             break;
         }
         world.world.step();

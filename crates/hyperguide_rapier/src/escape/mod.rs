@@ -1,5 +1,5 @@
 //! Escape from the traps of static obstacles: when a static collider blocks a body's
-//! straight line to its goal, the well is led along a route around it (SPEC §6).
+//! straight line to its goal, the well is led along a route around it (SPEC §10).
 //!
 //! A body whose line of sight to its goal is blocked (checked every
 //! [`Escape::check_interval`], and whenever it is stalled) gets a route from
@@ -65,10 +65,7 @@ impl Escape {
     /// # Errors
     /// [`ParameterError`] naming the bad field.
     pub fn validate(&self) -> Result<(), ParameterError> {
-        for (field, value) in [
-            ("clearance", self.clearance),
-            ("lookahead", self.lookahead),
-        ] {
+        for (field, value) in [("clearance", self.clearance), ("lookahead", self.lookahead)] {
             if !value.is_finite() {
                 return Err(ParameterError::NotFinite { field, value });
             }

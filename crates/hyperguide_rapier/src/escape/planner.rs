@@ -1,5 +1,5 @@
 //! A route around the static obstacles: an any-angle search over a visibility graph of
-//! the obstacles' inflated bounding boxes (SPEC §6).
+//! the obstacles' inflated bounding boxes (SPEC §10).
 //!
 //! The nodes are the corners of each static collider's local bounding box, grown by a
 //! little more than the body's inflated radius, and points along its longer edges; the

@@ -209,7 +209,12 @@ pub(super) fn apply_and_total(
         let was_stalled = guided.progress.stalled;
         body_report.stalled = guided.progress.judge(&body_report, tolerances, dt);
         if body_report.stalled != was_stalled {
-            record_stall(stall_history, guided.handle, body_report.stalled, report.time);
+            record_stall(
+                stall_history,
+                guided.handle,
+                body_report.stalled,
+                report.time,
+            );
         }
 
         // A settled body may sleep, unless an obstacle presses on it: it must be awake
@@ -266,7 +271,7 @@ impl Progress {
     /// the stall progress, or than a tenth of what is left to arrive if that is less,
     /// since the checkpoint before last, one to two stall times ago. (The second keeps a
     /// body's slow exponential approach of its tolerance from reading as a stall.) A
-    /// stalled body stays stalled up to twice the stall speed.
+    /// stalled body stays stalled up to twice the stall speed and the least progress.
     fn judge(&mut self, report: &BodyReport, tolerances: &Tolerances, dt: f32) -> bool {
         let error = (report.position_error / tolerances.position)
             .max(report.attitude_error_deg / tolerances.attitude_deg);
@@ -279,11 +284,13 @@ impl Progress {
             self.checkpoint = error;
             self.age = 0.0;
         }
-        // Hysteresis: a stalled body jittering about the stall speed stays stalled.
-        let slow_limit = if self.stalled { 2.0 } else { 1.0 } * tolerances.stall_speed;
+        // Hysteresis: a stalled body must go twice as fast, or make twice the progress,
+        // to be moving again, so that one jittering about a threshold does not flicker.
+        let factor = if self.stalled { 2.0 } else { 1.0 };
+        let least_progress = tolerances.stall_progress.min(0.1 * (error - 1.0));
         self.stalled = error > 1.0
-            && report.speed <= slow_limit
-            && self.previous - error < tolerances.stall_progress.min(0.1 * (error - 1.0));
+            && report.speed <= factor * tolerances.stall_speed
+            && self.previous - error < factor * least_progress;
         self.stalled
     }
 }
@@ -294,8 +301,8 @@ mod tests {
     use hyperguide_field::{BodyState, MassProperties};
 
     use super::super::settings::BodySettings;
-    use crate::escape::EscapeState;
     use super::*;
+    use crate::escape::EscapeState;
 
     /// Two pairs pushing opposite ends of a body the opposite way add up to a couple: no
     /// net force, but a torque. That still presses on the body, which must stay awake to

@@ -428,7 +428,9 @@ impl Guidance {
                     .get(pair.collider2)
                     .and_then(Collider::parent)
                     .and_then(|h| world_bodies.get(h))
-                    .map_or(Vec3::ZERO, |b| b.linvel()),
+                    .map(|b| b.linvel())
+                    .filter(|v| v.is_finite())
+                    .unwrap_or(Vec3::ZERO),
             }
         };
         self.body_steps.resize(guided.len(), BodyStep::scratch());
@@ -482,7 +484,7 @@ impl Guidance {
     }
 
     /// The escape stage: each guided body checks its line of sight among the static
-    /// colliders when due, and plans, follows or ends its route (SPEC §6).
+    /// colliders when due, and plans, follows or ends its route (SPEC §10).
     fn update_escapes(
         &mut self,
         bodies: &RigidBodySet,
@@ -498,7 +500,9 @@ impl Guidance {
             dispatcher,
             bodies,
             colliders,
-            QueryFilter::only_fixed().exclude_sensors().predicate(&accept),
+            QueryFilter::only_fixed()
+                .exclude_sensors()
+                .predicate(&accept),
         );
         let escape = self.config.escape;
         let margin = self.config.barrier.influence() + escape.clearance;

@@ -116,7 +116,9 @@ pub(super) fn bounding_radius(body: &RigidBody, colliders: &ColliderSet, centre:
         .iter()
         .filter_map(|&handle| colliders.get(handle))
         .map(|collider| {
-            let sphere = collider.shape().compute_bounding_sphere(collider.position());
+            let sphere = collider
+                .shape()
+                .compute_bounding_sphere(collider.position());
             sphere.center.distance(centre) + sphere.radius
         })
         .fold(0.0, f32::max)

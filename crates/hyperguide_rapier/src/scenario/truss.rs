@@ -1,7 +1,9 @@
 //! The built-in seven-beam Warren truss (SPEC §7), the paper's numerical result.
 
 use glam::{Mat3, Quat, Vec3};
-use hyperguide_field::{AngularDamping, AngularWeight, AttractiveShape, Barrier, Deflection, Gains};
+use hyperguide_field::{
+    AngularDamping, AngularWeight, AttractiveShape, Barrier, Deflection, Gains,
+};
 
 use super::{BodySpec, GainsSpec, LimitsSpec, MassSpec, PoseSpec, Scenario, ShapeSpec};
 use crate::escape::Escape;

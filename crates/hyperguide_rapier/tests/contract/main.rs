@@ -4,6 +4,7 @@
 #[path = "../../benches/support/lattice.rs"]
 mod lattice;
 
+mod arrive;
 mod candidates;
 mod defects;
 mod faults;

@@ -6,10 +6,10 @@ use hyperguide_testing as common;
 
 use glam::{Quat, Vec3};
 use hyperguide_field::{Barrier, Tuning};
-use hyperguide_rapier::{Deflection, Escape, Tolerances};
 use hyperguide_rapier::scenario::{
     BodySpec, GainsSpec, LimitsSpec, MassSpec, ObstacleSpec, PoseSpec, Scenario, ShapeSpec,
 };
+use hyperguide_rapier::{Deflection, Escape, Tolerances};
 use rand::{Rng, SeedableRng, rngs::StdRng};
 
 const RING_RADIUS: f32 = 6.0;

@@ -1,21 +1,128 @@
-//! The scene families: seeded generators of the scenes that trap potential fields.
+//! The scenes that trap potential fields, as seeded families, and a runner that measures
+//! what the guidance does in them: trapbench's scenes, and the tests' (SPEC §10).
 
 use std::f32::consts::{PI, TAU};
 
 use glam::{Quat, Vec3};
 use hyperguide_field::{Barrier, Deflection, Tuning};
+use hyperguide_rapier::scenario::ScenarioWorld;
 use hyperguide_rapier::scenario::{
     BodySpec, GainsSpec, LimitsSpec, MassSpec, ObstacleSpec, PoseSpec, Scenario, ShapeSpec, truss,
 };
-use hyperguide_rapier::{Escape, ObstacleModel, Tolerances};
+use hyperguide_rapier::{Escape, ObstacleModel, StepReport, Tolerances};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+
+/// Closer than this counts as a contact, m.
+pub const CONTACT: f32 = 0.01;
+
+/// What one run of one scene did.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Outcome {
+    /// Every body arrived by the deadline.
+    pub arrived: bool,
+    /// Some pair came within 1 cm, or touched.
+    pub contact: bool,
+    /// The smallest separation seen over the pairs the guidance measured, m.
+    pub min_separation: f32,
+    /// Arrival time over the straight-line time at coast speed.
+    pub time_ratio: Option<f64>,
+    /// The largest position error at the end, m.
+    pub final_error: f32,
+    /// Stall events (a body flagged stalled, from when it was not).
+    pub stalls: u32,
+    /// Stalls of a body that then arrived without any escape switch in between.
+    pub false_stalls: u32,
+}
+
+/// Which guidance runs a scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Variant {
+    /// The paper's law: deflection and escape off.
+    Plain,
+    /// The defaults: deflection and escape on.
+    Full,
+}
+
+/// Runs a scene under the guidance, with or without the deflection and the escape, until
+/// every body has arrived or the deadline; `observe` sees every step's report.
+pub fn run_guided(
+    scene: &Scene,
+    variant: Variant,
+    mut observe: Option<&mut dyn FnMut(&ScenarioWorld, &StepReport)>,
+) -> Outcome {
+    let mut scenario = scene.scenario.clone();
+    if variant == Variant::Plain {
+        scenario.deflection = Deflection::OFF;
+        scenario.escape = Escape::OFF;
+    }
+    let dt = scenario.dt;
+    let mut world: ScenarioWorld = scenario.build().expect("a generated scene builds");
+    let steps = (scene.deadline() / dt).ceil() as usize;
+    let count = world.bodies.len();
+    let mut outcome = Outcome {
+        min_separation: f32::INFINITY,
+        ..Outcome::default()
+    };
+    // Per body: the escape switches at each stall's start, and at its arrival.
+    let mut stall_starts: Vec<Vec<u32>> = vec![Vec::new(); count];
+    let mut arrived: Vec<Option<u32>> = vec![None; count];
+    let mut was_stalled = vec![false; count];
+    let mut resting = 0usize;
+    for _ in 0..steps {
+        world.guidance.step_world(&mut world.world);
+        if let Some(observe) = observe.as_mut() {
+            observe(&world, world.guidance.report());
+        }
+        let report = world.guidance.report();
+        outcome.final_error = report.max_position_error();
+        outcome.min_separation = outcome.min_separation.min(report.min_separation);
+        outcome.contact |= report.min_separation < CONTACT || report.overlapping_pairs > 0;
+        for (i, body) in report.bodies.iter().enumerate() {
+            if body.stalled && !was_stalled[i] {
+                stall_starts[i].push(body.escape_switches);
+            }
+            was_stalled[i] = body.stalled;
+            if body.converged && arrived[i].is_none() {
+                arrived[i] = Some(body.escape_switches);
+            }
+        }
+        if report.converged {
+            outcome.arrived = true;
+            outcome.time_ratio = Some(report.time / f64::from(scene.straight_time()));
+            break;
+        }
+        // The plain law in a static scene at rest stays at rest: its run is decided.
+        let at_rest = report
+            .bodies
+            .iter()
+            .all(|b| b.speed < 1e-5 && b.angular_speed < 1e-5);
+        resting = if at_rest { resting + 1 } else { 0 };
+        if variant == Variant::Plain && resting > 60 {
+            break;
+        }
+        world.world.step();
+        outcome.contact |= world
+            .world
+            .narrow_phase
+            .contact_pairs()
+            .any(|pair| pair.has_any_active_contact());
+    }
+    for (starts, arrival) in stall_starts.iter().zip(&arrived) {
+        outcome.stalls += starts.len() as u32;
+        if let Some(at) = arrival {
+            outcome.false_stalls += starts.iter().filter(|&&s| s == *at).count() as u32;
+        }
+    }
+    outcome
+}
 
 /// The families, in the order of the table.
 pub const FAMILIES: [&str; 6] = ["wall", "cup", "clutter", "swap", "tight", "truss"];
 
 /// One generated scene, and what the time ratio is measured against.
 pub struct Scene {
+    /// The scene.
     pub scenario: Scenario,
     /// The longest straight-line distance from a start to its goal, m.
     pub straight_distance: f32,
@@ -46,15 +153,15 @@ pub fn scene(family: &str, seed: u64) -> Scene {
         "clutter" => clutter(&mut rng, seed),
         "swap" => swap(&mut rng, seed),
         "tight" => tight(&mut rng, seed),
-        "truss" => truss_order(&mut rng),
+        "truss" => truss_order(&mut rng, seed),
         other => panic!("unknown family `{other}`"),
     }
 }
 
 fn family_salt(family: &str) -> u64 {
-    family
-        .bytes()
-        .fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3))
+    family.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
+    })
 }
 
 /// The gains of every family but the truss: 1 m/s² at most, coasting at 0.5 m/s,
@@ -76,8 +183,11 @@ const BARRIER: Barrier = Barrier::Firas {
 /// The three body kinds.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Kind {
+    /// A 0.3 m ball, 1 kg.
     Ball,
+    /// A 3 × 0.2 × 0.2 m beam, 10 kg.
     Beam,
+    /// A capsule 1.5 m long, 0.25 m in radius, 2 kg.
     Capsule,
 }
 
@@ -208,7 +318,11 @@ fn wall(rng: &mut StdRng, seed: u64) -> Scene {
     };
     let start = offset + Vec3::new(0.0, 0.0, -rng.random_range(5.0..8.0));
     let goal = offset + Vec3::new(0.0, 0.0, rng.random_range(5.0..8.0));
-    let rotation = if kind == Kind::Ball { Quat::IDENTITY } else { yaw(rng) };
+    let rotation = if kind == Kind::Ball {
+        Quat::IDENTITY
+    } else {
+        yaw(rng)
+    };
     let wall = plate(
         "wall",
         Vec3::ZERO,
@@ -234,13 +348,20 @@ fn cup(rng: &mut StdRng, seed: u64) -> Scene {
     let t = 0.05;
     // The cup's frame: its opening faces -z; tilted by up to 30° about a random axis.
     let tilt = Quat::from_axis_angle(
-        Vec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), 0.0)
-            .try_normalize()
-            .unwrap_or(Vec3::X),
+        Vec3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            0.0,
+        )
+        .try_normalize()
+        .unwrap_or(Vec3::X),
         rng.random_range(0.0..PI / 6.0),
     );
     let local = [
-        (Vec3::new(0.0, 0.0, depth), Vec3::new(half_width, half_width, t)),
+        (
+            Vec3::new(0.0, 0.0, depth),
+            Vec3::new(half_width, half_width, t),
+        ),
         (
             Vec3::new(half_width, 0.0, 0.5 * depth),
             Vec3::new(t, half_width, 0.5 * depth),
@@ -272,7 +393,11 @@ fn cup(rng: &mut StdRng, seed: u64) -> Scene {
     let approach = Quat::from_rotation_y(angle) * tilt * -Vec3::Z;
     let start = approach * rng.random_range(5.0..8.0);
     let goal = tilt * Vec3::new(0.0, 0.0, depth + rng.random_range(3.0..6.0));
-    let rotation = if kind == Kind::Ball { Quat::IDENTITY } else { yaw(rng) };
+    let rotation = if kind == Kind::Ball {
+        Quat::IDENTITY
+    } else {
+        yaw(rng)
+    };
     finish(
         scenario(
             format!("cup {seed}"),
@@ -284,7 +409,8 @@ fn cup(rng: &mut StdRng, seed: u64) -> Scene {
 }
 
 /// Random static boxes, balls and capsules at 5–30 % volume fill of a 24 × 8 × 8 m
-/// corridor, kept off a random bent free path from start to goal.
+/// corridor, kept off a random bent free path from start to goal; the first ones aim at
+/// the straight line, to block it.
 fn clutter(rng: &mut StdRng, seed: u64) -> Scene {
     let kind = Kind::random(rng);
     let (length, half) = (24.0f32, 4.0f32);
@@ -294,8 +420,8 @@ fn clutter(rng: &mut StdRng, seed: u64) -> Scene {
     let mut path = vec![Vec3::new(0.0, 0.0, -0.5 * length)];
     for k in 1..4 {
         path.push(Vec3::new(
-            rng.random_range(-0.6..0.6) * half,
-            rng.random_range(-0.6..0.6) * half,
+            rng.random_range(-0.7..0.7) * half,
+            rng.random_range(-0.7..0.7) * half,
             -0.5 * length + length * k as f32 / 4.0,
         ));
     }
@@ -307,16 +433,26 @@ fn clutter(rng: &mut StdRng, seed: u64) -> Scene {
     let mut attempts = 0;
     while filled < fill * volume && attempts < 4000 {
         attempts += 1;
-        let centre = Vec3::new(
-            rng.random_range(-half..half),
-            rng.random_range(-half..half),
-            rng.random_range(-0.5 * length..0.5 * length),
-        );
+        // The first attempts aim at the straight line from start to goal, so that the
+        // clutter blocks it wherever the free path leaves it.
+        let centre = if attempts <= 400 {
+            Vec3::new(0.0, 0.0, rng.random_range(-0.5 * length..0.5 * length))
+        } else {
+            Vec3::new(
+                rng.random_range(-half..half),
+                rng.random_range(-half..half),
+                rng.random_range(-0.5 * length..0.5 * length),
+            )
+        };
         let size = rng.random_range(0.2..1.0f32);
         let (shape, reach, v) = match rng.random_range(0..3) {
             0 => {
                 let h = Vec3::new(size, rng.random_range(0.2..1.0), rng.random_range(0.2..1.0));
-                (ShapeSpec::Cuboid { half_extents: h }, h.length(), 8.0 * h.x * h.y * h.z)
+                (
+                    ShapeSpec::Cuboid { half_extents: h },
+                    h.length(),
+                    8.0 * h.x * h.y * h.z,
+                )
             }
             1 => (
                 ShapeSpec::Ball { radius: size },
@@ -356,7 +492,11 @@ fn clutter(rng: &mut StdRng, seed: u64) -> Scene {
         });
         filled += v;
     }
-    let rotation = if kind == Kind::Ball { Quat::IDENTITY } else { yaw(rng) };
+    let rotation = if kind == Kind::Ball {
+        Quat::IDENTITY
+    } else {
+        yaw(rng)
+    };
     let mut scenario = scenario(
         format!("clutter {seed}"),
         vec![body(
@@ -430,6 +570,25 @@ fn swap(rng: &mut StdRng, seed: u64) -> Scene {
     )
 }
 
+/// `count` bodies of one kind, evenly spaced on a horizontal circle, each going to the
+/// opposite point: the exactly symmetric swap, where every body meets every other at the
+/// centre at once.
+#[must_use]
+pub fn symmetric_swap(count: usize, kind: Kind) -> Scene {
+    let radius = (count as f32 * (2.0 * kind.radius() + 1.5) / TAU).max(6.0);
+    let bodies = (0..count)
+        .map(|i| {
+            let angle = TAU * i as f32 / count as f32;
+            let start = radius * Vec3::new(angle.cos(), 0.0, angle.sin());
+            body(format!("b{i}"), kind, start, -start, Quat::IDENTITY)
+        })
+        .collect();
+    finish(
+        scenario(format!("symmetric swap of {count}"), bodies, Vec::new()),
+        TUNING.coast_speed,
+    )
+}
+
 fn fibonacci(i: usize, count: usize) -> Vec3 {
     let golden = PI * (3.0 - 5.0f32.sqrt());
     let y = 1.0 - 2.0 * (i as f32 + 0.5) / count as f32;
@@ -473,8 +632,9 @@ fn tight(rng: &mut StdRng, seed: u64) -> Scene {
 }
 
 /// The truss (SPEC §7), its beams starting in a random order along the start line.
-fn truss_order(rng: &mut StdRng) -> Scene {
+fn truss_order(rng: &mut StdRng, seed: u64) -> Scene {
     let mut scenario = truss();
+    scenario.name = format!("truss {seed}");
     let mut starts: Vec<PoseSpec> = scenario.bodies.iter().map(|b| b.start).collect();
     for i in (1..starts.len()).rev() {
         starts.swap(i, rng.random_range(0..=i));
