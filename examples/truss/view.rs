@@ -12,7 +12,7 @@ use hyperguide::bevy::{
     ScenarioResource, spawn_scenario,
 };
 
-use super::record::{Recording, restart};
+use super::record::{Recording, restart, stalled_now};
 use super::{Args, Clock};
 
 pub struct ViewPlugin;
@@ -199,15 +199,17 @@ fn hud(
     recording: Res<Recording>,
     clock: Res<Clock>,
     scenario: Res<ScenarioResource>,
+    names: Query<&Name>,
 ) {
     let Ok(mut text) = text.single_mut() else {
         return;
     };
     let report = &telemetry.report;
+    let stalled = stalled_now(&telemetry, &names);
     let status = if recording.assembled() {
         "assembled".to_owned()
-    } else if !recording.stalled().is_empty() {
-        format!("stalled: {}", recording.stalled().join(", "))
+    } else if !stalled.is_empty() {
+        format!("stalled: {}", stalled.join(", "))
     } else {
         "assembling".to_owned()
     };

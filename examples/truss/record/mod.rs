@@ -78,7 +78,6 @@ pub struct Recording {
     max_angular_accel: f32,
     time_to_assemble: Option<f64>,
     assembled: bool,
-    stalled: Vec<String>,
     written: bool,
 }
 
@@ -91,13 +90,19 @@ impl Recording {
     pub fn assembled(&self) -> bool {
         self.assembled
     }
-
-    pub fn stalled(&self) -> &[String] {
-        &self.stalled
-    }
 }
 
-fn name_of(names: &Query<&Name>, entity: Option<Entity>) -> String {
+/// The names of the bodies stalled in the latest step.
+pub fn stalled_now(telemetry: &GuidanceTelemetry, names: &Query<&Name>) -> Vec<String> {
+    telemetry
+        .bodies
+        .iter()
+        .filter(|(_, body)| body.stalled)
+        .map(|(entity, _)| name_of(names, Some(*entity)))
+        .collect()
+}
+
+pub fn name_of(names: &Query<&Name>, entity: Option<Entity>) -> String {
     entity
         .and_then(|e| names.get(e).ok())
         .map_or_else(|| "?".to_owned(), |n| n.as_str().to_owned())
@@ -138,14 +143,6 @@ fn record(
     if report.converged && !r.assembled {
         r.assembled = true;
         r.time_to_assemble = Some(t);
-    }
-    for (entity, body) in &telemetry.bodies {
-        if body.stalled {
-            let name = name_of(&names, Some(*entity));
-            if !r.stalled.contains(&name) {
-                r.stalled.push(name);
-            }
-        }
     }
     if r.step.is_multiple_of(args.record_every) {
         r.steps.push(StepRow {

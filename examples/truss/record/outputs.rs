@@ -5,18 +5,24 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
+use bevy::ecs::system::SystemState;
 use bevy::prelude::*;
-use hyperguide::bevy::{GuidanceTelemetry, ScenarioResource};
+use hyperguide::bevy::{GuidanceState, GuidanceTelemetry, ScenarioResource};
 use serde::Serialize;
 
-use super::{Progress, Recording, plot};
+use super::{Progress, Recording, name_of, plot, stalled_now};
 use crate::{Args, Clock};
 
+/// summary.json. The flags and extremes are latched over the run (`assembled` stays true
+/// once every beam converged, the minima and maxima are over every step); `stalled` and
+/// the final errors are the last step's.
 #[derive(Serialize)]
 struct Summary<'a> {
     scenario: &'a str,
+    /// Every beam converged at some step (latched).
     assembled: bool,
     time_to_assemble_s: Option<f64>,
+    /// Over every step, of the pairs within reach.
     min_separation_m: Option<f32>,
     min_separation_pair: Option<[&'a str; 2]>,
     max_accel_mps2: f32,
@@ -24,8 +30,20 @@ struct Summary<'a> {
     final_max_position_error_m: f32,
     final_max_attitude_error_deg: f32,
     max_w_rise: f64,
-    stalled: &'a [String],
+    /// The beams stalled in the last step.
+    stalled: Vec<String>,
+    /// Every stall on the way: which beam, from when, until when (`null`: still).
+    stall_history: Vec<StallSpan>,
+    /// Routes around static colliders started, replanned and ended, over all beams.
+    escape_switches: u64,
     steps: u64,
+}
+
+#[derive(Serialize)]
+struct StallSpan {
+    body: String,
+    since_s: f64,
+    until_s: Option<f64>,
 }
 
 /// Writes the outputs once, prints the summary, and in headless mode exits.
@@ -63,6 +81,20 @@ fn write_outputs(world: &mut World, out: &Path) -> Result<String, Box<dyn std::e
     let scenario = world.resource::<ScenarioResource>().scenario.clone();
     let telemetry = world.resource::<GuidanceTelemetry>().clone();
     let steps = world.resource::<Clock>().steps;
+    let mut names = SystemState::<Query<&Name>>::new(world);
+    let names = names.get(world).map_err(|e| e.to_string())?;
+    let state = world.resource::<GuidanceState>();
+    let stall_history = state
+        .guidance()
+        .stall_history()
+        .iter()
+        .map(|event| StallSpan {
+            body: name_of(&names, state.entity(event.handle)),
+            since_s: event.since,
+            until_s: event.until,
+        })
+        .collect();
+    let stalled = stalled_now(&telemetry, &names);
     let recording = world.resource::<Recording>();
     let summary = Summary {
         scenario: &scenario.name,
@@ -78,7 +110,9 @@ fn write_outputs(world: &mut World, out: &Path) -> Result<String, Box<dyn std::e
         final_max_position_error_m: telemetry.report.max_position_error(),
         final_max_attitude_error_deg: telemetry.report.max_attitude_error_deg(),
         max_w_rise: recording.max_w_rise,
-        stalled: &recording.stalled,
+        stalled,
+        stall_history,
+        escape_switches: telemetry.report.escape_switches,
         steps,
     };
     serde_json::to_writer_pretty(
