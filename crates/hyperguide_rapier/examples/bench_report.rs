@@ -91,6 +91,25 @@ fn main() {
         );
     }
 
+    println!(
+        "\n## The deflection and the escape: the full guidance against the paper's law alone, in lockstep\n"
+    );
+    println!("| N | pairs within reach / body | plain law (ms) | full (ms) | full / plain | full / rapier |");
+    println!("|---|---|---|---|---|---|");
+    for &n in sizes.iter().filter(|&&n| n >= 1000) {
+        let steps = steps_at(n);
+        let t = lockstep(n, LatticeShapes::Mixed, &[Variant::Serial, Variant::PlainLaw], 60, steps);
+        let (full, plain) = (median(&t.guidance[0]), median(&t.guidance[1]));
+        println!(
+            "| {n} | {:.2} | {} | {} | {:.2} | {:.2} |",
+            t.within_per_body,
+            ms(plain),
+            ms(full),
+            full / plain,
+            full / median(&t.rapier)
+        );
+    }
+
     // Separate runs: rayon's idle workers spin for a while after each parallel section,
     // which would slow whatever ran next in a lockstep run.
     println!("\n## Parallel feature (rayon, {cores} threads), separate runs of the same scene\n");

@@ -142,6 +142,26 @@ impl Scene {
     pub fn deadline(&self) -> f32 {
         3.0 * self.straight_time() + 60.0
     }
+
+    /// The body with the longest way to go, alone in empty space: its time ratio is the
+    /// floor the law itself sets (the acceleration and the final approach), which no
+    /// avoidance can beat.
+    #[must_use]
+    pub fn free_flight(&self) -> Scene {
+        let mut scenario = self.scenario.clone();
+        let longest = scenario
+            .bodies
+            .iter()
+            .enumerate()
+            .max_by(|a, b| {
+                let length = |b: &BodySpec| b.start.position.distance(b.goal.position);
+                length(a.1).total_cmp(&length(b.1))
+            })
+            .map_or(0, |(i, _)| i);
+        scenario.bodies = vec![scenario.bodies.swap_remove(longest)];
+        scenario.obstacles.clear();
+        finish(scenario, self.coast_speed)
+    }
 }
 
 /// The scene of `family` for `seed`.

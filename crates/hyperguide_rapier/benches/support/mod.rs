@@ -16,7 +16,7 @@ use std::time::Instant;
 use glam::{Quat, Vec3};
 use hyperguide_field::{BodyState, Goal, MassProperties, ObstacleWrench, Tuning};
 use hyperguide_rapier::scenario::{ScenarioWorld, truss};
-use hyperguide_rapier::{CandidateSearch, ObstacleModel};
+use hyperguide_rapier::{CandidateSearch, Deflection, Escape, ObstacleModel};
 use rapier3d::parry::query::QueryDispatcher;
 use rapier3d::prelude::*;
 
@@ -29,6 +29,8 @@ pub enum Variant {
     Parallel,
     /// Every pair measured exactly, serial: the naive baseline.
     AllPairs,
+    /// Serial, with the deflection and the escape off: the paper's law alone.
+    PlainLaw,
 }
 
 /// The lattice of `count` bodies, or the truss for `count == 7`.
@@ -51,6 +53,10 @@ fn configure(world: &mut ScenarioWorld, variant: Variant) {
         Variant::AllPairs => guidance
             .set_candidate_search(CandidateSearch::AllPairs)
             .expect("a valid search"),
+        Variant::PlainLaw => {
+            guidance.set_deflection(Deflection::OFF).expect("valid");
+            guidance.set_escape(Escape::OFF).expect("valid");
+        }
     }
 }
 

@@ -31,6 +31,12 @@ struct Figures {
     false_stalls: u32,
 }
 
+fn median_ratio(outcomes: &[Outcome]) -> Option<f64> {
+    let mut ratios: Vec<f64> = outcomes.iter().filter_map(|o| o.time_ratio).collect();
+    ratios.sort_by(f64::total_cmp);
+    (!ratios.is_empty()).then(|| ratios[ratios.len() / 2])
+}
+
 fn figures(outcomes: &[Outcome]) -> Figures {
     let runs = outcomes.len();
     let rate = |f: &dyn Fn(&Outcome) -> bool| {
@@ -40,8 +46,6 @@ fn figures(outcomes: &[Outcome]) -> Figures {
             outcomes.iter().filter(|o| f(o)).count() as f64 / runs as f64
         }
     };
-    let mut ratios: Vec<f64> = outcomes.iter().filter_map(|o| o.time_ratio).collect();
-    ratios.sort_by(f64::total_cmp);
     let min = outcomes
         .iter()
         .map(|o| o.min_separation)
@@ -51,7 +55,7 @@ fn figures(outcomes: &[Outcome]) -> Figures {
         success_rate: rate(&|o| o.arrived && !o.contact),
         contact_rate: rate(&|o| o.contact),
         min_separation_m: min.is_finite().then_some(f64::from(min)),
-        median_time_ratio: (!ratios.is_empty()).then(|| ratios[ratios.len() / 2]),
+        median_time_ratio: median_ratio(outcomes),
         stalls: outcomes.iter().map(|o| o.stalls).sum(),
         false_stalls: outcomes.iter().map(|o| o.false_stalls).sum(),
     }
@@ -65,6 +69,9 @@ struct Family {
     full: Figures,
     #[serde(skip_serializing_if = "Option::is_none")]
     orca: Option<Figures>,
+    /// The median time ratio of the farthest body alone in empty space under the law:
+    /// the floor that the acceleration and the final approach set.
+    free_flight_time_ratio: Option<f64>,
     seconds: f64,
 }
 
@@ -159,7 +166,7 @@ fn main() {
     for name in names {
         let clock = Instant::now();
         let seeds: Vec<u64> = (0..args.seeds as u64).collect();
-        let results: Vec<(Outcome, Outcome, Option<Outcome>)> = seeds
+        let results: Vec<(Outcome, Outcome, Option<Outcome>, Outcome)> = seeds
             .par_iter()
             .map(|&seed| {
                 let scene = scene(name, seed);
@@ -172,18 +179,21 @@ fn main() {
                         scene.scenario.name, scene.scenario.description
                     );
                 }
-                (plain, full, orca)
+                let free = run_guided(&scene.free_flight(), Variant::Plain, None);
+                (plain, full, orca, free)
             })
             .collect();
         let plain: Vec<Outcome> = results.iter().map(|r| r.0).collect();
         let full: Vec<Outcome> = results.iter().map(|r| r.1).collect();
         let orca: Vec<Outcome> = results.iter().filter_map(|r| r.2).collect();
+        let free: Vec<Outcome> = results.iter().map(|r| r.3).collect();
         let family = Family {
             name: name.to_owned(),
             seeds: args.seeds,
             plain: figures(&plain),
             full: figures(&full),
             orca: (!orca.is_empty()).then(|| figures(&orca)),
+            free_flight_time_ratio: median_ratio(&free),
             seconds: clock.elapsed().as_secs_f64(),
         };
         eprintln!("{name}: {} seeds in {:.0} s", args.seeds, family.seconds);
@@ -201,6 +211,14 @@ fn main() {
             println!("{}", row(&f.name, "dodgy_3d (ORCA), ball seeds", orca));
         }
     }
+    println!(
+        "\nFree-flight time ratio (the farthest body alone, the plain law; the floor): {}",
+        families
+            .iter()
+            .map(|f| format!("{} {}", f.name, cell(f.free_flight_time_ratio, 2)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     println!(
         "\n{} families in {:.0} s",
         families.len(),

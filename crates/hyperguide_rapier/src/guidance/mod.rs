@@ -20,7 +20,7 @@ mod rigid_body;
 mod settings;
 
 use glam::Vec3;
-use hyperguide_field::{Goal, Wrench};
+use hyperguide_field::{Deflection, Goal, Wrench};
 use rapier3d::data::Coarena;
 use rapier3d::dynamics::{IntegrationParameters, RigidBodyHandle, RigidBodySet};
 use rapier3d::geometry::{BroadPhaseBvh, Collider, ColliderHandle, ColliderSet, NarrowPhase};
@@ -28,7 +28,7 @@ use rapier3d::parry::query::QueryDispatcher;
 use rapier3d::pipeline::{PhysicsWorld, QueryFilter};
 
 use crate::error::{GuidanceError, ParameterScope};
-use crate::escape::{EscapeState, EscapeStep, Sight};
+use crate::escape::{Escape, EscapeState, EscapeStep, Sight};
 use crate::neighbours::{CandidateSearch, GuidedColliders, Neighbours};
 use crate::parallel::fill;
 use crate::report::{DroppedBody, StallEvent, StepReport};
@@ -162,6 +162,42 @@ impl Guidance {
         validate_search(search)?;
         self.config.candidate_search = search;
         self.neighbours.invalidate();
+        Ok(())
+    }
+
+    /// Changes the gyroscopic deflection, from the next step on ([`Deflection::OFF`] for
+    /// the paper's law).
+    ///
+    /// # Errors
+    /// [`GuidanceError::Parameter`] naming the bad field.
+    pub fn set_deflection(&mut self, deflection: Deflection) -> Result<(), GuidanceError> {
+        deflection
+            .validate()
+            .map_err(|source| GuidanceError::Parameter {
+                scope: ParameterScope::Guidance,
+                context: "deflection",
+                source,
+            })?;
+        self.config.deflection = deflection;
+        self.neighbours.invalidate();
+        Ok(())
+    }
+
+    /// Changes the escape from static traps, from the next step on ([`Escape::OFF`] for
+    /// the paper's law). Routes under way are dropped.
+    ///
+    /// # Errors
+    /// [`GuidanceError::Parameter`] naming the bad field.
+    pub fn set_escape(&mut self, escape: Escape) -> Result<(), GuidanceError> {
+        escape.validate().map_err(|source| GuidanceError::Parameter {
+            scope: ParameterScope::Guidance,
+            context: "escape",
+            source,
+        })?;
+        self.config.escape = escape;
+        for guided in &mut self.bodies {
+            guided.escape.reset();
+        }
         Ok(())
     }
 
