@@ -94,11 +94,19 @@ fn main() {
     println!(
         "\n## The deflection and the escape: the full guidance against the paper's law alone, in lockstep\n"
     );
-    println!("| N | pairs within reach / body | plain law (ms) | full (ms) | full / plain | full / rapier |");
+    println!(
+        "| N | pairs within reach / body | plain law (ms) | full (ms) | full / plain | full / rapier |"
+    );
     println!("|---|---|---|---|---|---|");
     for &n in sizes.iter().filter(|&&n| n >= 1000) {
         let steps = steps_at(n);
-        let t = lockstep(n, LatticeShapes::Mixed, &[Variant::Serial, Variant::PlainLaw], 60, steps);
+        let t = lockstep(
+            n,
+            LatticeShapes::Mixed,
+            &[Variant::Serial, Variant::PlainLaw],
+            60,
+            steps,
+        );
         let (full, plain) = (median(&t.guidance[0]), median(&t.guidance[1]));
         println!(
             "| {n} | {:.2} | {} | {} | {:.2} | {:.2} |",

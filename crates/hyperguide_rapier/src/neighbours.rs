@@ -110,6 +110,33 @@ pub(crate) struct GuidedColliders<'a> {
     pub filter: Option<&'a ObstacleFilter>,
 }
 
+/// How far apart a pair may be and still matter: the barrier's `d0` always; beyond it, for
+/// the deflection, out to its range, but only for pairs fast enough to close within its
+/// horizon.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Reach {
+    pub d0: f32,
+    /// The deflection's range (0 when it is off), m.
+    pub range: f32,
+    /// The deflection's time horizon, s.
+    pub horizon: f32,
+}
+
+impl Reach {
+    /// The farthest any pair can matter, m.
+    pub fn max(&self) -> f32 {
+        self.d0.max(self.range)
+    }
+
+    /// How far apart a pair of bodies at this relative speed may be listed, m: the
+    /// deflection's reach grows with the speed, at twice what the horizon needs, so that
+    /// a list built now still holds the pairs that matter while the speeds change.
+    fn for_speed(&self, relative_speed: f32) -> f32 {
+        self.d0
+            .max((2.0 * self.horizon * relative_speed).min(self.range))
+    }
+}
+
 /// What [`Neighbours::update`] did.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Update {
@@ -156,7 +183,7 @@ impl Neighbours {
     pub fn update(
         &mut self,
         search: CandidateSearch,
-        d0: f32,
+        reach: Reach,
         dt: f32,
         world: GuidedColliders<'_>,
     ) -> Update {
@@ -208,7 +235,12 @@ impl Neighbours {
         } else {
             (&fresh, 1e-3)
         };
-        self.rebuild(&world, Some(tree), d0 + skin + margin, Some(d0 + skin));
+        self.rebuild(
+            &world,
+            Some(tree),
+            reach.max() + skin + margin,
+            Some((reach, skin)),
+        );
         self.fresh_tree = fresh;
         update
     }
@@ -247,7 +279,7 @@ impl Neighbours {
         world: &GuidedColliders<'_>,
         tree: Option<&Bvh>,
         search: f32,
-        keep_within: Option<f32>,
+        keep_within: Option<(Reach, f32)>,
     ) {
         let colliders = world.colliders;
         self.track(world.bodies, colliders);
@@ -256,10 +288,17 @@ impl Neighbours {
         let accept = |handle: ColliderHandle, collider: &Collider| {
             world.filter.is_none_or(|accept| accept(handle, collider))
         };
+        let velocity = |collider: &Collider| {
+            collider
+                .parent()
+                .and_then(|h| world.bodies.get(h))
+                .map_or(Vec3::ZERO, |b| b.linvel())
+        };
         for (body1, &handle) in world.handles.iter().enumerate() {
             let Some(body) = world.bodies.get(handle) else {
                 continue;
             };
+            let velocity1 = body.linvel();
             for &collider1 in body.colliders() {
                 let Some(c1) = colliders.get(collider1) else {
                     continue;
@@ -277,8 +316,9 @@ impl Neighbours {
                     {
                         return;
                     }
-                    if let Some(limit) = keep_within
-                        && lower_bound(tracked, collider1, c1, collider2, c2) > limit
+                    if let Some((reach, skin)) = keep_within
+                        && lower_bound(tracked, collider1, c1, collider2, c2)
+                            > reach.for_speed(velocity1.distance(velocity(c2))) + skin
                     {
                         return;
                     }
@@ -358,6 +398,21 @@ impl Neighbours {
         };
         let reach = d0 + a.radius + b.radius;
         a.centre.distance_squared(b.centre) > reach * reach
+    }
+
+    /// The gap between the bounding spheres of a listed pair (a lower bound of its
+    /// distance) and the unit normal between their centres, from the second toward the
+    /// first: a cheap estimate for pairs that only the deflection sees.
+    pub fn sphere_gap(&self, pair: &CandidatePair) -> Option<(f32, Vec3)> {
+        let (Some(Some(a)), Some(Some(b))) = (
+            self.tracked.get(index(pair.collider1)),
+            self.tracked.get(index(pair.collider2)),
+        ) else {
+            return None;
+        };
+        let between = a.centre - b.centre;
+        let length = between.length();
+        (length > 0.0).then(|| (length - a.radius - b.radius, between / length))
     }
 
     /// Records every collider's signature, pose and bounding sphere. Reuses the storage.

@@ -69,7 +69,8 @@ pub(super) struct Push {
 }
 
 /// The pushes of a body's pairs within `d0`, added up in list order, each at its witness
-/// point, and the turn rates of its closing pairs within the deflection's range.
+/// point, and the turn rates of its closing pairs within the deflection's range (exact
+/// within `d0`, from the bounding spheres beyond).
 /// `velocity_of(k, second)` is the velocity of the pair's other body.
 pub(super) fn obstacle_push(
     pairs: &[(usize, bool)],
@@ -82,19 +83,28 @@ pub(super) fn obstacle_push(
     let mut push = Push::default();
     for &(k, second) in pairs {
         let slot = &slots[k];
-        if let PairOutcome::Within(separation) = slot.outcome {
-            // The normal points from the pair's second collider toward its first.
-            let (force, witness, normal) = if second {
-                (-slot.force, separation.witness2, -separation.normal)
-            } else {
-                (slot.force, separation.witness1, separation.normal)
-            };
-            if force != Vec3::ZERO {
-                push.wrench.add(force, witness, centre);
+        // The normal points from the pair's second collider toward its first.
+        let sign = if second { -1.0 } else { 1.0 };
+        let (distance, normal) = match slot.outcome {
+            PairOutcome::Within(separation) => {
+                let witness = if second {
+                    separation.witness2
+                } else {
+                    separation.witness1
+                };
+                if slot.force != Vec3::ZERO {
+                    push.wrench.add(sign * slot.force, witness, centre);
+                }
+                (separation.distance, sign * separation.normal)
             }
-            let closing = -(snap.state.velocity - velocity_of(k, second)).dot(normal);
-            push.turn += deflection.turn_rate(separation.distance, normal, closing);
+            PairOutcome::Near { gap, normal } => (gap, sign * normal),
+            PairOutcome::Apart | PairOutcome::Unsupported => continue,
+        };
+        if !deflection.enabled {
+            continue;
         }
+        let closing = -(snap.state.velocity - velocity_of(k, second)).dot(normal);
+        push.turn += deflection.turn_rate(distance, normal, closing);
     }
     push
 }

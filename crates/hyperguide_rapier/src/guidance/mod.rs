@@ -29,7 +29,7 @@ use rapier3d::pipeline::{PhysicsWorld, QueryFilter};
 
 use crate::error::{GuidanceError, ParameterScope};
 use crate::escape::{Escape, EscapeState, EscapeStep, Sight};
-use crate::neighbours::{CandidateSearch, GuidedColliders, Neighbours};
+use crate::neighbours::{CandidateSearch, GuidedColliders, Neighbours, Reach};
 use crate::parallel::fill;
 use crate::report::{DroppedBody, StallEvent, StepReport};
 use bodies::{BodyStep, apply_and_total, evaluate, obstacle_push};
@@ -189,11 +189,13 @@ impl Guidance {
     /// # Errors
     /// [`GuidanceError::Parameter`] naming the bad field.
     pub fn set_escape(&mut self, escape: Escape) -> Result<(), GuidanceError> {
-        escape.validate().map_err(|source| GuidanceError::Parameter {
-            scope: ParameterScope::Guidance,
-            context: "escape",
-            source,
-        })?;
+        escape
+            .validate()
+            .map_err(|source| GuidanceError::Parameter {
+                scope: ParameterScope::Guidance,
+                context: "escape",
+                source,
+            })?;
         self.config.escape = escape;
         for guided in &mut self.bodies {
             guided.escape.reset();
@@ -411,7 +413,11 @@ impl Guidance {
 
         // 2. Pairs: the candidate list, then every candidate measured.
         let dispatcher = narrow_phase.query_dispatcher();
-        let reach = self.config.reach();
+        let reach = Reach {
+            d0: self.config.barrier.influence(),
+            range: self.config.deflection.reach(),
+            horizon: self.config.deflection.horizon,
+        };
         let update = self.neighbours.update(
             self.config.candidate_search,
             reach,
@@ -436,7 +442,7 @@ impl Guidance {
             colliders,
             model: self.config.obstacle_model,
             barrier: self.config.barrier,
-            reach,
+            reach: reach.max(),
             naive: self.config.candidate_search == CandidateSearch::AllPairs,
             parallel,
         };

@@ -14,10 +14,14 @@ use crate::separation::{ObstacleModel, Separation};
 /// One measured candidate pair.
 #[derive(Clone, Copy, Debug)]
 pub(super) enum PairOutcome {
-    /// Farther apart than the reach (`d0`, or the deflection's range if larger).
+    /// Farther apart than `d0`, and out of the deflection's reach.
     Apart,
-    /// At or within the reach.
+    /// At or within `d0`, measured exactly.
     Within(Separation),
+    /// Beyond `d0`, but within the deflection's reach: the gap of the bounding spheres
+    /// (at least `d0`) and the normal between their centres, which is all the deflection
+    /// needs, without an exact query to its distance.
+    Near { gap: f32, normal: Vec3 },
     /// parry cannot measure this pair of shapes.
     Unsupported,
 }
@@ -26,8 +30,7 @@ pub(super) enum PairOutcome {
 #[derive(Clone, Copy, Debug)]
 pub(super) struct PairSlot {
     pub outcome: PairOutcome,
-    /// For a pair within reach: the barrier's push on the first collider, and `φ(d)`
-    /// (both zero beyond `d0`).
+    /// For a pair within `d0`: the barrier's push on the first collider, and `φ(d)`.
     pub force: Vec3,
     pub energy: f32,
     /// The last separating direction found (see [`ObstacleModel::separation_from`]).
@@ -50,7 +53,8 @@ pub(super) struct PairContext<'a> {
     pub colliders: &'a ColliderSet,
     pub model: ObstacleModel,
     pub barrier: Barrier,
-    /// Pairs up to this far apart are measured: `d0`, or the deflection's range.
+    /// Pairs up to this far apart matter: `d0`, or the deflection's range. Beyond `d0`
+    /// they are estimated, not measured.
     pub reach: f32,
     /// The naive baseline: every pair goes to the exact query, from scratch, with none of
     /// the shortcuts.
@@ -64,27 +68,47 @@ pub(super) fn measure_pairs(
     neighbours: &Neighbours,
     slots: &mut Vec<PairSlot>,
 ) {
-    let reach = context.reach;
+    let (d0, reach) = (context.barrier.influence(), context.reach);
     slots.resize(neighbours.pairs.len(), PairSlot::NEW);
     update(context.parallel, slots, |k, slot| {
         let pair = &neighbours.pairs[k];
         if context.naive {
             let mut fresh = Vec3::ZERO;
-            slot.outcome = measure(context, pair, reach, &mut fresh, false);
+            slot.outcome = measure(context, pair, d0, &mut fresh, false);
         } else if neighbours.clearly_apart(pair, reach) {
             slot.outcome = PairOutcome::Apart;
+        } else if neighbours.clearly_apart(pair, d0) {
+            slot.outcome = near(neighbours, pair, d0, reach);
         } else {
-            // A pair within reach last step very likely still is: skip the axis test.
+            // A pair within d0 last step very likely still is: skip the axis test.
             let test_axis = !matches!(slot.outcome, PairOutcome::Within(_));
-            slot.outcome = measure(context, pair, reach, &mut slot.axis, test_axis);
+            slot.outcome = measure(context, pair, d0, &mut slot.axis, test_axis);
+            if matches!(slot.outcome, PairOutcome::Apart) {
+                slot.outcome = near(neighbours, pair, d0, reach);
+            }
         }
-        if let PairOutcome::Within(separation) = slot.outcome {
-            slot.force = context
-                .barrier
-                .pair_force(separation.distance, separation.normal);
-            slot.energy = context.barrier.value(separation.distance);
-        }
+        (slot.force, slot.energy) = match slot.outcome {
+            PairOutcome::Within(separation) => (
+                context
+                    .barrier
+                    .pair_force(separation.distance, separation.normal),
+                context.barrier.value(separation.distance),
+            ),
+            _ => (Vec3::ZERO, 0.0),
+        };
     });
+}
+
+/// A pair known to be beyond `d0`, for the deflection: the gap of its bounding spheres
+/// (at least `d0`), if that is within reach.
+fn near(neighbours: &Neighbours, pair: &CandidatePair, d0: f32, reach: f32) -> PairOutcome {
+    match neighbours.sphere_gap(pair) {
+        Some((gap, normal)) if reach > d0 && gap < reach => PairOutcome::Near {
+            gap: gap.max(d0),
+            normal,
+        },
+        _ => PairOutcome::Apart,
+    }
 }
 
 /// The separation of one candidate pair, starting from last step's separating `axis`,
@@ -132,7 +156,7 @@ pub(super) fn pair_totals(
     let mut pair_energy = 0.0f64;
     for (pair, slot) in neighbours.pairs.iter().zip(slots) {
         let separation = match slot.outcome {
-            PairOutcome::Apart => continue,
+            PairOutcome::Apart | PairOutcome::Near { .. } => continue,
             PairOutcome::Unsupported => {
                 report.unsupported_pairs += 1;
                 continue;
