@@ -105,9 +105,12 @@ impl Deflection {
     #[must_use]
     pub fn turn_rate(&self, distance: f32, normal: Vec3, closing_speed: f32) -> Vec3 {
         // Written so that NaN fails every test: a body read as NaN turns nothing.
-        if !(self.enabled && distance < self.range && closing_speed > 0.0 && normal.is_finite())
-            || !closing_speed.is_finite()
-        {
+        let usable = self.enabled
+            && distance < self.range
+            && closing_speed > 0.0
+            && closing_speed.is_finite()
+            && normal.is_finite();
+        if !usable {
             return Vec3::ZERO;
         }
         let time_to_contact = distance.max(0.0) / closing_speed;

@@ -44,12 +44,15 @@ pub enum Variant {
     Full,
 }
 
+/// What [`run_guided`] calls after every guidance step, before rapier's.
+pub type Observer<'a> = dyn FnMut(&ScenarioWorld, &StepReport) + 'a;
+
 /// Runs a scene under the guidance, with or without the deflection and the escape, until
 /// every body has arrived or the deadline; `observe` sees every step's report.
 pub fn run_guided(
     scene: &Scene,
     variant: Variant,
-    mut observe: Option<&mut dyn FnMut(&ScenarioWorld, &StepReport)>,
+    mut observe: Option<&mut Observer<'_>>,
 ) -> Outcome {
     let mut scenario = scene.scenario.clone();
     if variant == Variant::Plain {
@@ -327,7 +330,7 @@ fn wall(rng: &mut StdRng, seed: u64) -> Scene {
     let kind = Kind::random(rng);
     let width = rng.random_range(2.0..8.0f32);
     let height = rng.random_range(2.0..8.0f32);
-    let offset = if seed % 4 == 0 {
+    let offset = if seed.is_multiple_of(4) {
         Vec3::ZERO
     } else {
         Vec3::new(
@@ -405,7 +408,7 @@ fn cup(rng: &mut StdRng, seed: u64) -> Scene {
         .map(|(i, &(centre, half))| plate(&format!("cup {i}"), tilt * centre, tilt, half))
         .collect();
     // Straight into the mouth, or oblique by up to 40°.
-    let angle = if seed % 3 == 0 {
+    let angle = if seed.is_multiple_of(3) {
         0.0
     } else {
         rng.random_range(-0.7..0.7)
@@ -545,8 +548,8 @@ fn segment_distance(p: Vec3, a: Vec3, b: Vec3) -> f32 {
 fn swap(rng: &mut StdRng, seed: u64) -> Scene {
     let count = rng.random_range(4..=16usize);
     let symmetric = seed % 4 < 2;
-    let balls = seed % 2 == 0;
-    let sphere = seed % 3 == 0 && !symmetric;
+    let balls = seed.is_multiple_of(2);
+    let sphere = seed.is_multiple_of(3) && !symmetric;
     let one = Kind::random(rng);
     let kinds: Vec<Kind> = (0..count)
         .map(|_| match (balls, symmetric) {
