@@ -10,6 +10,7 @@ use hyperguide_rapier::scenario::{
     BodySpec, GainsSpec, LimitsSpec, MassSpec, ObstacleSpec, PoseSpec, Scenario, ShapeSpec, truss,
 };
 use hyperguide_rapier::{Escape, ObstacleModel, StepReport, Tolerances};
+use rapier3d::parry::query;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -79,7 +80,16 @@ pub fn run_guided(
         }
         let report = world.guidance.report();
         outcome.final_error = report.max_position_error();
-        outcome.min_separation = outcome.min_separation.min(report.min_separation);
+        // The report covers the pairs within d0; until one has come that close, measure
+        // every pair, so that the minimum is over all of them.
+        let closest = if report.min_separation.is_finite()
+            || outcome.min_separation <= scene.scenario.barrier.influence()
+        {
+            report.min_separation
+        } else {
+            min_separation_of_all(&world)
+        };
+        outcome.min_separation = outcome.min_separation.min(closest);
         outcome.contact |= report.min_separation < CONTACT || report.overlapping_pairs > 0;
         for (i, body) in report.bodies.iter().enumerate() {
             if body.stalled && !was_stalled[i] {
@@ -118,6 +128,24 @@ pub fn run_guided(
         }
     }
     outcome
+}
+
+/// The smallest exact distance between a body's collider and any other collider, m.
+fn min_separation_of_all(world: &ScenarioWorld) -> f32 {
+    let colliders = &world.world.colliders;
+    let mut closest = f32::INFINITY;
+    for (i, &a) in world.body_colliders.iter().enumerate() {
+        let others = world.body_colliders[i + 1..]
+            .iter()
+            .chain(&world.obstacle_colliders);
+        for &b in others {
+            let (a, b) = (&colliders[a], &colliders[b]);
+            if let Ok(d) = query::distance(a.position(), a.shape(), b.position(), b.shape()) {
+                closest = closest.min(d);
+            }
+        }
+    }
+    closest
 }
 
 /// The families, in the order of the table.
