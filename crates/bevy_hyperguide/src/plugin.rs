@@ -18,7 +18,7 @@ use bevy_rapier3d::rapier::prelude::RigidBodyHandle;
 use hyperguide_field::{ActuatorLimits, Barrier, Gains};
 use hyperguide_rapier::{
     BodySettings, Deflection, DropReason, Escape, Guidance, GuidanceConfig, GuidanceError,
-    ObstacleModel, Tolerances, centre_of_mass_goal,
+    ObstacleModel, Safety, Tolerances, centre_of_mass_goal,
 };
 
 use crate::components::{GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits};
@@ -121,6 +121,14 @@ impl HyperguidePlugin {
     #[must_use]
     pub fn with_deflection(mut self, deflection: Deflection) -> Self {
         self.config.deflection = deflection;
+        self
+    }
+
+    /// The braking-aware safety filter (on by default; `Safety::OFF` for the barrier
+    /// alone).
+    #[must_use]
+    pub fn with_safety(mut self, safety: Safety) -> Self {
+        self.config.safety = safety;
         self
     }
 

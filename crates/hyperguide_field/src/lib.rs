@@ -76,7 +76,8 @@
 //! One idea per file: [`attractive`] wells, [`attitude`], pair [`barrier`]s,
 //! [`superquadric`] obstacles, the [`gains`] with the law and `W`, their friendly
 //! [`tuning`], [`actuation`] (wrenches and actuator limits), the zero-work gyroscopic
-//! [`deflection`], the [`body`] state, and a reference [`free_body`] integrator.
+//! [`deflection`], the braking-aware [`safety`] filter, the [`body`] state, and a
+//! reference [`free_body`] integrator.
 
 pub mod actuation;
 pub mod attitude;
@@ -87,6 +88,7 @@ pub mod deflection;
 pub mod error;
 pub mod free_body;
 pub mod gains;
+pub mod safety;
 pub mod superquadric;
 pub mod tuning;
 
@@ -102,5 +104,6 @@ pub use deflection::Deflection;
 pub use error::ParameterError;
 pub use free_body::FreeBody;
 pub use gains::{AngularDamping, AngularWeight, Gains, LyapunovBody, lyapunov};
+pub use safety::Safety;
 pub use superquadric::{RadialDistance, Superquadric};
 pub use tuning::Tuning;

@@ -9,26 +9,26 @@ fn main() {
     let mut last = -1e9;
     let mut observe = |world: &hyperguide_rapier::scenario::ScenarioWorld,
                        report: &hyperguide_rapier::StepReport| {
-        if report.time - last >= every {
+        if report.time - last >= every || report.min_separation < 0.05 {
             last = report.time;
+            eprintln!(
+                "t {:6.2} minsep {:.4} active {} infeasible {}",
+                report.time, report.min_separation, report.safety_active, report.infeasible
+            );
             for (i, b) in report.bodies.iter().enumerate() {
-                if b.position_error > 0.011 || b.attitude_error_deg > 0.5 {
-                    let p = world.world.bodies[b.handle].center_of_mass();
-                    eprintln!(
-                        "t {:6.1} b{i} {} err {:.3} att {:5.1} v {:.4} st {} esc {} sw {} defl {} sat {} p {:.2?}",
-                        report.time,
-                        world.scenario.bodies[i].name,
-                        b.position_error,
-                        b.attitude_error_deg,
-                        b.speed,
-                        b.stalled as u8,
-                        b.escaping as u8,
-                        b.escape_switches,
-                        b.deflecting as u8,
-                        b.saturated as u8,
-                        p
-                    );
-                }
+                let body = &world.world.bodies[b.handle];
+                eprintln!(
+                    "   b{i} err {:.3} att {:5.1} v {:.4} w {:.3} sa {} inf {} defl {} p {:.2?} vel {:.3?}",
+                    b.position_error,
+                    b.attitude_error_deg,
+                    b.speed,
+                    b.angular_speed,
+                    b.safety_active as u8,
+                    b.infeasible as u8,
+                    b.deflecting as u8,
+                    body.center_of_mass(),
+                    body.linvel()
+                );
             }
         }
     };

@@ -66,7 +66,7 @@ pub use escape::Escape;
 pub use guidance::{
     BodySettings, Guidance, GuidanceConfig, ObstacleFilter, Tolerances, centre_of_mass_goal,
 };
-pub use hyperguide_field::Deflection;
+pub use hyperguide_field::{Deflection, Safety};
 pub use neighbours::CandidateSearch;
 pub use report::{BodyReport, ColliderPair, DropReason, DroppedBody, StallEvent, StepReport};
 pub use separation::{ObstacleModel, Separation};

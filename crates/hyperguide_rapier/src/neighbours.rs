@@ -7,6 +7,7 @@
 //! sphere test skips listed pairs that are clearly beyond `d0` before the exact query.
 
 use glam::Vec3;
+use hyperguide_field::Safety;
 use rapier3d::data::Coarena;
 use rapier3d::dynamics::{RigidBodyHandle, RigidBodySet};
 use rapier3d::geometry::{BroadPhaseBvh, Collider, ColliderHandle, ColliderSet, InteractionGroups};
@@ -110,9 +111,9 @@ pub(crate) struct GuidedColliders<'a> {
     pub filter: Option<&'a ObstacleFilter>,
 }
 
-/// How far apart a pair may be and still matter: the barrier's `d0` always; beyond it, for
-/// the deflection, out to its range, but only for pairs fast enough to close within its
-/// horizon.
+/// How far apart a pair may be and still matter: the barrier's `d0` always; beyond it,
+/// for the deflection, out to its range, for pairs fast enough to close within its
+/// horizon; and for the safety filter, as far as the pair needs to stop.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Reach {
     pub d0: f32,
@@ -120,20 +121,26 @@ pub(crate) struct Reach {
     pub range: f32,
     /// The deflection's time horizon, s.
     pub horizon: f32,
+    pub safety: Safety,
+    /// The least braking of any guided body, m/s².
+    pub braking: f32,
+    pub dt: f32,
 }
 
 impl Reach {
-    /// The farthest any pair can matter, m.
+    /// The farthest the deflection can matter, m.
     pub fn max(&self) -> f32 {
         self.d0.max(self.range)
     }
 
-    /// How far apart a pair of bodies at this relative speed may be listed, m: the
-    /// deflection's reach grows with the speed, at twice what the horizon needs, so that
-    /// a list built now still holds the pairs that matter while the speeds change.
+    /// How far apart a pair of bodies at this relative speed may be listed, m. Both
+    /// reaches grow with the speed, taken at twice its value, so that a list built now
+    /// still holds the pairs that matter while the speeds change.
     fn for_speed(&self, relative_speed: f32) -> f32 {
+        let fast = 2.0 * relative_speed;
         self.d0
-            .max((2.0 * self.horizon * relative_speed).min(self.range))
+            .max((self.horizon * fast).min(self.range))
+            .max(self.safety.reach(fast, self.braking, self.dt))
     }
 }
 

@@ -80,6 +80,15 @@ pub struct BodyReport {
     pub no_route: bool,
     /// The gyroscopic deflection turned this body this step.
     pub deflecting: bool,
+    /// The safety filter changed this body's command this step, to keep a pair able to
+    /// stop before its margin.
+    pub safety_active: bool,
+    /// The safety filter could not meet every pair's constraint: the body brakes as hard
+    /// as it can along the worst pair's normal.
+    pub infeasible: bool,
+    /// Its gains ask for more acceleration (`a_max`) than its actuators can give
+    /// (`max_force / m`): the field saturates, and braking relies on the safety filter.
+    pub under_actuated: bool,
 }
 
 /// A stretch of time during which a body was stalled.
@@ -128,6 +137,10 @@ pub struct StepReport {
     pub deflecting: usize,
     /// The escape switches of all guided bodies so far.
     pub escape_switches: u64,
+    /// Bodies whose command the safety filter changed this step.
+    pub safety_active: usize,
+    /// Bodies whose safety constraints could not all be met this step.
+    pub infeasible: usize,
     /// Per guided body, in registration order.
     pub bodies: Vec<BodyReport>,
     /// Bodies dropped from guidance during this step.
@@ -161,6 +174,8 @@ impl Default for StepReport {
             escaping: 0,
             deflecting: 0,
             escape_switches: 0,
+            safety_active: 0,
+            infeasible: 0,
             bodies: Vec::new(),
             dropped: Vec::new(),
             rebuilt_search_tree: false,

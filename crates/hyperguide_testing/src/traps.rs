@@ -4,15 +4,15 @@
 use std::f32::consts::{PI, TAU};
 
 use glam::{Quat, Vec3};
-use hyperguide_field::{Barrier, Deflection, Tuning};
+use hyperguide_field::{Barrier, Deflection, Safety, Tuning};
 use hyperguide_rapier::scenario::ScenarioWorld;
 use hyperguide_rapier::scenario::{
     BodySpec, GainsSpec, LimitsSpec, MassSpec, ObstacleSpec, PoseSpec, Scenario, ShapeSpec, truss,
 };
 use hyperguide_rapier::{Escape, ObstacleModel, StepReport, Tolerances};
-use rapier3d::parry::query;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rapier3d::parry::query;
 
 /// Closer than this counts as a contact, m.
 pub const CONTACT: f32 = 0.01;
@@ -39,9 +39,9 @@ pub struct Outcome {
 /// Which guidance runs a scene.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Variant {
-    /// The paper's law: deflection and escape off.
+    /// The paper's law: deflection, escape and safety filter off.
     Plain,
-    /// The defaults: deflection and escape on.
+    /// The defaults: deflection, escape and safety filter on.
     Full,
 }
 
@@ -59,6 +59,7 @@ pub fn run_guided(
     if variant == Variant::Plain {
         scenario.deflection = Deflection::OFF;
         scenario.escape = Escape::OFF;
+        scenario.safety = Safety::OFF;
     }
     let dt = scenario.dt;
     let mut world: ScenarioWorld = scenario.build().expect("a generated scene builds");
@@ -325,6 +326,7 @@ fn scenario(name: String, bodies: Vec<BodySpec>, obstacles: Vec<ObstacleSpec>) -
         tolerances: Tolerances::default(),
         deflection: Deflection::default(),
         escape: Escape::default(),
+        safety: Safety::default(),
         bodies,
         obstacles,
     }

@@ -12,7 +12,7 @@ use hyperguide_field::{Barrier, Tuning};
 use hyperguide_rapier::scenario::{
     BodySpec, GainsSpec, LimitsSpec, MassSpec, PoseSpec, Scenario, ShapeSpec,
 };
-use hyperguide_rapier::{Deflection, Escape, ObstacleModel, Tolerances};
+use hyperguide_rapier::{Deflection, Escape, ObstacleModel, Safety, Tolerances};
 use rand::{Rng, SeedableRng, rngs::StdRng};
 
 /// The grid spacing, m. With `d0 = 0.5 m`, every beam and capsule is within `d0` of at
@@ -110,6 +110,7 @@ pub fn lattice(count: usize, shapes: LatticeShapes, seed: u64) -> Scenario {
         tolerances: Tolerances::default(),
         deflection: Deflection::default(),
         escape: Escape::default(),
+        safety: Safety::default(),
         bodies,
         obstacles: Vec::new(),
     }

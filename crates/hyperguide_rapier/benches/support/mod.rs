@@ -16,7 +16,7 @@ use std::time::Instant;
 use glam::{Quat, Vec3};
 use hyperguide_field::{BodyState, Goal, MassProperties, ObstacleWrench, Tuning};
 use hyperguide_rapier::scenario::{ScenarioWorld, truss};
-use hyperguide_rapier::{CandidateSearch, Deflection, Escape, ObstacleModel};
+use hyperguide_rapier::{CandidateSearch, Deflection, Escape, ObstacleModel, Safety};
 use rapier3d::parry::query::QueryDispatcher;
 use rapier3d::prelude::*;
 
@@ -56,6 +56,7 @@ fn configure(world: &mut ScenarioWorld, variant: Variant) {
         Variant::PlainLaw => {
             guidance.set_deflection(Deflection::OFF).expect("valid");
             guidance.set_escape(Escape::OFF).expect("valid");
+            guidance.set_safety(Safety::OFF).expect("valid");
         }
     }
 }

@@ -3,7 +3,10 @@
 //! the progress and stall bookkeeping, and the bodies' totals, in registration order.
 
 use glam::Vec3;
-use hyperguide_field::{Deflection, Goal, ObstacleWrench, Wrench, error_angle, error_quaternion};
+use hyperguide_field::safety::{HalfSpace, PairState};
+use hyperguide_field::{
+    Deflection, Goal, ObstacleWrench, Safety, Wrench, error_angle, error_quaternion,
+};
 use rapier3d::dynamics::{RigidBodyHandle, RigidBodySet};
 
 use super::pairs::{PairOutcome, PairSlot};
@@ -11,6 +14,9 @@ use super::rigid_body::{Snapshot, replace_applied};
 use super::settings::Tolerances;
 use super::{GuidedBody, Progress};
 use crate::report::{BodyReport, StallEvent, StepReport};
+
+/// The safety filter keeps at most this many pairs per body, the closest.
+const MAX_SAFETY_PAIRS: usize = 16;
 
 /// A body may fall asleep once its errors are below this fraction of its tolerances, or
 /// once f32 can no longer resolve its motion toward the goal (see [`evaluate`]).
@@ -53,6 +59,9 @@ impl BodyStep {
                 escape_switches: 0,
                 no_route: false,
                 deflecting: false,
+                safety_active: false,
+                infeasible: false,
+                under_actuated: false,
             },
             settled: false,
             pressed: false,
@@ -60,51 +69,132 @@ impl BodyStep {
     }
 }
 
-/// What a body's pairs do to it: the barrier's push, and the deflection's turn rate.
+/// What a body's pairs do to it: the barrier's push, the deflection's turn rate, and the
+/// pairs the safety filter must keep able to stop.
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct Push {
     pub wrench: ObstacleWrench,
     /// `Σ Ω_k`, rad/s (see [`Deflection`]).
     pub turn: Vec3,
+    /// The closest pairs, each with this body's witness point relative to its centre.
+    safety: [(PairState, Vec3); MAX_SAFETY_PAIRS],
+    safety_count: usize,
+}
+
+impl Push {
+    fn keep(&mut self, pair: PairState, arm: Vec3) {
+        if self.safety_count < MAX_SAFETY_PAIRS {
+            self.safety[self.safety_count] = (pair, arm);
+            self.safety_count += 1;
+        } else if let Some(farthest) = self
+            .safety
+            .iter_mut()
+            .max_by(|a, b| a.0.distance.total_cmp(&b.0.distance))
+            .filter(|f| f.0.distance > pair.distance)
+        {
+            *farthest = (pair, arm);
+        }
+    }
+}
+
+/// The other body of a pair, as the body stage sees it.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Other {
+    pub velocity: Vec3,
+    pub angular_velocity: Vec3,
+    pub centre: Vec3,
+    /// Its braking, m/s²: 0 unless it is guided.
+    pub braking: f32,
+    /// It is guided, and could not meet its safety constraints last step: this body takes
+    /// the whole of their pair's requirement.
+    pub strained: bool,
+}
+
+impl Other {
+    /// A static obstacle.
+    pub const STILL: Self = Self {
+        velocity: Vec3::ZERO,
+        angular_velocity: Vec3::ZERO,
+        centre: Vec3::ZERO,
+        braking: 0.0,
+        strained: false,
+    };
+
+    /// The velocity of its point `at`.
+    fn velocity_at(&self, at: Vec3) -> Vec3 {
+        self.velocity + self.angular_velocity.cross(at - self.centre)
+    }
+}
+
+/// What every body of a step shares.
+pub(super) struct BodyWorld {
+    pub gravity: Vec3,
+    pub dt: f32,
+    pub substep_dt: f32,
 }
 
 /// The pushes of a body's pairs within `d0`, added up in list order, each at its witness
-/// point, and the turn rates of its closing pairs within the deflection's range (exact
-/// within `d0`, from the bounding spheres beyond).
-/// `velocity_of(k, second)` is the velocity of the pair's other body.
+/// point; the turn rates of its closing pairs within the deflection's range (exact within
+/// `d0`, from the bounding spheres beyond); and its pairs for the safety filter, with their
+/// closing speeds at the witness points. `other_of(k, second)` is pair `k`'s other body.
 pub(super) fn obstacle_push(
     pairs: &[(usize, bool)],
     slots: &[PairSlot],
     snap: &Snapshot,
     deflection: &Deflection,
-    velocity_of: impl Fn(usize, bool) -> Vec3,
+    braking: f32,
+    other_of: impl Fn(usize, bool) -> Other,
 ) -> Push {
-    let centre = snap.state.position;
+    let state = &snap.state;
+    let centre = state.position;
     let mut push = Push::default();
     for &(k, second) in pairs {
         let slot = &slots[k];
         // The normal points from the pair's second collider toward its first.
         let sign = if second { -1.0 } else { 1.0 };
-        let (distance, normal) = match slot.outcome {
+        let (distance, normal, witnesses) = match slot.outcome {
             PairOutcome::Within(separation) => {
-                let witness = if second {
-                    separation.witness2
+                let (mine, theirs) = if second {
+                    (separation.witness2, separation.witness1)
                 } else {
-                    separation.witness1
+                    (separation.witness1, separation.witness2)
                 };
                 if slot.force != Vec3::ZERO {
-                    push.wrench.add(sign * slot.force, witness, centre);
+                    push.wrench.add(sign * slot.force, mine, centre);
                 }
-                (separation.distance, sign * separation.normal)
+                (
+                    separation.distance,
+                    sign * separation.normal,
+                    Some((mine, theirs)),
+                )
             }
-            PairOutcome::Near { gap, normal } => (gap, sign * normal),
+            PairOutcome::Near { gap, normal } => (gap, sign * normal, None),
             PairOutcome::Apart | PairOutcome::Unsupported => continue,
         };
-        if !deflection.enabled {
-            continue;
+        let other = other_of(k, second);
+        if deflection.enabled {
+            let closing = -(state.velocity - other.velocity).dot(normal);
+            push.turn += deflection.turn_rate(distance, normal, closing);
         }
-        let closing = -(snap.state.velocity - velocity_of(k, second)).dot(normal);
-        push.turn += deflection.turn_rate(distance, normal, closing);
+        if braking.is_finite() {
+            let (mine, theirs) = witnesses.unwrap_or((centre, other.centre));
+            let mine_velocity = state.velocity + state.angular_velocity.cross(mine - centre);
+            let closing = -(mine_velocity - other.velocity_at(theirs)).dot(normal);
+            let total = braking + other.braking;
+            let pair = PairState {
+                distance,
+                normal,
+                closing_speed: closing,
+                braking: total,
+                share: if total > 0.0 && !other.strained {
+                    braking / total
+                } else {
+                    1.0
+                },
+                bias: Vec3::ZERO,
+            };
+            push.keep(pair, mine - centre);
+        }
     }
     push
 }
@@ -116,10 +206,11 @@ pub(super) fn evaluate(
     guided: &GuidedBody,
     snap: &Snapshot,
     push: &Push,
-    gravity: Vec3,
+    world: &BodyWorld,
     tolerances: &Tolerances,
-    substep_dt: f32,
+    safety: &Safety,
 ) -> BodyStep {
+    let (gravity, substep_dt) = (world.gravity, world.substep_dt);
     let (state, mass, goal) = (&snap.state, &snap.mass, &guided.goal);
     let settings = &guided.settings;
     let sub_goal = guided.escape.sub_goal();
@@ -144,13 +235,40 @@ pub(super) fn evaluate(
 
     // What the body will do under the (possibly scaled) wrench: gravity acts on it whether
     // or not it is compensated, and rapier adds the gyroscopic term itself.
-    let net_force = actuation.wrench.force + weight;
     let mut net_torque = actuation.wrench.torque;
     if snap.gyroscopic {
         net_torque -= state
             .angular_velocity
             .cross(mass.world_inertia * state.angular_velocity);
     }
+    let angular_accel = mass.world_inverse_inertia * net_torque;
+
+    // The safety filter, last: it may override everything above to keep every pair able
+    // to stop (SPEC §11).
+    let mut constraints = [HalfSpace::default(); MAX_SAFETY_PAIRS];
+    let mut count = 0;
+    if safety.enabled {
+        let w = state.angular_velocity;
+        let fall = snap.gravity_scale * gravity;
+        for &(pair, arm) in &push.safety[..push.safety_count] {
+            // The witness point's acceleration without a linear command: its turn, and
+            // gravity (which the command, compensated or not, acts against).
+            let bias = angular_accel.cross(arm) + w.cross(w.cross(arm)) + fall;
+            if let Some(c) = safety.constraint(&PairState { bias, ..pair }, world.dt) {
+                constraints[count] = c;
+                count += 1;
+            }
+        }
+    }
+    let filtered = Safety::filter(
+        actuation.wrench.force / mass.mass,
+        &constraints[..count],
+        settings.limits.max_force / mass.mass,
+    );
+    if filtered.active {
+        actuation.wrench.force = mass.mass * filtered.accel;
+    }
+    let net_force = actuation.wrench.force + weight;
 
     let position_error = state.position.distance(goal.position);
     let attitude_error_deg =
@@ -189,9 +307,15 @@ pub(super) fn evaluate(
             escape_switches: guided.escape.switches,
             no_route: guided.escape.no_route,
             deflecting,
+            safety_active: filtered.active,
+            infeasible: filtered.infeasible,
+            under_actuated: guided.under_actuated,
         },
         settled,
-        pressed: obstacle.force != Vec3::ZERO || obstacle.torque != Vec3::ZERO || deflecting,
+        pressed: obstacle.force != Vec3::ZERO
+            || obstacle.torque != Vec3::ZERO
+            || deflecting
+            || filtered.active,
     }
 }
 
@@ -213,6 +337,8 @@ pub(super) fn apply_and_total(
     report.escaping = 0;
     report.deflecting = 0;
     report.escape_switches = 0;
+    report.safety_active = 0;
+    report.infeasible = 0;
     let mut energy = 0.0f64;
     for (guided, step) in guided.iter_mut().zip(steps) {
         let mut body_report = step.report;
@@ -236,6 +362,7 @@ pub(super) fn apply_and_total(
             !step.settled || step.pressed,
         );
         guided.applied = step.applied;
+        guided.strained = step.report.infeasible;
 
         energy += f64::from(body_report.energy);
         report.max_accel = report.max_accel.max(body_report.commanded_accel.length());
@@ -246,6 +373,8 @@ pub(super) fn apply_and_total(
         report.escaping += usize::from(body_report.escaping);
         report.deflecting += usize::from(body_report.deflecting);
         report.escape_switches += u64::from(body_report.escape_switches);
+        report.safety_active += usize::from(body_report.safety_active);
+        report.infeasible += usize::from(body_report.infeasible);
         report.bodies.push(body_report);
     }
     energy
@@ -326,6 +455,8 @@ mod tests {
             applied: Wrench::default(),
             progress: Progress::START,
             escape: EscapeState::START,
+            under_actuated: false,
+            strained: false,
         };
         let snap = Snapshot {
             state: BodyState::at_rest(Vec3::ZERO, Quat::IDENTITY),
@@ -337,13 +468,18 @@ mod tests {
         couple.wrench.add(Vec3::Y, Vec3::X, Vec3::ZERO);
         couple.wrench.add(-Vec3::Y, -Vec3::X, Vec3::ZERO);
         assert_eq!(couple.wrench.force, Vec3::ZERO);
+        let world = BodyWorld {
+            gravity: Vec3::ZERO,
+            dt: 1.0 / 60.0,
+            substep_dt: 1.0 / 240.0,
+        };
         let step = evaluate(
             &guided,
             &snap,
             &couple,
-            Vec3::ZERO,
+            &world,
             &Tolerances::default(),
-            1.0 / 240.0,
+            &Safety::default(),
         );
         assert!(step.settled, "at its goal and at rest");
         assert!(step.pressed, "a pure couple presses on the body");

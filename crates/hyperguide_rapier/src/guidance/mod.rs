@@ -20,7 +20,7 @@ mod rigid_body;
 mod settings;
 
 use glam::Vec3;
-use hyperguide_field::{Deflection, Goal, Wrench};
+use hyperguide_field::{Deflection, Goal, Safety, Wrench};
 use rapier3d::data::Coarena;
 use rapier3d::dynamics::{IntegrationParameters, RigidBodyHandle, RigidBodySet};
 use rapier3d::geometry::{BroadPhaseBvh, Collider, ColliderHandle, ColliderSet, NarrowPhase};
@@ -29,10 +29,10 @@ use rapier3d::pipeline::{PhysicsWorld, QueryFilter};
 
 use crate::error::{GuidanceError, ParameterScope};
 use crate::escape::{Escape, EscapeState, EscapeStep, Sight};
-use crate::neighbours::{CandidateSearch, GuidedColliders, Neighbours, Reach};
+use crate::neighbours::{CandidatePair, CandidateSearch, GuidedColliders, Neighbours, Reach};
 use crate::parallel::fill;
 use crate::report::{DroppedBody, StallEvent, StepReport};
-use bodies::{BodyStep, apply_and_total, evaluate, obstacle_push};
+use bodies::{BodyStep, BodyWorld, Other, apply_and_total, evaluate, obstacle_push};
 use pairs::{PairContext, PairSlot, measure_pairs, pair_totals};
 use rigid_body::{Reading, bounding_radius, has_usable_mass, read, replace_applied};
 use settings::{validate_goal, validate_parallel, validate_search, validate_settings};
@@ -51,6 +51,11 @@ struct GuidedBody {
     progress: Progress,
     /// Its route around static colliders, if one blocks its way.
     escape: EscapeState,
+    /// Its gains ask for more than its actuators give (see
+    /// [`BodyReport::under_actuated`](crate::BodyReport::under_actuated)).
+    under_actuated: bool,
+    /// It could not meet its safety constraints last step.
+    strained: bool,
 }
 
 /// Tracks whether a body is still getting closer to its goal: its error, in tolerances,
@@ -105,6 +110,10 @@ pub struct Guidance {
     neighbours: Neighbours,
     // Per-step scratch, reused so that steady-state steps do not allocate.
     readings: Vec<Reading>,
+    /// Each body's braking this step, m/s² (see [`BodySettings::braking`]), and whether it
+    /// missed its safety constraints last step.
+    brakings: Vec<f32>,
+    strained: Vec<bool>,
     pair_slots: Vec<PairSlot>,
     body_steps: Vec<BodyStep>,
     report: StepReport,
@@ -128,6 +137,8 @@ impl Guidance {
             handles: Vec::new(),
             neighbours: Neighbours::default(),
             readings: Vec::new(),
+            brakings: Vec::new(),
+            strained: Vec::new(),
             pair_slots: Vec::new(),
             body_steps: Vec::new(),
             report: StepReport::default(),
@@ -203,6 +214,24 @@ impl Guidance {
         Ok(())
     }
 
+    /// Changes the safety filter, from the next step on ([`Safety::OFF`] for the barrier
+    /// alone).
+    ///
+    /// # Errors
+    /// [`GuidanceError::Parameter`] naming the bad field.
+    pub fn set_safety(&mut self, safety: Safety) -> Result<(), GuidanceError> {
+        safety
+            .validate()
+            .map_err(|source| GuidanceError::Parameter {
+                scope: ParameterScope::Guidance,
+                context: "safety",
+                source,
+            })?;
+        self.config.safety = safety;
+        self.neighbours.invalidate();
+        Ok(())
+    }
+
     /// Turns the parallel evaluation on or off, from the next step on.
     ///
     /// # Errors
@@ -258,12 +287,22 @@ impl Guidance {
         }
         let goal = validate_goal(handle, &goal)?;
         validate_settings(ParameterScope::Body(handle), &settings)?;
+        let under_actuated = settings.gains.max_accel() > settings.braking(body.mass(), 0.0);
+        if under_actuated {
+            log::warn!(
+                "hyperguide: body {handle:?} is under-actuated: its gains ask for up to {} m/s², \
+                 its actuators give {} m/s² (max_force / mass); the safety filter brakes for it",
+                settings.gains.max_accel(),
+                settings.braking(body.mass(), 0.0)
+            );
+        }
         if let Some(&i) = self.index.get(handle.0) {
             let guided = &mut self.bodies[i];
             guided.goal = goal;
             guided.settings = settings;
             guided.progress = Progress::START;
             guided.escape.reset();
+            guided.under_actuated = under_actuated;
         } else {
             self.neighbours.invalidate();
             self.index.insert(handle.0, self.bodies.len());
@@ -275,6 +314,8 @@ impl Guidance {
                 applied: Wrench::default(),
                 progress: Progress::START,
                 escape: EscapeState::START,
+                under_actuated,
+                strained: false,
             });
         }
         Ok(())
@@ -410,6 +451,20 @@ impl Guidance {
         if self.readings.iter().any(Result::is_err) {
             self.drop_unguidable(bodies);
         }
+        // What each body's actuators can brake with, for the safety filter.
+        self.brakings.clear();
+        self.brakings.extend(
+            self.bodies
+                .iter()
+                .zip(&self.readings)
+                .map(|(guided, reading)| {
+                    reading.as_ref().map_or(0.0, |snap| {
+                        let g = (snap.gravity_scale * gravity).length();
+                        guided.settings.braking(snap.mass.mass, g)
+                    })
+                }),
+        );
+        let safety = self.config.safety;
 
         // 2. Pairs: the candidate list, then every candidate measured.
         let dispatcher = narrow_phase.query_dispatcher();
@@ -417,6 +472,9 @@ impl Guidance {
             d0: self.config.barrier.influence(),
             range: self.config.deflection.reach(),
             horizon: self.config.deflection.horizon,
+            safety,
+            braking: self.brakings.iter().copied().fold(f32::INFINITY, f32::min),
+            dt,
         };
         let update = self.neighbours.update(
             self.config.candidate_search,
@@ -437,6 +495,11 @@ impl Guidance {
         if update.rebuilt {
             self.pair_slots.clear();
         }
+        // Escape: routes for the bodies whose way a static collider blocks.
+        if self.config.escape.enabled && self.neighbours.has_static_colliders() {
+            self.update_escapes(&*bodies, colliders, broad_phase, dispatcher);
+        }
+
         let context = PairContext {
             dispatcher,
             colliders,
@@ -446,34 +509,40 @@ impl Guidance {
             naive: self.config.candidate_search == CandidateSearch::AllPairs,
             parallel,
         };
-        measure_pairs(context, &self.neighbours, &mut self.pair_slots);
-
-        // Escape: routes for the bodies whose way a static collider blocks.
-        if self.config.escape.enabled && self.neighbours.has_static_colliders() {
-            self.update_escapes(&*bodies, colliders, broad_phase, dispatcher);
-        }
+        self.strained.clear();
+        self.strained
+            .extend(self.bodies.iter().map(|guided| guided.strained));
+        let (readings, brakings, strained) = (&self.readings, &self.brakings, &self.strained);
+        let world_bodies = &*bodies;
+        let other_of = |pair: &CandidatePair, second: bool| {
+            other_body(
+                pair,
+                second,
+                readings,
+                brakings,
+                strained,
+                colliders,
+                world_bodies,
+            )
+        };
+        measure_pairs(context, &self.neighbours, &mut self.pair_slots, |pair| {
+            let (Ok(first), other) = (&readings[pair.body1], other_of(pair, false)) else {
+                return 0.0;
+            };
+            let speed = (first.state.velocity - other.velocity).length();
+            safety.reach(speed, brakings[pair.body1] + other.braking, dt)
+        });
 
         // 3. Bodies: each one's command from its snapshot and its pairs' pushes.
         let tolerances = self.config.tolerances;
         let deflection = self.config.deflection;
         let substep_dt = dt / params.num_solver_iterations.max(1) as f32;
-        let (guided, readings) = (&self.bodies, &self.readings);
+        let guided = &self.bodies;
         let (neighbours, pair_slots) = (&self.neighbours, &self.pair_slots);
-        let world_bodies = &*bodies;
-        // The velocity of the other body of pair `k`, seen from one of its ends.
-        let velocity_of = |k: usize, second: bool| {
-            let pair = &neighbours.pairs[k];
-            let other = if second { Some(pair.body1) } else { pair.body2 };
-            match other.map(|j| &readings[j]) {
-                Some(Ok(snapshot)) => snapshot.state.velocity,
-                _ => colliders
-                    .get(pair.collider2)
-                    .and_then(Collider::parent)
-                    .and_then(|h| world_bodies.get(h))
-                    .map(|b| b.linvel())
-                    .filter(|v| v.is_finite())
-                    .unwrap_or(Vec3::ZERO),
-            }
+        let world = BodyWorld {
+            gravity,
+            dt,
+            substep_dt,
         };
         self.body_steps.resize(guided.len(), BodyStep::scratch());
         fill(parallel, &mut self.body_steps, |i| {
@@ -486,16 +555,10 @@ impl Guidance {
                 pair_slots,
                 snapshot,
                 &deflection,
-                velocity_of,
+                brakings[i],
+                |k, second| other_of(&neighbours.pairs[k], second),
             );
-            evaluate(
-                &guided[i],
-                snapshot,
-                &push,
-                gravity,
-                &tolerances,
-                substep_dt,
-            )
+            evaluate(&guided[i], snapshot, &push, &world, &tolerances, &safety)
         });
 
         // 4. Totals, in a fixed order: apply the commands, add up W and the report.
@@ -602,4 +665,42 @@ impl Guidance {
             self.handles.push(guided.handle);
         }
     }
+}
+
+/// The other body of a pair, seen from one of its ends (`second`: from the pair's second
+/// collider, whose other body is the first): a guided body's snapshot, an unguided
+/// body's rapier state, or a static obstacle at rest. Only a guided body brakes.
+fn other_body(
+    pair: &CandidatePair,
+    second: bool,
+    readings: &[Reading],
+    brakings: &[f32],
+    strained: &[bool],
+    colliders: &ColliderSet,
+    bodies: &RigidBodySet,
+) -> Other {
+    let guided = if second { Some(pair.body1) } else { pair.body2 };
+    if let Some(j) = guided
+        && let Ok(snapshot) = &readings[j]
+    {
+        return Other {
+            velocity: snapshot.state.velocity,
+            angular_velocity: snapshot.state.angular_velocity,
+            centre: snapshot.state.position,
+            braking: brakings[j],
+            strained: strained[j],
+        };
+    }
+    colliders
+        .get(pair.collider2)
+        .and_then(Collider::parent)
+        .and_then(|h| bodies.get(h))
+        .filter(|b| b.linvel().is_finite() && b.angvel().is_finite())
+        .map_or(Other::STILL, |b| Other {
+            velocity: b.linvel(),
+            angular_velocity: b.angvel(),
+            centre: b.center_of_mass(),
+            braking: 0.0,
+            strained: false,
+        })
 }

@@ -14,13 +14,13 @@ use crate::separation::{ObstacleModel, Separation};
 /// One measured candidate pair.
 #[derive(Clone, Copy, Debug)]
 pub(super) enum PairOutcome {
-    /// Farther apart than `d0`, and out of the deflection's reach.
+    /// Out of every reach.
     Apart,
-    /// At or within `d0`, measured exactly.
+    /// Measured exactly: within `d0`, or within the distance the safety filter needs.
     Within(Separation),
-    /// Beyond `d0`, but within the deflection's reach: the gap of the bounding spheres
-    /// (at least `d0`) and the normal between their centres, which is all the deflection
-    /// needs, without an exact query to its distance.
+    /// Beyond what is measured exactly, but within the deflection's reach: the gap of the
+    /// bounding spheres (at least the exact reach) and the normal between their centres,
+    /// which is all the deflection needs.
     Near { gap: f32, normal: Vec3 },
     /// parry cannot measure this pair of shapes.
     Unsupported,
@@ -53,8 +53,8 @@ pub(super) struct PairContext<'a> {
     pub colliders: &'a ColliderSet,
     pub model: ObstacleModel,
     pub barrier: Barrier,
-    /// Pairs up to this far apart matter: `d0`, or the deflection's range. Beyond `d0`
-    /// they are estimated, not measured.
+    /// The deflection's reach (at least `d0`): pairs up to this far apart matter; beyond
+    /// the exact reach they are estimated, not measured.
     pub reach: f32,
     /// The naive baseline: every pair goes to the exact query, from scratch, with none of
     /// the shortcuts.
@@ -62,29 +62,33 @@ pub(super) struct PairContext<'a> {
     pub parallel: bool,
 }
 
-/// Measures every listed pair into its slot (on rayon's pool if asked).
+/// Measures every listed pair into its slot (on rayon's pool if asked): exactly within
+/// `d0`, and beyond it as far as `safety_reach` says the pair needs to stop; from the
+/// bounding spheres for the deflection beyond that.
 pub(super) fn measure_pairs(
     context: PairContext<'_>,
     neighbours: &Neighbours,
     slots: &mut Vec<PairSlot>,
+    safety_reach: impl Fn(&CandidatePair) -> f32 + Sync,
 ) {
-    let (d0, reach) = (context.barrier.influence(), context.reach);
     slots.resize(neighbours.pairs.len(), PairSlot::NEW);
     update(context.parallel, slots, |k, slot| {
         let pair = &neighbours.pairs[k];
+        let exact = context.barrier.influence().max(safety_reach(pair));
+        let reach = context.reach.max(exact);
         if context.naive {
             let mut fresh = Vec3::ZERO;
-            slot.outcome = measure(context, pair, d0, &mut fresh, false);
+            slot.outcome = measure(context, pair, exact, &mut fresh, false);
         } else if neighbours.clearly_apart(pair, reach) {
             slot.outcome = PairOutcome::Apart;
-        } else if neighbours.clearly_apart(pair, d0) {
-            slot.outcome = near(neighbours, pair, d0, reach);
+        } else if neighbours.clearly_apart(pair, exact) {
+            slot.outcome = near(neighbours, pair, exact, reach);
         } else {
-            // A pair within d0 last step very likely still is: skip the axis test.
+            // A pair within reach last step very likely still is: skip the axis test.
             let test_axis = !matches!(slot.outcome, PairOutcome::Within(_));
-            slot.outcome = measure(context, pair, d0, &mut slot.axis, test_axis);
+            slot.outcome = measure(context, pair, exact, &mut slot.axis, test_axis);
             if matches!(slot.outcome, PairOutcome::Apart) {
-                slot.outcome = near(neighbours, pair, d0, reach);
+                slot.outcome = near(neighbours, pair, exact, reach);
             }
         }
         (slot.force, slot.energy) = match slot.outcome {
@@ -99,12 +103,12 @@ pub(super) fn measure_pairs(
     });
 }
 
-/// A pair known to be beyond `d0`, for the deflection: the gap of its bounding spheres
-/// (at least `d0`), if that is within reach.
-fn near(neighbours: &Neighbours, pair: &CandidatePair, d0: f32, reach: f32) -> PairOutcome {
+/// A pair known to be farther apart than `exact`, for the deflection: the gap of its
+/// bounding spheres (at least `exact`), if that is within reach.
+fn near(neighbours: &Neighbours, pair: &CandidatePair, exact: f32, reach: f32) -> PairOutcome {
     match neighbours.sphere_gap(pair) {
-        Some((gap, normal)) if reach > d0 && gap < reach => PairOutcome::Near {
-            gap: gap.max(d0),
+        Some((gap, normal)) if reach > exact && gap < reach => PairOutcome::Near {
+            gap: gap.max(exact),
             normal,
         },
         _ => PairOutcome::Apart,

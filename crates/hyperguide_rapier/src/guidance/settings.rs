@@ -1,6 +1,6 @@
 //! What a guidance is told: guidance-wide and per-body settings, and their validation.
 
-use hyperguide_field::{ActuatorLimits, Barrier, Deflection, Gains, Goal, ParameterError};
+use hyperguide_field::{ActuatorLimits, Barrier, Deflection, Gains, Goal, ParameterError, Safety};
 use rapier3d::dynamics::RigidBodyHandle;
 use rapier3d::geometry::{Collider, ColliderHandle};
 
@@ -67,6 +67,21 @@ pub struct BodySettings {
     pub gravity_compensation: bool,
 }
 
+impl BodySettings {
+    /// The linear acceleration the actuators can give a body of `mass` beyond holding it
+    /// up (`max_force / m`, less gravity when it is compensated), m/s²; infinite without
+    /// a force limit.
+    #[must_use]
+    pub fn braking(&self, mass: f32, gravity: f32) -> f32 {
+        let held = if self.gravity_compensation {
+            gravity
+        } else {
+            0.0
+        };
+        (self.limits.max_force / mass - held).max(0.0)
+    }
+}
+
 /// Guidance-wide settings.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct GuidanceConfig {
@@ -89,6 +104,10 @@ pub struct GuidanceConfig {
     /// The escape from static traps: a route around static colliders that block the way
     /// (on by default; [`Escape::OFF`] for the paper's law).
     pub escape: Escape,
+    /// The braking-aware safety filter that keeps every pair able to stop before its
+    /// margin with the actuators it has (on by default; [`Safety::OFF`] for the barrier
+    /// alone).
+    pub safety: Safety,
 }
 
 /// A user filter on obstacle colliders: return `false` to ignore a collider.
@@ -96,7 +115,7 @@ pub type ObstacleFilter = dyn Fn(ColliderHandle, &Collider) -> bool + Send + Syn
 
 impl GuidanceConfig {
     /// Checks the barrier, the candidate search, the default settings, the tolerances,
-    /// the deflection, the escape and the parallel switch.
+    /// the deflection, the escape, the safety filter and the parallel switch.
     ///
     /// # Errors
     /// [`GuidanceError::Parameter`] naming the bad field and value, or
@@ -122,14 +141,8 @@ impl GuidanceConfig {
         self.tolerances.validate().map_err(part("tolerances"))?;
         self.deflection.validate().map_err(part("deflection"))?;
         self.escape.validate().map_err(part("escape"))?;
+        self.safety.validate().map_err(part("safety"))?;
         validate_parallel(self.parallel)
-    }
-
-    /// How far apart a pair can be and still matter: the barrier's `d0`, or the
-    /// deflection's range if it is on and larger, m.
-    #[must_use]
-    pub fn reach(&self) -> f32 {
-        self.barrier.influence().max(self.deflection.reach())
     }
 }
 

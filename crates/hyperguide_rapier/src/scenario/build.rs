@@ -158,6 +158,7 @@ impl Scenario {
             tolerances: self.tolerances,
             deflection: self.deflection,
             escape: self.escape,
+            safety: self.safety,
             default_settings: defaults,
             ..GuidanceConfig::default()
         };

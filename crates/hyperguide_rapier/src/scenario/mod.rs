@@ -32,7 +32,9 @@ mod truss;
 mod validate;
 
 use glam::{Quat, Vec3};
-use hyperguide_field::{ActuatorLimits, Barrier, Deflection, Gains, ParameterError, Tuning};
+use hyperguide_field::{
+    ActuatorLimits, Barrier, Deflection, Gains, ParameterError, Safety, Tuning,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::escape::Escape;
@@ -84,6 +86,9 @@ pub struct Scenario {
     /// The escape from static traps (default on).
     #[serde(default, deserialize_with = "validate::escape")]
     pub escape: Escape,
+    /// The braking-aware safety filter (default on).
+    #[serde(default, deserialize_with = "validate::safety")]
+    pub safety: Safety,
     /// The guided bodies; names must be unique.
     #[serde(deserialize_with = "validate::unique_bodies")]
     pub bodies: Vec<BodySpec>,

@@ -2,7 +2,7 @@
 
 use glam::{Mat3, Quat, Vec3};
 use hyperguide_field::{
-    AngularDamping, AngularWeight, AttractiveShape, Barrier, Deflection, Gains,
+    AngularDamping, AngularWeight, AttractiveShape, Barrier, Deflection, Gains, Safety,
 };
 
 use super::{BodySpec, GainsSpec, LimitsSpec, MassSpec, PoseSpec, Scenario, ShapeSpec};
@@ -116,6 +116,7 @@ pub fn truss() -> Scenario {
         tolerances: Tolerances::default(),
         deflection: Deflection::default(),
         escape: Escape::default(),
+        safety: Safety::default(),
         bodies,
         obstacles: Vec::new(),
     }

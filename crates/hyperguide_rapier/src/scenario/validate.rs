@@ -5,7 +5,7 @@ use std::collections::HashSet;
 use std::fmt::Display;
 
 use glam::{Quat, Vec3};
-use hyperguide_field::{Barrier, Deflection};
+use hyperguide_field::{Barrier, Deflection, Safety};
 use rapier3d::parry::shape::ConvexPolyhedron;
 use serde::de::{Deserialize, Deserializer, Error};
 
@@ -144,6 +144,12 @@ pub(super) fn escape<'de, D: Deserializer<'de>>(d: D) -> Result<Escape, D::Error
     let escape = Escape::deserialize(d)?;
     escape.validate().map_err(D::Error::custom)?;
     Ok(escape)
+}
+
+pub(super) fn safety<'de, D: Deserializer<'de>>(d: D) -> Result<Safety, D::Error> {
+    let safety = Safety::deserialize(d)?;
+    safety.validate().map_err(D::Error::custom)?;
+    Ok(safety)
 }
 
 pub(super) fn unique_bodies<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<BodySpec>, D::Error> {

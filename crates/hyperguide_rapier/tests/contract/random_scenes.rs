@@ -9,7 +9,7 @@ use hyperguide_field::{Barrier, Tuning};
 use hyperguide_rapier::scenario::{
     BodySpec, GainsSpec, LimitsSpec, MassSpec, ObstacleSpec, PoseSpec, Scenario, ShapeSpec,
 };
-use hyperguide_rapier::{Deflection, Escape, Tolerances};
+use hyperguide_rapier::{Deflection, Escape, Safety, Tolerances};
 use rand::{Rng, SeedableRng, rngs::StdRng};
 
 const RING_RADIUS: f32 = 6.0;
@@ -134,6 +134,7 @@ pub fn random_scene(seed: u64) -> Scenario {
         tolerances: Tolerances::default(),
         deflection: Deflection::default(),
         escape: Escape::default(),
+        safety: Safety::default(),
         bodies,
         obstacles,
     }
