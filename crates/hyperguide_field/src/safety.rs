@@ -258,7 +258,7 @@ mod tests {
     fn far_and_slow_pairs_leave_the_command_alone() {
         let safety = Safety::default();
         let c = safety
-            .constraint(&closing(5.0, 0.1, 0.5), 1.0 / 60.0)
+            .constraint(&closing(5.0, 0.1, 1.0), 1.0 / 60.0)
             .unwrap();
         assert!(c.slack > 0.0);
         let nominal = Vec3::new(-0.4, 0.1, 0.0);
@@ -272,7 +272,7 @@ mod tests {
         let safety = Safety::default();
         // Stopping from 1 m/s at half of 1 m/s² takes 1 m: at 1.05 m it must brake now.
         let c = safety
-            .constraint(&closing(1.08, 1.0, 0.5), 1.0 / 60.0)
+            .constraint(&closing(1.08, 1.0, 1.0), 1.0 / 60.0)
             .unwrap();
         let out = Safety::filter(-0.5 * Vec3::X, &[c], 0.5);
         assert!(out.active && !out.infeasible);
@@ -283,7 +283,7 @@ mod tests {
     fn unmeetable_constraints_brake_along_the_worst_normal() {
         let safety = Safety::default();
         let c = safety
-            .constraint(&closing(0.2, 2.0, 0.5), 1.0 / 60.0)
+            .constraint(&closing(0.2, 2.0, 1.0), 1.0 / 60.0)
             .unwrap();
         let out = Safety::filter(Vec3::ZERO, &[c], 0.5);
         assert!(out.infeasible);

@@ -242,12 +242,16 @@ impl Neighbours {
         } else {
             (&fresh, 1e-3)
         };
-        self.rebuild(
-            &world,
-            Some(tree),
-            reach.max() + skin + margin,
-            Some((reach, skin)),
-        );
+        // The search box must hold the fastest pair's reach: no pair closes faster than
+        // twice the fastest guided body.
+        let fastest = world
+            .handles
+            .iter()
+            .filter_map(|&h| world.bodies.get(h))
+            .map(|b| b.linvel().length())
+            .fold(0.0, f32::max);
+        let search = reach.max().max(reach.for_speed(2.0 * fastest)) + skin + margin;
+        self.rebuild(&world, Some(tree), search, Some((reach, skin)));
         self.fresh_tree = fresh;
         update
     }

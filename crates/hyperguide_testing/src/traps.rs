@@ -684,6 +684,42 @@ fn tight(rng: &mut StdRng, seed: u64) -> Scene {
     finish(scenario, TUNING.coast_speed)
 }
 
+/// The scene for the safety filter: 10 kg beams with the truss's gains, barrier
+/// and time step, from `-half · d` to `half · d` for each direction `d` (head-on, crossing,
+/// four ways), each with `max_force` N (0.05 N is a quarter of the truss's `a_max`).
+#[must_use]
+pub fn crossing_beams(directions: &[Vec3], half: f32, max_force: f32) -> Scene {
+    let truss = truss();
+    let bodies = directions
+        .iter()
+        .enumerate()
+        .map(|(i, &d)| {
+            let mut spec = body(
+                format!("beam {i}"),
+                Kind::Beam,
+                -half * d,
+                half * d,
+                Quat::IDENTITY,
+            );
+            spec.limits = Some(LimitsSpec {
+                max_force: Some(max_force),
+                max_torque: Some(max_force),
+            });
+            spec
+        })
+        .collect();
+    let scenario = Scenario {
+        name: format!("{} beams at {max_force} N", directions.len()),
+        bodies,
+        ..truss
+    };
+    let coast = match scenario.gains {
+        GainsSpec::Raw(gains) => gains.coast_speed(),
+        GainsSpec::Tuning(tuning) => tuning.coast_speed,
+    };
+    finish(scenario, coast)
+}
+
 /// The truss (SPEC §7), its beams starting in a random order along the start line.
 fn truss_order(rng: &mut StdRng, seed: u64) -> Scene {
     let mut scenario = truss();

@@ -9,6 +9,7 @@ mod candidates;
 mod defects;
 mod faults;
 mod guidance;
+mod never_touch;
 mod properties;
 mod random_scenes;
 mod scenario_files;
