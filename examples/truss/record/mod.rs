@@ -9,7 +9,10 @@ pub use outputs::finish;
 
 use bevy::ecs::schedule::SystemSet;
 use bevy::prelude::*;
-use bevy_rapier3d::plugin::context::{DefaultRapierContext, RapierRigidBodySet};
+use bevy_rapier3d::plugin::context::{
+    DefaultRapierContext, RapierContextColliders, RapierRigidBodySet,
+};
+use bevy_rapier3d::rapier::parry::query;
 use hyperguide::bevy::{GuidanceState, GuidanceTelemetry, ScenarioResource};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -73,11 +76,19 @@ pub struct Recording {
     w0: Option<f64>,
     previous_w: Option<f64>,
     max_w_rise: f64,
-    min_separation: Option<(f32, String, String)>,
     max_accel: f32,
     max_angular_accel: f32,
     time_to_assemble: Option<f64>,
     assembled: bool,
+    /// The smallest distance over every pair of colliders (not only those the guidance
+    /// measured), and the pair.
+    closest_of_all: Option<(f32, String, String)>,
+    /// Steps in which some pair touched or came closer than the safety margin, and the
+    /// pairs that did.
+    contact_steps: u64,
+    contact_pairs: Vec<(String, String)>,
+    safety_active_steps: u64,
+    infeasible_steps: u64,
     written: bool,
 }
 
@@ -89,6 +100,11 @@ impl Recording {
 
     pub fn assembled(&self) -> bool {
         self.assembled
+    }
+
+    /// Steps in which some pair touched or came closer than the safety margin.
+    pub fn contact_steps(&self) -> u64 {
+        self.contact_steps
     }
 }
 
@@ -114,12 +130,21 @@ fn record(
     state: Res<GuidanceState>,
     scenario: Res<ScenarioResource>,
     args: Res<Args>,
-    context: Query<&RapierRigidBodySet, With<DefaultRapierContext>>,
+    context: Query<(&RapierRigidBodySet, &RapierContextColliders), With<DefaultRapierContext>>,
     names: Query<&Name>,
 ) {
-    let Ok(set) = context.single() else { return };
+    let Ok((set, colliders)) = context.single() else {
+        return;
+    };
     let r = &mut *recording;
     let report = &telemetry.report;
+    record_contacts(
+        r,
+        report,
+        colliders,
+        &names,
+        scenario.scenario.safety.margin,
+    );
     let t = r.step as f64 * f64::from(scenario.scenario.dt);
     let w0 = *r.w0.get_or_insert(report.w);
     if let Some(previous) = r.previous_w
@@ -128,16 +153,6 @@ fn record(
         r.max_w_rise = r.max_w_rise.max((report.w - previous) / w0);
     }
     r.previous_w = Some(report.w);
-    if report.min_separation < r.min_separation.as_ref().map_or(f32::INFINITY, |m| m.0) {
-        let (first, second) = telemetry
-            .closest_pair
-            .map_or((None, None), |(a, b)| (Some(a), b));
-        r.min_separation = Some((
-            report.min_separation,
-            name_of(&names, first),
-            name_of(&names, second),
-        ));
-    }
     r.max_accel = r.max_accel.max(report.max_accel);
     r.max_angular_accel = r.max_angular_accel.max(report.max_angular_accel);
     if report.converged && !r.assembled {
@@ -185,6 +200,63 @@ fn record(
         }
     }
     r.step += 1;
+}
+
+/// Every pair of colliders measured exactly, this step: the closest of all, and the
+/// pairs that touch or are closer than the safety margin `d_s` (a contact, whether or not
+/// the guidance saw it). Up to 64 colliders; beyond, the guidance's own measure.
+fn record_contacts(
+    r: &mut Recording,
+    report: &hyperguide::rapier::StepReport,
+    colliders: &RapierContextColliders,
+    names: &Query<&Name>,
+    margin: f32,
+) {
+    let set = &colliders.colliders;
+    let name = |handle| name_of(names, colliders.collider_entity(handle));
+    let mut closest: Option<(f32, _, _)> = None;
+    let mut touching = Vec::new();
+    if set.len() <= 64 {
+        let all: Vec<_> = set.iter().collect();
+        for (i, (h1, c1)) in all.iter().enumerate() {
+            for (h2, c2) in &all[i + 1..] {
+                if c1.parent().is_some() && c1.parent() == c2.parent() {
+                    continue;
+                }
+                let Ok(d) = query::distance(c1.position(), c1.shape(), c2.position(), c2.shape())
+                else {
+                    continue;
+                };
+                if closest.as_ref().is_none_or(|c| d < c.0) {
+                    closest = Some((d, *h1, *h2));
+                }
+                if d < margin {
+                    touching.push((*h1, *h2));
+                }
+            }
+        }
+    } else if let Some(pair) = report.min_separation_pair {
+        closest = Some((report.min_separation, pair.collider1, pair.collider2));
+        if report.min_separation < margin || report.overlapping_pairs > 0 {
+            touching.push((pair.collider1, pair.collider2));
+        }
+    }
+    if let Some((d, a, b)) = closest
+        && r.closest_of_all.as_ref().is_none_or(|c| d < c.0)
+    {
+        r.closest_of_all = Some((d, name(a), name(b)));
+    }
+    if !touching.is_empty() {
+        r.contact_steps += 1;
+        for (a, b) in touching {
+            let pair = (name(a), name(b));
+            if !r.contact_pairs.contains(&pair) {
+                r.contact_pairs.push(pair);
+            }
+        }
+    }
+    r.safety_active_steps += u64::from(report.safety_active > 0);
+    r.infeasible_steps += u64::from(report.infeasible > 0);
 }
 
 /// The headless progress bar.

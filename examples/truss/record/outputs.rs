@@ -14,17 +14,26 @@ use super::{Progress, Recording, name_of, plot, stalled_now};
 use crate::{Args, Clock};
 
 /// summary.json. The flags and extremes are latched over the run (`assembled` stays true
-/// once every beam converged, the minima and maxima are over every step); `stalled` and
-/// the final errors are the last step's.
+/// once every beam converged, the minima, maxima and counts are over every step);
+/// `stalled` and the final errors are the last step's.
 #[derive(Serialize)]
 struct Summary<'a> {
     scenario: &'a str,
     /// Every beam converged at some step (latched).
     assembled: bool,
+    /// Assembled, and no contact on the way.
+    clean: bool,
     time_to_assemble_s: Option<f64>,
-    /// Over every step, of the pairs within reach.
+    /// Over every step and every pair of colliders.
     min_separation_m: Option<f32>,
     min_separation_pair: Option<[&'a str; 2]>,
+    /// Steps in which some pair touched or came closer than the safety margin, and the
+    /// pairs that did.
+    contacts: Contacts<'a>,
+    /// Steps in which the safety filter changed some body's command.
+    safety_active_steps: u64,
+    /// Steps in which some body's safety constraints could not all be met.
+    infeasible_steps: u64,
     max_accel_mps2: f32,
     max_angular_accel_radps2: f32,
     final_max_position_error_m: f32,
@@ -37,6 +46,12 @@ struct Summary<'a> {
     /// Routes around static colliders started, replanned and ended, over all beams.
     escape_switches: u64,
     steps: u64,
+}
+
+#[derive(Serialize)]
+struct Contacts<'a> {
+    steps: u64,
+    pairs: Vec<[&'a str; 2]>,
 }
 
 #[derive(Serialize)]
@@ -57,11 +72,20 @@ pub fn finish(world: &mut World) {
     if let Some(bar) = world.get_resource::<Progress>() {
         bar.0.finish_and_clear();
     }
+    let contact_steps = world.resource::<Recording>().contact_steps();
     let code = match result {
         Ok(summary) => {
             println!("{summary}");
             println!("outputs written to {}", args.out.display());
-            AppExit::Success
+            if contact_steps > 0 {
+                // A script or CI must be able to rely on the exit code.
+                eprintln!(
+                    "error: contact: {contact_steps} steps with a pair touching or closer than the safety margin (see summary.json `contacts`)"
+                );
+                AppExit::error()
+            } else {
+                AppExit::Success
+            }
         }
         Err(error) => {
             eprintln!(
@@ -99,12 +123,23 @@ fn write_outputs(world: &mut World, out: &Path) -> Result<String, Box<dyn std::e
     let summary = Summary {
         scenario: &scenario.name,
         assembled: recording.assembled,
+        clean: recording.assembled && recording.contact_steps == 0,
         time_to_assemble_s: recording.time_to_assemble,
-        min_separation_m: recording.min_separation.as_ref().map(|m| m.0),
+        min_separation_m: recording.closest_of_all.as_ref().map(|m| m.0),
         min_separation_pair: recording
-            .min_separation
+            .closest_of_all
             .as_ref()
             .map(|m| [m.1.as_str(), m.2.as_str()]),
+        contacts: Contacts {
+            steps: recording.contact_steps,
+            pairs: recording
+                .contact_pairs
+                .iter()
+                .map(|(a, b)| [a.as_str(), b.as_str()])
+                .collect(),
+        },
+        safety_active_steps: recording.safety_active_steps,
+        infeasible_steps: recording.infeasible_steps,
         max_accel_mps2: recording.max_accel,
         max_angular_accel_radps2: recording.max_angular_accel,
         final_max_position_error_m: telemetry.report.max_position_error(),

@@ -1,12 +1,14 @@
-//! Always arrive through the bevy plugin (SPEC §10): the adapter's wall, cup and
-//! symmetric swap as headless apps, with the same scenes and the same verdicts.
+//! Always arrive, and never touch, through the bevy plugin (SPEC §10, §11): the adapter's
+//! wall, cup, symmetric swap and tight crossings as headless apps, with the same scenes
+//! and the same verdicts.
 
 use std::time::Duration;
 
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use bevy_hyperguide::{GuidanceTelemetry, ScenarioPlugins};
-use hyperguide_testing::traps::{CONTACT, Kind, Scene, scene, symmetric_swap};
+use hyperguide_rapier::Safety;
+use hyperguide_testing::traps::{CONTACT, Kind, Scene, crossing_beams, scene, symmetric_swap};
 
 /// What a scene did in a bevy app, run to its deadline or its arrival.
 struct Verdict {
@@ -77,4 +79,24 @@ fn a_symmetric_swap_resolves_in_bevy() {
         "too close"
     );
     assert_eq!(verdict.stalled_steps, 0);
+}
+
+/// Beams under tight actuators (the head-on pair at 0.05 N, and trapbench's
+/// 4-way crossing): the safety filter keeps every pair outside its margin, in bevy too.
+#[test]
+fn tight_beams_never_touch_in_bevy() {
+    let margin = Safety::default().margin;
+    for trap in [
+        crossing_beams(&[Vec3::X, Vec3::NEG_X], 10.0, 0.05),
+        scene("tight", 2),
+    ] {
+        let verdict = run_in_bevy(&trap);
+        let name = &trap.scenario.name;
+        assert!(verdict.arrived, "{name}: did not arrive");
+        assert!(
+            verdict.min_separation > margin && verdict.overlaps == 0,
+            "{name}: {} m",
+            verdict.min_separation
+        );
+    }
 }
