@@ -144,7 +144,7 @@ impl Safety {
     #[must_use]
     pub fn reach(&self, closing_speed: f32, braking: f32, dt: f32) -> f32 {
         let braking = self.braking_share * braking;
-        if !self.enabled || !(braking.is_finite() && braking > 0.0) {
+        if !(self.enabled && braking.is_finite() && braking > 0.0) {
             return 0.0;
         }
         let v = closing_speed.max(0.0);
@@ -159,7 +159,8 @@ impl Safety {
         if !self.enabled || !braking.is_finite() || !pair.distance.is_finite() {
             return None;
         }
-        if !(braking > 0.0) {
+        // Finite here, so not NaN.
+        if braking <= 0.0 {
             // Nothing to brake with: the pair can only be reported, by a bound no
             // command meets when it is closing.
             let bound = if pair.closing_speed > 0.0 {
