@@ -16,7 +16,7 @@ use super::{GuidedBody, Progress};
 use crate::report::{BodyReport, StallEvent, StepReport};
 
 /// The safety filter keeps at most this many pairs per body, the closest.
-const MAX_SAFETY_PAIRS: usize = 16;
+const MAX_SAFETY_PAIRS: usize = 8;
 
 /// A body may fall asleep once its errors are below this fraction of its tolerances, or
 /// once f32 can no longer resolve its motion toward the goal (see [`evaluate`]).
@@ -142,9 +142,11 @@ pub(super) fn obstacle_push(
     slots: &[PairSlot],
     snap: &Snapshot,
     deflection: &Deflection,
+    safety: &Safety,
     braking: f32,
     other_of: impl Fn(usize, bool) -> Other,
 ) -> Push {
+    let guarded = safety.enabled && braking.is_finite();
     let state = &snap.state;
     let centre = state.position;
     let mut push = Push::default();
@@ -171,15 +173,23 @@ pub(super) fn obstacle_push(
             PairOutcome::Near { gap, normal } => (gap, sign * normal, None),
             PairOutcome::Apart | PairOutcome::Unsupported => continue,
         };
+        if !(deflection.enabled || guarded) {
+            continue;
+        }
         let other = other_of(k, second);
         if deflection.enabled {
             let closing = -(state.velocity - other.velocity).dot(normal);
             push.turn += deflection.turn_rate(distance, normal, closing);
         }
-        if braking.is_finite() {
+        if guarded {
             let (mine, theirs) = witnesses.unwrap_or((centre, other.centre));
             let mine_velocity = state.velocity + state.angular_velocity.cross(mine - centre);
             let closing = -(mine_velocity - other.velocity_at(theirs)).dot(normal);
+            // A pair whose witness points separate, outside the margin, asks for nothing
+            // this step (its bound is below -γ h < 0): leave it out.
+            if closing <= 0.0 && distance > 2.0 * safety.margin {
+                continue;
+            }
             let total = braking + other.braking;
             let pair = PairState {
                 distance,

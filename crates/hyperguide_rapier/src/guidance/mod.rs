@@ -526,6 +526,9 @@ impl Guidance {
             )
         };
         measure_pairs(context, &self.neighbours, &mut self.pair_slots, |pair| {
+            if !safety.enabled || !brakings[pair.body1].is_finite() {
+                return 0.0;
+            }
             let (Ok(first), other) = (&readings[pair.body1], other_of(pair, false)) else {
                 return 0.0;
             };
@@ -555,6 +558,7 @@ impl Guidance {
                 pair_slots,
                 snapshot,
                 &deflection,
+                &safety,
                 brakings[i],
                 |k, second| other_of(&neighbours.pairs[k], second),
             );
