@@ -7,11 +7,12 @@
 //! within the barrier's influence distance `d0` of a guided body (through a neighbour list
 //! built from rapier's broad-phase BVH), measures each pair exactly with parry, and applies the corrected
 //! Eq. 15 of the paper as a force and a torque. The repulsion acts at the witness points,
-//! so obstacles turn bodies as well as push them. Two additions keep bodies from getting
-//! stuck, both on by default and off with [`Deflection::OFF`] and [`Escape::OFF`]: a
-//! zero-work gyroscopic [`Deflection`] that turns closing bodies around each other with
-//! one handedness, and an [`Escape`] that leads a body around static colliders that block
-//! its way.
+//! so obstacles turn bodies as well as push them. Three additions, all on by default and
+//! off with [`Deflection::OFF`], [`Escape::OFF`] and [`Safety::OFF`], make bodies arrive
+//! and never touch: a zero-work gyroscopic [`Deflection`] that turns closing bodies around
+//! each other with one handedness, an [`Escape`] that leads a body around static colliders
+//! that block its way, and a braking-aware [`Safety`] filter that keeps every pair able to
+//! stop before its margin with the actuators it has.
 //!
 //! ```
 //! use glam::{Quat, Vec3};

@@ -109,7 +109,8 @@ pub struct StepReport {
     pub time: f64,
     /// The Lyapunov function `W = Σ bodies + Σ pairs φ(d)`.
     pub w: f64,
-    /// The smallest separation over the pairs within `d0` this step, m (`f32::INFINITY`
+    /// The smallest separation over the pairs measured exactly this step (those within
+    /// `d0`, and beyond it those closing fast enough for the safety filter), m (`f32::INFINITY`
     /// when there is none, and before the first step). As exact as parry's f32 queries:
     /// GJK stops within about 1e-3 of the distance.
     pub min_separation: f32,

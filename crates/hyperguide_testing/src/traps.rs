@@ -13,6 +13,7 @@ use hyperguide_rapier::{Escape, ObstacleModel, StepReport, Tolerances};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rapier3d::parry::query;
+use rapier3d::pipeline::PhysicsWorld;
 
 /// Closer than this counts as a contact, m.
 pub const CONTACT: f32 = 0.01;
@@ -116,11 +117,7 @@ pub fn run_guided(
             break;
         }
         world.world.step();
-        outcome.contact |= world
-            .world
-            .narrow_phase
-            .contact_pairs()
-            .any(|pair| pair.has_any_active_contact());
+        outcome.contact |= touching(&world.world);
     }
     for (starts, arrival) in stall_starts.iter().zip(&arrived) {
         outcome.stalls += starts.len() as u32;
@@ -129,6 +126,15 @@ pub fn run_guided(
         }
     }
     outcome
+}
+
+/// Whether rapier's narrow phase has any pair in contact.
+#[must_use]
+pub fn touching(world: &PhysicsWorld) -> bool {
+    world
+        .narrow_phase
+        .contact_pairs()
+        .any(|pair| pair.has_any_active_contact())
 }
 
 /// The smallest exact distance between a body's collider and any other collider, m.
@@ -660,28 +666,34 @@ fn tight(rng: &mut StdRng, seed: u64) -> Scene {
         1 => &[Vec3::X, Vec3::Z],
         _ => &[Vec3::X, Vec3::NEG_X, Vec3::Z, Vec3::NEG_Z],
     };
-    let bodies = directions
+    // 10 kg at `share` of 1 m/s²; torque for the same angular share.
+    let limits = LimitsSpec {
+        max_force: Some(10.0 * TUNING.max_accel * share),
+        max_torque: Some(7.5 * TUNING.max_angular_accel * share),
+    };
+    let bodies = beams_through_the_centre(directions, half, limits);
+    let mut scenario = scenario(format!("tight {seed}"), bodies, Vec::new());
+    scenario.description = format!("actuators at {:.0} % of a_max", 100.0 * share);
+    finish(scenario, TUNING.coast_speed)
+}
+
+/// Beams from `-half · d` to `half · d` for each direction `d`, all through the centre,
+/// with these limits.
+fn beams_through_the_centre(directions: &[Vec3], half: f32, limits: LimitsSpec) -> Vec<BodySpec> {
+    directions
         .iter()
         .enumerate()
-        .map(|(i, &d)| {
-            let mut spec = body(
+        .map(|(i, &d)| BodySpec {
+            limits: Some(limits),
+            ..body(
                 format!("beam {i}"),
                 Kind::Beam,
                 -half * d,
                 half * d,
                 Quat::IDENTITY,
-            );
-            // 10 kg at `share` of 1 m/s²; torque for the same angular share.
-            spec.limits = Some(LimitsSpec {
-                max_force: Some(10.0 * TUNING.max_accel * share),
-                max_torque: Some(7.5 * TUNING.max_angular_accel * share),
-            });
-            spec
+            )
         })
-        .collect();
-    let mut scenario = scenario(format!("tight {seed}"), bodies, Vec::new());
-    scenario.description = format!("actuators at {:.0} % of a_max", 100.0 * share);
-    finish(scenario, TUNING.coast_speed)
+        .collect()
 }
 
 /// The scene for the safety filter: 10 kg beams with the truss's gains, barrier
@@ -690,24 +702,11 @@ fn tight(rng: &mut StdRng, seed: u64) -> Scene {
 #[must_use]
 pub fn crossing_beams(directions: &[Vec3], half: f32, max_force: f32) -> Scene {
     let truss = truss();
-    let bodies = directions
-        .iter()
-        .enumerate()
-        .map(|(i, &d)| {
-            let mut spec = body(
-                format!("beam {i}"),
-                Kind::Beam,
-                -half * d,
-                half * d,
-                Quat::IDENTITY,
-            );
-            spec.limits = Some(LimitsSpec {
-                max_force: Some(max_force),
-                max_torque: Some(max_force),
-            });
-            spec
-        })
-        .collect();
+    let limits = LimitsSpec {
+        max_force: Some(max_force),
+        max_torque: Some(max_force),
+    };
+    let bodies = beams_through_the_centre(directions, half, limits);
     let scenario = Scenario {
         name: format!("{} beams at {max_force} N", directions.len()),
         bodies,

@@ -10,7 +10,7 @@ use std::borrow::Cow;
 use glam::Vec3;
 use hyperguide_rapier::scenario::ShapeSpec;
 
-use hyperguide_testing::traps::{CONTACT, Outcome, Scene, TUNING};
+use hyperguide_testing::traps::{CONTACT, Outcome, Scene, TUNING, touching};
 
 pub fn run_orca(scene: &Scene) -> Outcome {
     let scenario = &scene.scenario;
@@ -91,11 +91,7 @@ pub fn run_orca(scene: &Scene) -> Outcome {
             break;
         }
         world.world.step();
-        outcome.contact |= world
-            .world
-            .narrow_phase
-            .contact_pairs()
-            .any(|pair| pair.has_any_active_contact());
+        outcome.contact |= touching(&world.world);
     }
     outcome
 }

@@ -2,8 +2,8 @@
 //! straight line to its goal, the well is led along a route around it (SPEC §10).
 //!
 //! A body whose line of sight to its goal is blocked (checked every
-//! [`Escape::check_interval`], and whenever it is stalled) gets a route from
-//! [`planner::plan`]. While it follows the route, the well's goal is a sub-goal on the
+//! [`Escape::check_interval`]) gets a route from [`planner::plan`]; one that stalls on its
+//! route, or loses sight of every point of it, replans. While it follows the route, the well's goal is a sub-goal on the
 //! route, [`Escape::lookahead`] ahead of the body and in its sight (pure pursuit); the
 //! attitude goal stays the body's own. As soon as the goal itself is in sight the route is
 //! dropped and the paper's law runs as written. Where nothing static blocks the way,
@@ -146,6 +146,11 @@ impl EscapeState {
     /// Where the well leads the body instead of its goal, while it escapes.
     pub fn sub_goal(&self) -> Option<Vec3> {
         self.sub_goal
+    }
+
+    /// Whether this step has anything to do: a route to follow, or a check that is due.
+    pub fn due(&self, time: f64) -> bool {
+        !self.route.is_empty() || time >= self.next_check
     }
 
     /// Drops the route (the goal changed); the next step checks the line of sight.

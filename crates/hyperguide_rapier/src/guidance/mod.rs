@@ -5,10 +5,11 @@
 //!
 //! | stage | file | what |
 //! |---|---|---|
-//! | snapshot | [`rigid_body`] | read every guided body (in parallel if asked); drop the ones that can no longer be guided |
-//! | pairs | [`pairs`] | update the neighbour list, measure every candidate pair into its slot |
+//! | snapshot | [`rigid_body`] | read every guided body (in parallel if asked); drop the ones that can no longer be guided; each one's braking |
+//! | list | [`crate::neighbours`] | update the neighbour list |
 //! | escape | [`crate::escape`] | for bodies whose way a static collider blocks, a route and a sub-goal on it |
-//! | bodies | [`bodies`] | each body's command from its snapshot and its pairs' pushes and turns |
+//! | pairs | [`pairs`] | measure every candidate pair into its slot |
+//! | bodies | [`bodies`] | each body's command from its snapshot and its pairs: the law, the deflection, the limits, the safety filter |
 //! | totals | [`pairs`], [`bodies`] | apply the commands and add up `W` and the report, in a fixed order |
 //!
 //! The per-slot kernels of the pair and body stages are shared by the serial and the
@@ -73,8 +74,11 @@ struct Progress {
 ///
 /// Call [`Guidance::step`] (or [`Guidance::step_world`]) once per physics step, *before*
 /// `PhysicsPipeline::step`. It measures every pair within the barrier's influence distance
-/// `d0` with parry, computes the corrected Eq. 15 for each body, and replaces last step's
-/// guidance force and torque with the new ones. Forces the user added stay on the body.
+/// `d0` with parry (and beyond it, the pairs closing fast enough for the deflection and
+/// the safety filter), computes the corrected Eq. 15 for each body, leads it around static
+/// traps ([`Escape`]), turns it around closing bodies ([`Deflection`]), keeps every pair
+/// able to stop with the actuators it has ([`Safety`]), and replaces last step's guidance
+/// force and torque with the new ones. Forces the user added stay on the body.
 ///
 /// # Cost
 ///
@@ -619,6 +623,9 @@ impl Guidance {
             let Ok(snapshot) = &self.readings[i] else {
                 continue;
             };
+            if !guided.escape.due(self.elapsed) {
+                continue;
+            }
             let position = snapshot.state.position;
             let sight = Sight {
                 query: &query,
