@@ -108,6 +108,8 @@ pub(crate) struct GuidedColliders<'a> {
     pub guided: &'a Coarena<usize>,
     /// The guided bodies' handles, by number.
     pub handles: &'a [RigidBodyHandle],
+    /// The guided bodies' braking, by number, m/s² (for the safety filter's reach).
+    pub brakings: &'a [f32],
     pub filter: Option<&'a ObstacleFilter>,
 }
 
@@ -122,8 +124,6 @@ pub(crate) struct Reach {
     /// The deflection's time horizon, s.
     pub horizon: f32,
     pub safety: Safety,
-    /// The least braking of any guided body, m/s².
-    pub braking: f32,
     pub dt: f32,
 }
 
@@ -133,14 +133,14 @@ impl Reach {
         self.d0.max(self.range)
     }
 
-    /// How far apart a pair of bodies at this relative speed may be listed, m. Both
-    /// reaches grow with the speed, taken at twice its value, so that a list built now
-    /// still holds the pairs that matter while the speeds change.
-    fn for_speed(&self, relative_speed: f32) -> f32 {
+    /// How far apart a pair at this relative speed, with this braking, may be listed, m.
+    /// Both reaches grow with the speed, taken at twice its value, so that a list built
+    /// now still holds the pairs that matter while the speeds change.
+    fn for_speed(&self, relative_speed: f32, braking: f32) -> f32 {
         let fast = 2.0 * relative_speed;
         self.d0
             .max((self.horizon * fast).min(self.range))
-            .max(self.safety.reach(fast, self.braking, self.dt))
+            .max(self.safety.reach(fast, braking, self.dt))
     }
 }
 
@@ -207,7 +207,7 @@ impl Neighbours {
         }
         let skin = match search {
             CandidateSearch::AllPairs => {
-                self.rebuild(&world, None, 0.0, None);
+                self.rebuild(&world, None, None);
                 return update;
             }
             CandidateSearch::NeighbourList { skin } => skin,
@@ -242,16 +242,7 @@ impl Neighbours {
         } else {
             (&fresh, 1e-3)
         };
-        // The search box must hold the fastest pair's reach: no pair closes faster than
-        // twice the fastest guided body.
-        let fastest = world
-            .handles
-            .iter()
-            .filter_map(|&h| world.bodies.get(h))
-            .map(|b| b.linvel().length())
-            .fold(0.0, f32::max);
-        let search = reach.max().max(reach.for_speed(2.0 * fastest)) + skin + margin;
-        self.rebuild(&world, Some(tree), search, Some((reach, skin)));
+        self.rebuild(&world, Some((tree, margin)), Some((reach, skin)));
         self.fresh_tree = fresh;
         update
     }
@@ -276,11 +267,14 @@ impl Neighbours {
     }
 
     /// Rebuilds the list. With a `tree`, candidates are the leaves whose AABBs meet each
-    /// guided collider's AABB loosened by `search`; without one, every collider is a
-    /// candidate. With `keep_within`, a candidate is listed only if a lower bound of its
-    /// distance now (bounding spheres, then the gap along the line between the centres) is
-    /// at most that: a pair farther apart cannot come within `d0` before the list goes
-    /// stale.
+    /// guided collider's AABB loosened by the reach its body can need (at twice the
+    /// fastest guided body's speed, the fastest any pair can close, with its own braking
+    /// alone) plus the skin and the tree's staleness `margin`; without one, every collider
+    /// is a candidate. With `keep_within`, a candidate is listed only if a lower bound of
+    /// its distance now (bounding spheres, then the gap along the line between the
+    /// centres) is at most the pair's reach (at its relative speed, with the braking of
+    /// both bodies if both are guided) plus the skin: a pair farther apart cannot come
+    /// within it before the list goes stale.
     ///
     /// A pair of two guided bodies is listed once, from its lower collider index, and only
     /// when the user filter accepts both colliders: it pushes both bodies, so whether it
@@ -288,8 +282,7 @@ impl Neighbours {
     fn rebuild(
         &mut self,
         world: &GuidedColliders<'_>,
-        tree: Option<&Bvh>,
-        search: f32,
+        tree: Option<(&Bvh, f32)>,
         keep_within: Option<(Reach, f32)>,
     ) {
         let colliders = world.colliders;
@@ -305,11 +298,24 @@ impl Neighbours {
                 .and_then(|h| world.bodies.get(h))
                 .map_or(Vec3::ZERO, |b| b.linvel())
         };
+        let fastest = world
+            .handles
+            .iter()
+            .filter_map(|&h| world.bodies.get(h))
+            .map(|b| b.linvel().length())
+            .fold(0.0, f32::max);
+        let braking_of = |body: usize| world.brakings.get(body).copied().unwrap_or(0.0);
         for (body1, &handle) in world.handles.iter().enumerate() {
             let Some(body) = world.bodies.get(handle) else {
                 continue;
             };
             let velocity1 = body.linvel();
+            let search = keep_within.map_or(0.0, |(reach, skin)| {
+                reach
+                    .max()
+                    .max(reach.for_speed(2.0 * fastest, braking_of(body1)))
+                    + skin
+            });
             for &collider1 in body.colliders() {
                 let Some(c1) = colliders.get(collider1) else {
                     continue;
@@ -327,9 +333,10 @@ impl Neighbours {
                     {
                         return;
                     }
+                    let braking = braking_of(body1) + body2.map_or(0.0, braking_of);
                     if let Some((reach, skin)) = keep_within
                         && lower_bound(tracked, collider1, c1, collider2, c2)
-                            > reach.for_speed(velocity1.distance(velocity(c2))) + skin
+                            > reach.for_speed(velocity1.distance(velocity(c2)), braking) + skin
                     {
                         return;
                     }
@@ -341,8 +348,8 @@ impl Neighbours {
                     });
                 };
                 match tree {
-                    Some(tree) => {
-                        let aabb = c1.compute_aabb().loosened(search);
+                    Some((tree, margin)) => {
+                        let aabb = c1.compute_aabb().loosened(search + margin);
                         for leaf in tree.intersect_aabb(&aabb) {
                             if let Some((c2, collider2)) = colliders.get_unknown_gen(leaf) {
                                 consider(collider2, c2);

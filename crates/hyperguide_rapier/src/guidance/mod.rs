@@ -477,7 +477,6 @@ impl Guidance {
             range: self.config.deflection.reach(),
             horizon: self.config.deflection.horizon,
             safety,
-            braking: self.brakings.iter().copied().fold(f32::INFINITY, f32::min),
             dt,
         };
         let update = self.neighbours.update(
@@ -491,6 +490,7 @@ impl Guidance {
                 dispatcher,
                 guided: &self.index,
                 handles: &self.handles,
+                brakings: &self.brakings,
                 filter: self.filter.as_deref(),
             },
         );
