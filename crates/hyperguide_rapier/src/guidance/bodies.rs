@@ -391,7 +391,12 @@ pub(super) fn apply_and_total(
 }
 
 /// Opens a stall event, or closes the body's open one.
-fn record_stall(history: &mut Vec<StallEvent>, handle: RigidBodyHandle, stalled: bool, time: f64) {
+pub(super) fn record_stall(
+    history: &mut Vec<StallEvent>,
+    handle: RigidBodyHandle,
+    stalled: bool,
+    time: f64,
+) {
     if stalled {
         history.push(StallEvent {
             handle,

@@ -33,7 +33,7 @@ use crate::escape::{Escape, EscapeState, EscapeStep, Sight};
 use crate::neighbours::{CandidatePair, CandidateSearch, GuidedColliders, Neighbours, Reach};
 use crate::parallel::fill;
 use crate::report::{DroppedBody, StallEvent, StepReport};
-use bodies::{BodyStep, BodyWorld, Other, apply_and_total, evaluate, obstacle_push};
+use bodies::{BodyStep, BodyWorld, Other, apply_and_total, evaluate, obstacle_push, record_stall};
 use pairs::{PairContext, PairSlot, measure_pairs, pair_totals};
 use rigid_body::{Reading, bounding_radius, has_usable_mass, read, replace_applied};
 use settings::{validate_goal, validate_parallel, validate_search, validate_settings};
@@ -376,6 +376,8 @@ impl Guidance {
         if let Some(body) = bodies.get_mut(handle) {
             replace_applied(body, guided.applied, Wrench::default(), false);
         }
+        // A body no longer guided is no longer stalled.
+        record_stall(&mut self.stall_history, handle, false, self.elapsed);
         self.reindex();
         Ok(())
     }
@@ -649,6 +651,7 @@ impl Guidance {
     /// non-finite, or no longer dynamic), with their readings, and lists them in the report.
     fn drop_unguidable(&mut self, bodies: &mut RigidBodySet) {
         let dropped = &mut self.report.dropped;
+        let (history, time) = (&mut self.stall_history, self.elapsed);
         let mut readings = self.readings.iter();
         self.bodies.retain(|guided| {
             let Some(&Err(reason)) = readings.next() else {
@@ -657,6 +660,7 @@ impl Guidance {
             if let Some(body) = bodies.get_mut(guided.handle) {
                 replace_applied(body, guided.applied, Wrench::default(), false);
             }
+            record_stall(history, guided.handle, false, time);
             dropped.push(DroppedBody {
                 handle: guided.handle,
                 reason,

@@ -180,3 +180,28 @@ fn the_escape_is_what_gets_through() {
     assert_eq!(world.guidance.stall_history().len(), 1);
     assert_eq!(world.guidance.stall_history()[0].until, None);
 }
+
+/// A stalled body that leaves guidance closes its stall in the history: it is no longer
+/// stalled, and nothing is left open for a body that is not guided.
+#[test]
+fn removing_a_stalled_body_closes_its_stall() {
+    let mut trap = scene("wall", 0);
+    trap.scenario.escape = Escape::OFF;
+    let mut world = trap.scenario.build().unwrap();
+    while !world.guidance.report().stalled {
+        assert!(world.guidance.report().time < 120.0, "never stalled");
+        world.step();
+    }
+    let body = world.bodies[0];
+    world
+        .guidance
+        .remove(&mut world.world.bodies, body)
+        .unwrap();
+    let history = world.guidance.stall_history();
+    assert_eq!(history.len(), 1);
+    assert!(
+        history[0]
+            .until
+            .is_some_and(|until| until >= history[0].since)
+    );
+}
