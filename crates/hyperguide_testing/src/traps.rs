@@ -198,7 +198,7 @@ impl Scene {
             .map_or(0, |(i, _)| i);
         scenario.bodies = vec![scenario.bodies.swap_remove(longest)];
         scenario.obstacles.clear();
-        finish(scenario, self.coast_speed)
+        finish(scenario)
     }
 }
 
@@ -338,7 +338,12 @@ fn scenario(name: String, bodies: Vec<BodySpec>, obstacles: Vec<ObstacleSpec>) -
     }
 }
 
-fn finish(scenario: Scenario, coast_speed: f32) -> Scene {
+fn finish(scenario: Scenario) -> Scene {
+    let coast_speed = scenario
+        .gains
+        .gains()
+        .expect("the built-in scenes' gains are valid")
+        .coast_speed();
     let straight_distance = scenario
         .bodies
         .iter()
@@ -388,14 +393,11 @@ fn wall(rng: &mut StdRng, seed: u64) -> Scene {
         Quat::IDENTITY,
         Vec3::new(0.5 * width, 0.5 * height, 0.05),
     );
-    finish(
-        scenario(
-            format!("wall {seed}"),
-            vec![body("body".into(), kind, start, goal, rotation)],
-            vec![wall],
-        ),
-        TUNING.coast_speed,
-    )
+    finish(scenario(
+        format!("wall {seed}"),
+        vec![body("body".into(), kind, start, goal, rotation)],
+        vec![wall],
+    ))
 }
 
 /// A cup of five plates, open toward the body, of random size, depth and orientation; the
@@ -457,14 +459,11 @@ fn cup(rng: &mut StdRng, seed: u64) -> Scene {
     } else {
         yaw(rng)
     };
-    finish(
-        scenario(
-            format!("cup {seed}"),
-            vec![body("body".into(), kind, start, goal, rotation)],
-            obstacles,
-        ),
-        TUNING.coast_speed,
-    )
+    finish(scenario(
+        format!("cup {seed}"),
+        vec![body("body".into(), kind, start, goal, rotation)],
+        obstacles,
+    ))
 }
 
 /// Random static boxes, balls and capsules at 5–30 % volume fill of a 24 × 8 × 8 m
@@ -568,7 +567,7 @@ fn clutter(rng: &mut StdRng, seed: u64) -> Scene {
         obstacles,
     );
     scenario.description = format!("fill {:.1} %", 100.0 * filled / volume);
-    finish(scenario, TUNING.coast_speed)
+    finish(scenario)
 }
 
 fn segment_distance(p: Vec3, a: Vec3, b: Vec3) -> f32 {
@@ -623,10 +622,7 @@ fn swap(rng: &mut StdRng, seed: u64) -> Scene {
             body(format!("b{i}"), kinds[i], start, -start, rotation)
         })
         .collect();
-    finish(
-        scenario(format!("swap {seed}"), bodies, Vec::new()),
-        TUNING.coast_speed,
-    )
+    finish(scenario(format!("swap {seed}"), bodies, Vec::new()))
 }
 
 /// `count` bodies of one kind, evenly spaced on a horizontal circle, each going to the
@@ -642,10 +638,11 @@ pub fn symmetric_swap(count: usize, kind: Kind) -> Scene {
             body(format!("b{i}"), kind, start, -start, Quat::IDENTITY)
         })
         .collect();
-    finish(
-        scenario(format!("symmetric swap of {count}"), bodies, Vec::new()),
-        TUNING.coast_speed,
-    )
+    finish(scenario(
+        format!("symmetric swap of {count}"),
+        bodies,
+        Vec::new(),
+    ))
 }
 
 fn fibonacci(i: usize, count: usize) -> Vec3 {
@@ -674,7 +671,7 @@ fn tight(rng: &mut StdRng, seed: u64) -> Scene {
     let bodies = beams_through_the_centre(directions, half, limits);
     let mut scenario = scenario(format!("tight {seed}"), bodies, Vec::new());
     scenario.description = format!("actuators at {:.0} % of a_max", 100.0 * share);
-    finish(scenario, TUNING.coast_speed)
+    finish(scenario)
 }
 
 /// Beams from `-half · d` to `half · d` for each direction `d`, all through the centre,
@@ -712,11 +709,7 @@ pub fn crossing_beams(directions: &[Vec3], half: f32, max_force: f32) -> Scene {
         bodies,
         ..truss
     };
-    let coast = match scenario.gains {
-        GainsSpec::Raw(gains) => gains.coast_speed(),
-        GainsSpec::Tuning(tuning) => tuning.coast_speed,
-    };
-    finish(scenario, coast)
+    finish(scenario)
 }
 
 /// The truss (SPEC §7), its beams starting in a random order along the start line.
@@ -730,9 +723,5 @@ fn truss_order(rng: &mut StdRng, seed: u64) -> Scene {
     for (body, start) in scenario.bodies.iter_mut().zip(starts) {
         body.start = start;
     }
-    let coast = match scenario.gains {
-        GainsSpec::Raw(gains) => gains.coast_speed(),
-        GainsSpec::Tuning(tuning) => tuning.coast_speed,
-    };
-    finish(scenario, coast)
+    finish(scenario)
 }

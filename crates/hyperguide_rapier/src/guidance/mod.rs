@@ -36,7 +36,9 @@ use crate::report::{DroppedBody, StallEvent, StepReport};
 use bodies::{BodyStep, BodyWorld, Other, apply_and_total, evaluate, obstacle_push, record_stall};
 use pairs::{PairContext, PairSlot, measure_pairs, pair_totals};
 use rigid_body::{Reading, bounding_radius, has_usable_mass, read, replace_applied};
-use settings::{validate_goal, validate_parallel, validate_search, validate_settings};
+use settings::{
+    guidance_wide, validate_goal, validate_parallel, validate_search, validate_settings,
+};
 
 pub use rigid_body::centre_of_mass_goal;
 pub use settings::{BodySettings, GuidanceConfig, ObstacleFilter, Tolerances};
@@ -186,13 +188,7 @@ impl Guidance {
     /// # Errors
     /// [`GuidanceError::Parameter`] naming the bad field.
     pub fn set_deflection(&mut self, deflection: Deflection) -> Result<(), GuidanceError> {
-        deflection
-            .validate()
-            .map_err(|source| GuidanceError::Parameter {
-                scope: ParameterScope::Guidance,
-                context: "deflection",
-                source,
-            })?;
+        deflection.validate().map_err(guidance_wide("deflection"))?;
         self.config.deflection = deflection;
         self.neighbours.invalidate();
         Ok(())
@@ -204,13 +200,7 @@ impl Guidance {
     /// # Errors
     /// [`GuidanceError::Parameter`] naming the bad field.
     pub fn set_escape(&mut self, escape: Escape) -> Result<(), GuidanceError> {
-        escape
-            .validate()
-            .map_err(|source| GuidanceError::Parameter {
-                scope: ParameterScope::Guidance,
-                context: "escape",
-                source,
-            })?;
+        escape.validate().map_err(guidance_wide("escape"))?;
         self.config.escape = escape;
         for guided in &mut self.bodies {
             guided.escape.reset();
@@ -224,13 +214,7 @@ impl Guidance {
     /// # Errors
     /// [`GuidanceError::Parameter`] naming the bad field.
     pub fn set_safety(&mut self, safety: Safety) -> Result<(), GuidanceError> {
-        safety
-            .validate()
-            .map_err(|source| GuidanceError::Parameter {
-                scope: ParameterScope::Guidance,
-                context: "safety",
-                source,
-            })?;
+        safety.validate().map_err(guidance_wide("safety"))?;
         self.config.safety = safety;
         self.neighbours.invalidate();
         Ok(())

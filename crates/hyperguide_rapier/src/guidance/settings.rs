@@ -121,28 +121,27 @@ impl GuidanceConfig {
     /// [`GuidanceError::Parameter`] naming the bad field and value, or
     /// [`GuidanceError::ParallelUnavailable`].
     pub fn validate(&self) -> Result<(), GuidanceError> {
-        let scope = ParameterScope::Guidance;
-        self.barrier
-            .validate()
-            .map_err(|source| GuidanceError::Parameter {
-                scope,
-                context: "barrier",
-                source,
-            })?;
-        validate_settings(scope, &self.default_settings)?;
+        self.barrier.validate().map_err(guidance_wide("barrier"))?;
+        validate_settings(ParameterScope::Guidance, &self.default_settings)?;
         validate_search(self.candidate_search)?;
-        let part = |context: &'static str| {
-            move |source| GuidanceError::Parameter {
-                scope,
-                context,
-                source,
-            }
-        };
-        self.tolerances.validate().map_err(part("tolerances"))?;
-        self.deflection.validate().map_err(part("deflection"))?;
-        self.escape.validate().map_err(part("escape"))?;
-        self.safety.validate().map_err(part("safety"))?;
+        self.tolerances
+            .validate()
+            .map_err(guidance_wide("tolerances"))?;
+        self.deflection
+            .validate()
+            .map_err(guidance_wide("deflection"))?;
+        self.escape.validate().map_err(guidance_wide("escape"))?;
+        self.safety.validate().map_err(guidance_wide("safety"))?;
         validate_parallel(self.parallel)
+    }
+}
+
+/// The error for a bad guidance-wide setting: `context` is the part it is in.
+pub(super) fn guidance_wide(context: &'static str) -> impl Fn(ParameterError) -> GuidanceError {
+    move |source| GuidanceError::Parameter {
+        scope: ParameterScope::Guidance,
+        context,
+        source,
     }
 }
 
@@ -205,11 +204,7 @@ pub(super) fn validate_search(search: CandidateSearch) -> Result<(), GuidanceErr
     } else {
         return Ok(());
     };
-    Err(GuidanceError::Parameter {
-        scope: ParameterScope::Guidance,
-        context: "candidate_search",
-        source,
-    })
+    Err(guidance_wide("candidate_search")(source))
 }
 
 pub(super) fn validate_settings(

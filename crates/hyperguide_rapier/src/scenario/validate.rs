@@ -98,10 +98,18 @@ fn spans_a_volume(points: &[Vec3]) -> bool {
     extent > 0.0 && (d - a).dot(normal).abs() > 1e-6 * extent * extent * extent
 }
 
+/// Deserialises a `T` and rejects it, with `check`'s message, unless `check` passes.
+fn checked<'de, D: Deserializer<'de>, T: Deserialize<'de>, E: Display>(
+    d: D,
+    check: impl FnOnce(&T) -> Result<(), E>,
+) -> Result<T, D::Error> {
+    let value = T::deserialize(d)?;
+    check(&value).map_err(D::Error::custom)?;
+    Ok(value)
+}
+
 pub(super) fn gains<'de, D: Deserializer<'de>>(d: D) -> Result<GainsSpec, D::Error> {
-    let spec = GainsSpec::deserialize(d)?;
-    spec.gains().map_err(D::Error::custom)?;
-    Ok(spec)
+    checked(d, |spec: &GainsSpec| spec.gains().map(|_| ()))
 }
 
 pub(super) fn optional_gains<'de, D: Deserializer<'de>>(
@@ -111,9 +119,7 @@ pub(super) fn optional_gains<'de, D: Deserializer<'de>>(
 }
 
 pub(super) fn limits<'de, D: Deserializer<'de>>(d: D) -> Result<LimitsSpec, D::Error> {
-    let spec = LimitsSpec::deserialize(d)?;
-    spec.limits().validate().map_err(D::Error::custom)?;
-    Ok(spec)
+    checked(d, |spec: &LimitsSpec| spec.limits().validate())
 }
 
 pub(super) fn optional_limits<'de, D: Deserializer<'de>>(
@@ -123,33 +129,23 @@ pub(super) fn optional_limits<'de, D: Deserializer<'de>>(
 }
 
 pub(super) fn barrier<'de, D: Deserializer<'de>>(d: D) -> Result<Barrier, D::Error> {
-    let barrier = Barrier::deserialize(d)?;
-    barrier.validate().map_err(D::Error::custom)?;
-    Ok(barrier)
+    checked(d, Barrier::validate)
 }
 
 pub(super) fn tolerances<'de, D: Deserializer<'de>>(d: D) -> Result<Tolerances, D::Error> {
-    let tolerances = Tolerances::deserialize(d)?;
-    tolerances.validate().map_err(D::Error::custom)?;
-    Ok(tolerances)
+    checked(d, Tolerances::validate)
 }
 
 pub(super) fn deflection<'de, D: Deserializer<'de>>(d: D) -> Result<Deflection, D::Error> {
-    let deflection = Deflection::deserialize(d)?;
-    deflection.validate().map_err(D::Error::custom)?;
-    Ok(deflection)
+    checked(d, Deflection::validate)
 }
 
 pub(super) fn escape<'de, D: Deserializer<'de>>(d: D) -> Result<Escape, D::Error> {
-    let escape = Escape::deserialize(d)?;
-    escape.validate().map_err(D::Error::custom)?;
-    Ok(escape)
+    checked(d, Escape::validate)
 }
 
 pub(super) fn safety<'de, D: Deserializer<'de>>(d: D) -> Result<Safety, D::Error> {
-    let safety = Safety::deserialize(d)?;
-    safety.validate().map_err(D::Error::custom)?;
-    Ok(safety)
+    checked(d, Safety::validate)
 }
 
 pub(super) fn unique_bodies<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<BodySpec>, D::Error> {
