@@ -30,6 +30,14 @@ pub fn error_angle(error: Quat) -> f32 {
     2.0 * half
 }
 
+/// `Ω = ω - R(q_e) ω_G`: the body's angular velocity relative to a goal frame turning at
+/// `ω_G` (world frame), as `q_e` sees it: `q̇_e = ½ Ω ⊗ q_e` (SPEC §12). For a goal that
+/// does not turn it is `ω`.
+#[must_use]
+pub fn relative_angular_velocity(angular_velocity: Vec3, error: Quat, goal_rate: Vec3) -> Vec3 {
+    angular_velocity - error * goal_rate
+}
+
 /// `V_rot = λq |q̄_e|² = λq sin²(θ/2)`, for the gain `λq`.
 ///
 /// Invariant under `q_e → -q_e`, bounded by `λq`, and smooth everywhere.
@@ -77,6 +85,25 @@ mod tests {
                 (analytic - numeric).length() <= tolerance,
                 "analytic {analytic}, numeric {numeric}"
             );
+        }
+    }
+
+    /// `q̇_e = ½ Ω ⊗ q_e`: one small step of body and goal moves `q_e` as `Ω` says.
+    #[test]
+    fn relative_rate_moves_the_error_quaternion() {
+        let mut rng = StdRng::seed_from_u64(11);
+        for _ in 0..100 {
+            let (q, goal) = (random_rotation(&mut rng), random_rotation(&mut rng));
+            let w = random_rotation(&mut rng) * Vec3::new(0.3, 0.0, 0.0);
+            let w_goal = random_rotation(&mut rng) * Vec3::new(0.0, 0.2, 0.0);
+            let h = 1e-3;
+            let step = |rate: Vec3, q: Quat| Quat::from_scaled_axis(rate * h) * q;
+            let before = error_quaternion(q, goal);
+            let after = error_quaternion(step(w, q), step(w_goal, goal));
+            let omega = relative_angular_velocity(w, before, w_goal);
+            let predicted = step(omega, before);
+            let gap = (after * predicted.conjugate()).xyz().length();
+            assert!(gap < 2e-6, "gap {gap} rad after one step");
         }
     }
 

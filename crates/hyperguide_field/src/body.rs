@@ -85,7 +85,7 @@ impl MassProperties {
     }
 }
 
-/// A goal pose with optional feed-forward motion (moving goals, SPEC §1).
+/// A goal pose with optional feed-forward motion (moving and turning goals, SPEC §12).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Goal {
     /// `r_G`, m.
@@ -96,6 +96,11 @@ pub struct Goal {
     pub acceleration: Vec3,
     /// `q_G`, body to world. Expected to be normalised; see [`Goal::validate`].
     pub rotation: Quat,
+    /// `ω_G`, the goal frame's angular velocity in the world frame, rad/s (zero for a goal
+    /// that does not turn).
+    pub angular_velocity: Vec3,
+    /// `ω̇_G`, world frame, rad/s² (zero for a goal that turns steadily or not at all).
+    pub angular_acceleration: Vec3,
 }
 
 impl Goal {
@@ -107,6 +112,33 @@ impl Goal {
             velocity: Vec3::ZERO,
             acceleration: Vec3::ZERO,
             rotation,
+            angular_velocity: Vec3::ZERO,
+            angular_acceleration: Vec3::ZERO,
+        }
+    }
+
+    /// Whether the goal turns: only then does the attitude law carry the feed-forward
+    /// terms of SPEC §12.
+    #[must_use]
+    pub fn is_turning(&self) -> bool {
+        self.angular_velocity != Vec3::ZERO || self.angular_acceleration != Vec3::ZERO
+    }
+
+    /// The pose of a point fixed in the goal frame at `offset` (goal-frame coordinates),
+    /// with its velocity and acceleration: `r_G + R_G o`, `ṙ_G + ω_G × ρ` and
+    /// `r̈_G + ω̇_G × ρ + ω_G × (ω_G × ρ)` with `ρ = R_G o`. The rotation and its rates
+    /// are the goal's own.
+    #[must_use]
+    pub fn offset_by(&self, offset: Vec3) -> Self {
+        let rho = self.rotation * offset;
+        let w = self.angular_velocity;
+        Self {
+            position: self.position + rho,
+            velocity: self.velocity + w.cross(rho),
+            acceleration: self.acceleration
+                + self.angular_acceleration.cross(rho)
+                + w.cross(w.cross(rho)),
+            ..*self
         }
     }
 
@@ -114,8 +146,8 @@ impl Goal {
     /// (within 1e-3), and returns the goal with its rotation renormalised.
     ///
     /// # Errors
-    /// [`ParameterError`] naming `position.x` … `rotation.w`, or `rotation` when its norm
-    /// is off by more than 1e-3.
+    /// [`ParameterError`] naming `position.x` … `angular_acceleration.z`, or `rotation`
+    /// when its norm is off by more than 1e-3.
     pub fn validate(&self) -> Result<Self, ParameterError> {
         let fields = [
             ("position.x", self.position.x),
@@ -131,6 +163,12 @@ impl Goal {
             ("rotation.y", self.rotation.y),
             ("rotation.z", self.rotation.z),
             ("rotation.w", self.rotation.w),
+            ("angular_velocity.x", self.angular_velocity.x),
+            ("angular_velocity.y", self.angular_velocity.y),
+            ("angular_velocity.z", self.angular_velocity.z),
+            ("angular_acceleration.x", self.angular_acceleration.x),
+            ("angular_acceleration.y", self.angular_acceleration.y),
+            ("angular_acceleration.z", self.angular_acceleration.z),
         ];
         for (field, value) in fields {
             finite(field, value)?;
@@ -173,8 +211,64 @@ mod tests {
                 ..
             })
         ));
+        let spinning = Goal {
+            angular_velocity: Vec3::new(0.0, 0.0, f32::INFINITY),
+            ..Goal::at(Vec3::ZERO, Quat::IDENTITY)
+        };
+        assert!(matches!(
+            spinning.validate(),
+            Err(ParameterError::NotFinite {
+                field: "angular_velocity.z",
+                ..
+            })
+        ));
         let nearly = Goal::at(Vec3::ZERO, Quat::from_xyzw(0.0, 0.0, 0.0, 1.0005));
         assert_eq!(nearly.validate().unwrap().rotation, Quat::IDENTITY);
+    }
+
+    /// A point offset in a turning, accelerating goal frame moves as a point of a rigid
+    /// body: its velocity and acceleration match central differences of its path.
+    #[test]
+    fn an_offset_point_moves_with_the_goal_frame() {
+        let w0 = Vec3::new(0.1, 0.3, -0.2);
+        let alpha = Vec3::new(-0.05, 0.02, 0.04);
+        let a0 = Vec3::new(0.2, -0.1, 0.3);
+        let offset = Vec3::new(1.0, -2.0, 0.5);
+        // The frame at time t: constant α, so ω(t) = w0 + α t; the attitude is integrated
+        // finely in f64, so that the differences below see the motion, not rounding.
+        let frame = |t: f32| {
+            let (w0, alpha) = (w0.as_dvec3(), alpha.as_dvec3());
+            let (n, t) = (4000, f64::from(t));
+            let h = t / f64::from(n);
+            let mut q = glam::DQuat::IDENTITY;
+            for k in 0..n {
+                let w = w0 + alpha * ((f64::from(k) + 0.5) * h);
+                q = (glam::DQuat::from_scaled_axis(w * h) * q).normalize();
+            }
+            Goal {
+                position: (0.5 * a0.as_dvec3() * t * t).as_vec3(),
+                velocity: (a0.as_dvec3() * t).as_vec3(),
+                acceleration: a0,
+                rotation: q.as_quat(),
+                angular_velocity: (w0 + alpha * t).as_vec3(),
+                angular_acceleration: alpha.as_vec3(),
+            }
+        };
+        let (t, h) = (1.0, 2e-2);
+        let at = frame(t).offset_by(offset);
+        let p = |t| frame(t).offset_by(offset).position;
+        let velocity = (p(t + h) - p(t - h)) / (2.0 * h);
+        let acceleration = (p(t + h) - 2.0 * p(t) + p(t - h)) / (h * h);
+        assert!(
+            at.velocity.abs_diff_eq(velocity, 1e-3),
+            "{} vs {velocity}",
+            at.velocity
+        );
+        assert!(
+            at.acceleration.abs_diff_eq(acceleration, 2e-2),
+            "{} vs {acceleration}",
+            at.acceleration
+        );
     }
 
     #[test]

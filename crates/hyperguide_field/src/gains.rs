@@ -4,7 +4,9 @@
 use glam::Vec3;
 
 use crate::actuation::{AccelerationCommand, ObstacleWrench};
-use crate::attitude::{attitude_gradient, attitude_potential, error_quaternion};
+use crate::attitude::{
+    attitude_gradient, attitude_potential, error_quaternion, relative_angular_velocity,
+};
 use crate::attractive::AttractiveShape;
 use crate::barrier::Barrier;
 use crate::body::{BodyState, Goal, MassProperties};
@@ -134,6 +136,11 @@ impl Gains {
     /// | rotation (15-b), scalar `λω` | `ω̇ = -(λq/λω) q4 q̄_e - K ω + τ_obs/λω` |
     /// | rotation (15-b), `λω = I/m` | `ω̇ = m I⁻¹ (-λq q4 q̄_e + τ_obs) - K ω` |
     ///
+    /// For a goal that turns ([`Goal::is_turning`]), `ω` in the damping becomes the
+    /// relative rate `Ω = ω - R(q_e) ω_G`, and the feed-forward
+    /// `R(q_e) ω̇_G + Ω × R(q_e) ω_G` (and, with `λω = I/m`, `-I⁻¹ (R(q_e) ω_G × I Ω)`,
+    /// which cancels the turn of `Λ` in `W`) is added (SPEC §12).
+    ///
     /// # Arguments
     /// * `state`, `mass`: the body now (`mass` is used with
     ///   [`AngularWeight::SpecificInertia`] and [`AngularDamping::Ratio`]).
@@ -164,10 +171,22 @@ impl Gains {
                 mass.mass * (mass.world_inverse_inertia * generalised_torque)
             }
         };
-        AccelerationCommand {
-            linear,
-            angular: weighted - self.damp(mass, state.angular_velocity),
-        }
+        let angular = if goal.is_turning() {
+            let carried = q_e * goal.angular_velocity;
+            let relative =
+                relative_angular_velocity(state.angular_velocity, q_e, goal.angular_velocity);
+            let mut feed_forward = q_e * goal.angular_acceleration + relative.cross(carried);
+            if self.angular_weight == AngularWeight::SpecificInertia {
+                // Λ = I/m turns with the body, so ½ Ωᵀ Λ̇ Ω = Ω · (R ω_G × Λ Ω) enters dW/dt
+                // unless the law cancels it.
+                feed_forward -=
+                    mass.world_inverse_inertia * carried.cross(mass.world_inertia * relative);
+            }
+            feed_forward + weighted - self.damp(mass, relative)
+        } else {
+            weighted - self.damp(mass, state.angular_velocity)
+        };
+        AccelerationCommand { linear, angular }
     }
 
     /// `K ω`, the rotational damping term.
@@ -197,22 +216,21 @@ impl Gains {
     }
 
     /// One body's part of the Lyapunov function:
-    /// `V(e) + ½ λv |ė|² + λq |q̄_e|² + ½ ωᵀ λω ω`.
+    /// `V(e) + ½ λv |ė|² + λq |q̄_e|² + ½ Ωᵀ λω Ω`, with `Ω` the angular velocity relative
+    /// to the goal frame (`ω` for a goal that does not turn).
     #[must_use]
     pub fn energy(&self, state: &BodyState, mass: &MassProperties, goal: &Goal) -> f32 {
         let e = state.position - goal.position;
         let e_dot = state.velocity - goal.velocity;
-        let w = state.angular_velocity;
+        let q_e = error_quaternion(state.rotation, goal.rotation);
+        let w = relative_angular_velocity(state.angular_velocity, q_e, goal.angular_velocity);
         let rotational_kinetic = match self.angular_weight {
             AngularWeight::Scalar(weight) => 0.5 * weight * w.length_squared(),
             AngularWeight::SpecificInertia => 0.5 * w.dot(mass.world_inertia * w) / mass.mass,
         };
         self.shape.value(self.position_gain, e)
             + 0.5 * self.velocity_weight * e_dot.length_squared()
-            + attitude_potential(
-                self.attitude_gain,
-                error_quaternion(state.rotation, goal.rotation),
-            )
+            + attitude_potential(self.attitude_gain, q_e)
             + rotational_kinetic
     }
 }

@@ -96,7 +96,9 @@ pub mod tuning;
 mod test_support;
 
 pub use actuation::{AccelerationCommand, Actuation, ActuatorLimits, ObstacleWrench, Wrench};
-pub use attitude::{attitude_gradient, attitude_potential, error_angle, error_quaternion};
+pub use attitude::{
+    attitude_gradient, attitude_potential, error_angle, error_quaternion, relative_angular_velocity,
+};
 pub use attractive::AttractiveShape;
 pub use barrier::{Barrier, MIN_DISTANCE_FRACTION};
 pub use body::{BodyState, Goal, MassProperties};

@@ -50,7 +50,8 @@ pub struct BodyReport {
     pub attitude_error_deg: f32,
     /// `|ṙ - ṙ_G|`, m/s.
     pub speed: f32,
-    /// `|ω|`, rad/s.
+    /// `|Ω|`, rad/s: the angular speed relative to the goal frame's turn (`|ω|` for a
+    /// goal that does not turn).
     pub angular_speed: f32,
     /// The linear acceleration the guidance's force gives the body after actuator
     /// limits, with gravity (compensated or not), m/s² (world frame). Contacts and the

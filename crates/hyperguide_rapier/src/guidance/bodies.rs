@@ -6,6 +6,7 @@ use glam::Vec3;
 use hyperguide_field::safety::{HalfSpace, PairState};
 use hyperguide_field::{
     Deflection, Goal, ObstacleWrench, Safety, Wrench, error_angle, error_quaternion,
+    relative_angular_velocity,
 };
 use rapier3d::dynamics::{RigidBodyHandle, RigidBodySet};
 
@@ -224,7 +225,13 @@ pub(super) fn evaluate(
     let (state, mass, goal) = (&snap.state, &snap.mass, &guided.goal);
     let settings = &guided.settings;
     let sub_goal = guided.escape.sub_goal();
-    let target = sub_goal.map_or(*goal, |position| Goal::at(position, goal.rotation));
+    // A sub-goal is a waypoint: it does not move, but the attitude goal still turns.
+    let target = sub_goal.map_or(*goal, |position| Goal {
+        position,
+        velocity: Vec3::ZERO,
+        acceleration: Vec3::ZERO,
+        ..*goal
+    });
     let obstacle = &push.wrench;
     let command = settings.gains.command(state, mass, &target, obstacle);
     let mut wrench = command.wrench(state, mass, snap.gyroscopic);
@@ -281,10 +288,11 @@ pub(super) fn evaluate(
     let net_force = actuation.wrench.force + weight;
 
     let position_error = state.position.distance(goal.position);
-    let attitude_error_deg =
-        error_angle(error_quaternion(state.rotation, goal.rotation)).to_degrees();
+    let q_e = error_quaternion(state.rotation, goal.rotation);
+    let attitude_error_deg = error_angle(q_e).to_degrees();
     let speed = (state.velocity - goal.velocity).length();
-    let angular_speed = state.angular_velocity.length();
+    let angular_speed =
+        relative_angular_velocity(state.angular_velocity, q_e, goal.angular_velocity).length();
     let at_rest = speed <= tolerances.speed && angular_speed <= tolerances.angular_speed;
     let converged = at_rest
         && position_error <= tolerances.position

@@ -309,21 +309,37 @@ impl Guidance {
         Ok(())
     }
 
-    /// Changes the goal of a guided body. It takes effect at the next step, which also
-    /// wakes the body if it was asleep.
+    /// Gives a guided body a new goal: its stall progress and escape start over (see
+    /// [`Guidance::move_goal`] for a goal that moves on). It takes effect at the next step,
+    /// which also wakes the body if it was asleep.
     ///
     /// # Errors
     /// [`GuidanceError::NotGuided`], or [`GuidanceError::Parameter`] for a bad goal.
     pub fn set_goal(&mut self, handle: RigidBodyHandle, goal: Goal) -> Result<(), GuidanceError> {
-        let goal = validate_goal(handle, &goal)?;
-        let i = *self
-            .index
-            .get(handle.0)
-            .ok_or(GuidanceError::NotGuided(handle))?;
-        self.bodies[i].goal = goal;
+        let i = self.guided_index(handle)?;
+        self.bodies[i].goal = validate_goal(handle, &goal)?;
         self.bodies[i].progress = Progress::START;
         self.bodies[i].escape.reset();
         Ok(())
+    }
+
+    /// Moves a guided body's goal on without starting over: unlike
+    /// [`Guidance::set_goal`], its stall progress and escape route are kept. For goals that
+    /// move continuously, with their feed-forward: followers, formations, docking.
+    ///
+    /// # Errors
+    /// [`GuidanceError::NotGuided`], or [`GuidanceError::Parameter`] for a bad goal.
+    pub fn move_goal(&mut self, handle: RigidBodyHandle, goal: Goal) -> Result<(), GuidanceError> {
+        let i = self.guided_index(handle)?;
+        self.bodies[i].goal = validate_goal(handle, &goal)?;
+        Ok(())
+    }
+
+    fn guided_index(&self, handle: RigidBodyHandle) -> Result<usize, GuidanceError> {
+        self.index
+            .get(handle.0)
+            .copied()
+            .ok_or(GuidanceError::NotGuided(handle))
     }
 
     /// The goal of a guided body.

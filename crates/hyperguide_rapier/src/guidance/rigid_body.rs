@@ -100,13 +100,9 @@ pub(super) fn replace_applied(body: &mut RigidBody, previous: Wrench, next: Wren
 /// a body by). The guidance steers centres of mass; the two differ for off-centre shapes.
 #[must_use]
 pub fn centre_of_mass_goal(body: &RigidBody, frame_goal: Goal) -> Goal {
-    let local_com = body.mass_properties().local_mprops.local_com;
-    Goal {
-        position: frame_goal.position + frame_goal.rotation * local_com,
-        velocity: frame_goal.velocity,
-        acceleration: frame_goal.acceleration,
-        rotation: frame_goal.rotation,
-    }
+    // The centre of mass is a point fixed in the goal frame: it moves with the frame's
+    // turn too.
+    frame_goal.offset_by(body.mass_properties().local_mprops.local_com)
 }
 
 /// The radius of the smallest sphere about `centre` that holds every collider of `body`,

@@ -9,6 +9,7 @@ mod candidates;
 mod defects;
 mod faults;
 mod guidance;
+mod moving_goals;
 mod never_touch;
 mod properties;
 mod random_scenes;
