@@ -7,9 +7,14 @@ use hyperguide_field::{ActuatorLimits, Gains, Goal};
 /// guided; removing it stops the guidance and takes its force off the body.
 ///
 /// The pose is that of the entity's frame (its `Transform`); the guidance steers the
-/// body's centre of mass to where it sits in that frame.
-#[derive(Component, Reflect, Clone, Copy, Debug, PartialEq)]
-#[reflect(Component, Debug, PartialEq, Clone)]
+/// body's centre of mass to where it sits in that frame, and moves and turns it with the
+/// frame when the goal moves and turns.
+///
+/// Changing it gives the body a new goal: its stall detection and escape start over. A goal
+/// that [`GoalFollows`](crate::GoalFollows) drives moves on instead. The default is the
+/// origin, at rest.
+#[derive(Component, Reflect, Clone, Copy, Debug, Default, PartialEq)]
+#[reflect(Component, Debug, Default, PartialEq, Clone)]
 pub struct GuidanceGoal {
     /// Goal position of the entity's frame, m.
     pub position: Vec3,
@@ -20,6 +25,11 @@ pub struct GuidanceGoal {
     pub velocity: Vec3,
     /// Feed-forward goal acceleration, m/s² (zero for a static goal).
     pub acceleration: Vec3,
+    /// Feed-forward angular velocity of the goal frame, world frame, rad/s (zero for a goal
+    /// that does not turn).
+    pub angular_velocity: Vec3,
+    /// Feed-forward angular acceleration of the goal frame, world frame, rad/s².
+    pub angular_acceleration: Vec3,
 }
 
 impl GuidanceGoal {
@@ -29,8 +39,7 @@ impl GuidanceGoal {
         Self {
             position,
             rotation,
-            velocity: Vec3::ZERO,
-            acceleration: Vec3::ZERO,
+            ..Self::default()
         }
     }
 
@@ -46,12 +55,24 @@ impl GuidanceGoal {
         Self { velocity, ..self }
     }
 
+    /// The same goal, turning at `angular_velocity` (world frame, rad/s).
+    #[must_use]
+    pub fn with_angular_velocity(self, angular_velocity: Vec3) -> Self {
+        Self {
+            angular_velocity,
+            ..self
+        }
+    }
+
+    /// The goal as the law takes it, for the entity's frame.
     pub(crate) fn as_goal(&self) -> Goal {
         Goal {
             position: self.position,
             velocity: self.velocity,
             acceleration: self.acceleration,
             rotation: self.rotation,
+            angular_velocity: self.angular_velocity,
+            angular_acceleration: self.angular_acceleration,
         }
     }
 }

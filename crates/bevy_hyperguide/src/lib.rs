@@ -7,11 +7,12 @@
 //! | item | what |
 //! |---|---|
 //! | [`HyperguidePlugin`] | builder-style: schedule, default gains, limits, barrier |
-//! | [`HyperguideSystems`] | `Register → Guide → Publish`, between rapier's sync and step |
-//! | [`GuidanceGoal`] | marks an entity guided, with its goal pose and velocity |
+//! | [`HyperguideSystems`] | `Follow → Register → Guide → Publish`, between rapier's sync and step |
+//! | [`GuidanceGoal`] | marks an entity guided, with its goal pose and its motion |
+//! | [`GoalFollows`] | ties the goal to a pose in another entity's frame: follow, formations |
 //! | [`GuidanceGains`], [`GuidanceLimits`], [`GravityCompensation`] | optional per entity |
 //! | [`GuidanceTelemetry`] | the latest step report, with entities |
-//! | [`BodyConverged`], [`BodyStalled`], [`GuidanceDropped`], [`GuidanceRejected`] | messages |
+//! | [`BodyConverged`], [`BodyStalled`], [`GuidanceDropped`], [`GuidanceRejected`], [`FollowTargetLost`] | messages |
 //! | [`HyperguideDebugPlugin`] | goal ghosts, commanded-acceleration arrows, the closest pair |
 //! | `ScenarioPlugins` | a whole scenario: bevy_rapier, the guidance and the entities (the `scenario` feature) |
 //!
@@ -25,6 +26,7 @@
 
 mod components;
 mod debug;
+mod follow;
 mod plugin;
 #[cfg(feature = "scenario")]
 mod scenario;
@@ -32,11 +34,13 @@ mod telemetry;
 
 pub use components::{GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits};
 pub use debug::{HyperguideDebugPlugin, HyperguideGizmos};
+pub use follow::GoalFollows;
 pub use plugin::{GuidanceState, HyperguidePlugin, HyperguideSystems};
 #[cfg(feature = "scenario")]
 pub use scenario::{
     ScenarioEntities, ScenarioPlugin, ScenarioPlugins, ScenarioResource, spawn_scenario,
 };
 pub use telemetry::{
-    BodyConverged, BodyStalled, GuidanceDropped, GuidanceRejected, GuidanceTelemetry,
+    BodyConverged, BodyStalled, FollowTargetLost, GuidanceDropped, GuidanceRejected,
+    GuidanceTelemetry,
 };

@@ -22,14 +22,18 @@ use hyperguide_rapier::{
 };
 
 use crate::components::{GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits};
+use crate::follow::{GoalFollows, follow_targets};
 use crate::telemetry::{
-    BodyConverged, BodyStalled, GuidanceDropped, GuidanceRejected, GuidanceTelemetry,
+    BodyConverged, BodyStalled, FollowTargetLost, GuidanceDropped, GuidanceRejected,
+    GuidanceTelemetry,
 };
 
 /// The plugin's systems, in order, between bevy_rapier's `PhysicsSet::SyncBackend` and
 /// `PhysicsSet::StepSimulation`. Order your own systems around them.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum HyperguideSystems {
+    /// Moves the goals of [`GoalFollows`] entities to their targets' poses.
+    Follow,
     /// Registers new and changed `GuidanceGoal`s, and removes the removed ones.
     Register,
     /// Steps the guidance: writes this step's forces and torques into rapier.
@@ -162,15 +166,18 @@ impl Plugin for HyperguidePlugin {
             .register_type::<GuidanceGains>()
             .register_type::<GuidanceLimits>()
             .register_type::<GravityCompensation>()
+            .register_type::<GoalFollows>()
             .add_message::<BodyConverged>()
             .add_message::<BodyStalled>()
             .add_message::<GuidanceDropped>()
             .add_message::<GuidanceRejected>()
+            .add_message::<FollowTargetLost>()
             .init_resource::<GuidanceTelemetry>()
             .insert_resource(GuidanceState::new(guidance))
             .configure_sets(
                 self.schedule,
                 (
+                    HyperguideSystems::Follow,
                     HyperguideSystems::Register,
                     HyperguideSystems::Guide,
                     HyperguideSystems::Publish,
@@ -182,6 +189,7 @@ impl Plugin for HyperguidePlugin {
             .add_systems(
                 self.schedule,
                 (
+                    follow_targets.in_set(HyperguideSystems::Follow),
                     register_goals.in_set(HyperguideSystems::Register),
                     guide.in_set(HyperguideSystems::Guide),
                     publish.in_set(HyperguideSystems::Publish),
@@ -252,6 +260,7 @@ type GoalQuery<'w, 's> = Query<
         Option<&'static GuidanceGains>,
         Option<&'static GuidanceLimits>,
         Has<GravityCompensation>,
+        Has<GoalFollows>,
     ),
 >;
 
@@ -300,7 +309,8 @@ fn register_goals(
         .chain(removed_compensation.read().filter(|&e| goals.contains(e)));
     let to_register: Vec<Entity> = to_register.collect();
     for entity in to_register {
-        let Ok((entity, goal, handle, gains, limits, compensation)) = goals.get(entity) else {
+        let Ok((entity, goal, handle, gains, limits, compensation, follows)) = goals.get(entity)
+        else {
             continue;
         };
         let Some(&RapierRigidBodyHandle(handle)) = handle else {
@@ -315,16 +325,24 @@ fn register_goals(
             limits: limits.map_or(state.guidance.config().default_settings.limits, |l| l.0),
             gravity_compensation: compensation,
         };
-        let registered = match set.bodies.get(handle) {
+        // Only the goal changed: a followed goal moves on, one set by hand starts over.
+        let goal_only = state.handles.get(&entity) == Some(&handle)
+            && state.guidance.settings(handle) == Some(&settings);
+        let outcome = match set.bodies.get(handle) {
+            None => Err(GuidanceError::UnknownBody(handle)),
             Some(body) => {
                 let goal = centre_of_mass_goal(body, goal.as_goal());
-                state
-                    .guidance
-                    .register_with(&set.bodies, handle, goal, settings)
+                match (goal_only, follows) {
+                    (true, true) => state.guidance.move_goal(handle, goal),
+                    (true, false) => state.guidance.set_goal(handle, goal),
+                    (false, _) => state
+                        .guidance
+                        .register_with(&set.bodies, handle, goal, settings),
+                }
             }
-            None => Err(GuidanceError::UnknownBody(handle)),
         };
-        match registered {
+        match outcome {
+            Ok(()) if goal_only && follows => {}
             Ok(()) => {
                 // Re-added under a new handle (its rapier body was replaced): the old
                 // handle is no longer this entity's, and must not be guided or dropped

@@ -56,3 +56,13 @@ pub struct GuidanceRejected {
     /// What is wrong, naming the field and value.
     pub error: String,
 }
+
+/// A [`GoalFollows`](crate::GoalFollows) entity's target was despawned, or no longer has a
+/// pose. The follower holds its last goal, at rest, and its `GoalFollows` is removed.
+#[derive(Message, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FollowTargetLost {
+    /// The follower.
+    pub entity: Entity,
+    /// The target it followed.
+    pub target: Entity,
+}

@@ -76,8 +76,9 @@
 //! One idea per file: [`attractive`] wells, [`attitude`], pair [`barrier`]s,
 //! [`superquadric`] obstacles, the [`gains`] with the law and `W`, their friendly
 //! [`tuning`], [`actuation`] (wrenches and actuator limits), the zero-work gyroscopic
-//! [`deflection`], the braking-aware [`safety`] filter, the [`body`] state, and a
-//! reference [`free_body`] integrator.
+//! [`deflection`], the braking-aware [`safety`] filter, the [`body`] state, a
+//! reference [`free_body`] integrator, and (the `nalgebra` feature) `From` conversions
+//! for nalgebra poses and vectors.
 
 pub mod actuation;
 pub mod attitude;
@@ -88,6 +89,8 @@ pub mod deflection;
 pub mod error;
 pub mod free_body;
 pub mod gains;
+#[cfg(feature = "nalgebra")]
+pub mod nalgebra;
 pub mod safety;
 pub mod superquadric;
 pub mod tuning;

@@ -348,6 +348,12 @@ impl Guidance {
         self.index.get(handle.0).map(|&i| &self.bodies[i].goal)
     }
 
+    /// The settings of a guided body.
+    #[must_use]
+    pub fn settings(&self, handle: RigidBodyHandle) -> Option<&BodySettings> {
+        self.index.get(handle.0).map(|&i| &self.bodies[i].settings)
+    }
+
     /// Whether `handle` is guided.
     #[must_use]
     pub fn is_guided(&self, handle: RigidBodyHandle) -> bool {
