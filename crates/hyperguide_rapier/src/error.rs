@@ -39,6 +39,9 @@ pub enum GuidanceError {
         #[source]
         source: ParameterError,
     },
+    /// A body cannot dock with itself.
+    #[error("rigid body {0:?} cannot dock with itself: `Docking::station` must be another body")]
+    DockingWithItself(RigidBodyHandle),
     /// `parallel` was asked for, but the crate was built without its `parallel` feature.
     #[error("parallel evaluation needs hyperguide_rapier's `parallel` cargo feature")]
     ParallelUnavailable,

@@ -45,6 +45,7 @@
 //! | module | what |
 //! |---|---|
 //! | `guidance/` | [`Guidance`] and its step, in stages: settings, rigid-body access, pairs, bodies |
+//! | `docking` | docking at a port on another body: the corridor and the faces that may touch |
 //! | `escape/` | the escape from static traps: line of sight, the route planner, pursuit |
 //! | `neighbours` | the candidate search: the neighbour list over rapier's BVH |
 //! | `separation` | exact (and superquadric) pair distances |
@@ -52,6 +53,7 @@
 //! | `report` | the step report |
 //! | [`scenario`] | scene descriptions, files, and the one builder for rapier and bevy |
 
+mod docking;
 mod error;
 mod escape;
 mod guidance;
@@ -62,6 +64,7 @@ mod report;
 pub mod scenario;
 mod separation;
 
+pub use docking::{Corridor, Docking, DockingPhase, DockingReport};
 pub use error::{GuidanceError, ParameterScope};
 pub use escape::Escape;
 pub use guidance::{

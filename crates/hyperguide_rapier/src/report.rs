@@ -90,6 +90,8 @@ pub struct BodyReport {
     /// Its gains ask for more acceleration (`a_max`) than its actuators can give
     /// (`max_force / m`): the field saturates, and braking relies on the safety filter.
     pub under_actuated: bool,
+    /// Its docking's figures, when it is docking (see [`Guidance::dock`](crate::Guidance::dock)).
+    pub docking: Option<crate::DockingReport>,
 }
 
 /// A stretch of time during which a body was stalled.
@@ -143,6 +145,10 @@ pub struct StepReport {
     pub safety_active: usize,
     /// Bodies whose safety constraints could not all be met this step.
     pub infeasible: usize,
+    /// Pairs between docking faces allowed to touch this step (see
+    /// [`Guidance::dock`](crate::Guidance::dock)): left out of `min_separation` and
+    /// `overlapping_pairs`, which stay the contacts nobody planned.
+    pub docking_pairs: usize,
     /// Per guided body, in registration order.
     pub bodies: Vec<BodyReport>,
     /// Bodies dropped from guidance during this step.
@@ -178,6 +184,7 @@ impl Default for StepReport {
             escape_switches: 0,
             safety_active: 0,
             infeasible: 0,
+            docking_pairs: 0,
             bodies: Vec::new(),
             dropped: Vec::new(),
             rebuilt_search_tree: false,

@@ -7,8 +7,7 @@ use std::time::Duration;
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use bevy_hyperguide::{
-    BodyConverged, FollowTargetLost, GoalFollows, GuidanceGoal, GuidanceTelemetry,
-    HyperguidePlugin,
+    BodyConverged, FollowTargetLost, GoalFollows, GuidanceGoal, GuidanceTelemetry, HyperguidePlugin,
 };
 use bevy_rapier3d::prelude::*;
 
@@ -125,10 +124,14 @@ fn steady_error(mode: TimestepMode, vary_frames: bool) -> f32 {
     for frame in 0..180 * 60 {
         if vary_frames {
             // 1/50 s and 1/75 s frames in turn: the feed-forward sees uneven steps.
-            let seconds = if frame % 2 == 0 { 1.0 / 50.0 } else { 1.0 / 75.0 };
-            app.insert_resource(TimeUpdateStrategy::ManualDuration(
-                Duration::from_secs_f32(seconds),
-            ));
+            let seconds = if frame % 2 == 0 {
+                1.0 / 50.0
+            } else {
+                1.0 / 75.0
+            };
+            app.insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(
+                seconds,
+            )));
         }
         app.update();
         if frame >= 120 * 60 {
@@ -215,12 +218,24 @@ fn a_chain_lags_no_step_per_link_and_a_lost_target_is_held() {
     }
     let world = app.world();
     let seen = world.resource::<Seen>();
-    assert_eq!(seen.lost, vec![FollowTargetLost { entity: b, target: c }]);
+    assert_eq!(
+        seen.lost,
+        vec![FollowTargetLost {
+            entity: b,
+            target: c
+        }]
+    );
     assert!(world.get::<GoalFollows>(b).is_none(), "B no longer follows");
     let goal = world.get::<GuidanceGoal>(b).unwrap();
     assert_eq!(goal.velocity, Vec3::ZERO, "B's goal is at rest");
-    assert!(goal.position.distance(held.position) < 0.02, "held near where C was lost");
+    assert!(
+        goal.position.distance(held.position) < 0.02,
+        "held near where C was lost"
+    );
     assert!(seen.converged.contains(&b), "B arrived at its held goal");
     assert!(world.get::<GoalFollows>(a).is_some(), "A still follows B");
-    assert!(station_error(world, b, a) < 0.01, "A keeps station behind B");
+    assert!(
+        station_error(world, b, a) < 0.01,
+        "A keeps station behind B"
+    );
 }

@@ -63,6 +63,7 @@ impl BodyStep {
                 safety_active: false,
                 infeasible: false,
                 under_actuated: false,
+                docking: None,
             },
             settled: false,
             pressed: false,
@@ -172,7 +173,7 @@ pub(super) fn obstacle_push(
                 )
             }
             PairOutcome::Near { gap, normal } => (gap, sign * normal, None),
-            PairOutcome::Apart | PairOutcome::Unsupported => continue,
+            PairOutcome::Apart | PairOutcome::Unsupported | PairOutcome::Docking => continue,
         };
         if !(deflection.enabled || guarded) {
             continue;
@@ -328,6 +329,7 @@ pub(super) fn evaluate(
             safety_active: filtered.active,
             infeasible: filtered.infeasible,
             under_actuated: guided.under_actuated,
+            docking: guided.docking.as_ref().map(|d| d.report),
         },
         settled,
         pressed: obstacle.force != Vec3::ZERO
@@ -480,6 +482,7 @@ mod tests {
             escape: EscapeState::START,
             under_actuated: false,
             strained: false,
+            docking: None,
         };
         let snap = Snapshot {
             state: BodyState::at_rest(Vec3::ZERO, Quat::IDENTITY),

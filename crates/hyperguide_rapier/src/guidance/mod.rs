@@ -8,6 +8,7 @@
 //! | snapshot | [`rigid_body`] | read every guided body (in parallel if asked); drop the ones that can no longer be guided; each one's braking |
 //! | list | [`crate::neighbours`] | update the neighbour list |
 //! | escape | [`crate::escape`] | for bodies whose way a static collider blocks, a route and a sub-goal on it |
+//! | docking | [`docking`] | each docking body's goal from its station; then, after the pairs, the faces allowed to touch |
 //! | pairs | [`pairs`] | measure every candidate pair into its slot |
 //! | bodies | [`bodies`] | each body's command from its snapshot and its pairs: the law, the deflection, the limits, the safety filter |
 //! | totals | [`pairs`], [`bodies`] | apply the commands and add up `W` and the report, in a fixed order |
@@ -16,6 +17,7 @@
 //! parallel path (see `parallel.rs`), so both give the same bits.
 
 mod bodies;
+mod docking;
 mod pairs;
 mod rigid_body;
 mod settings;
@@ -28,12 +30,14 @@ use rapier3d::geometry::{BroadPhaseBvh, Collider, ColliderHandle, ColliderSet, N
 use rapier3d::parry::query::QueryDispatcher;
 use rapier3d::pipeline::{PhysicsWorld, QueryFilter};
 
+use crate::docking::DockingPhase;
 use crate::error::{GuidanceError, ParameterScope};
 use crate::escape::{Escape, EscapeState, EscapeStep, Sight};
 use crate::neighbours::{CandidatePair, CandidateSearch, GuidedColliders, Neighbours, Reach};
 use crate::parallel::fill;
 use crate::report::{DroppedBody, StallEvent, StepReport};
 use bodies::{BodyStep, BodyWorld, Other, apply_and_total, evaluate, obstacle_push, record_stall};
+use docking::exempt_docking_pairs;
 use pairs::{PairContext, PairSlot, measure_pairs, pair_totals};
 use rigid_body::{Reading, bounding_radius, has_usable_mass, read, replace_applied};
 use settings::{
@@ -59,6 +63,8 @@ struct GuidedBody {
     under_actuated: bool,
     /// It could not meet its safety constraints last step.
     strained: bool,
+    /// Its docking, if it is docking.
+    docking: Option<crate::docking::DockingState>,
 }
 
 /// Tracks whether a body is still getting closer to its goal: its error, in tolerances,
@@ -291,6 +297,7 @@ impl Guidance {
             guided.progress = Progress::START;
             guided.escape.reset();
             guided.under_actuated = under_actuated;
+            guided.docking = None;
         } else {
             self.neighbours.invalidate();
             self.index.insert(handle.0, self.bodies.len());
@@ -304,6 +311,7 @@ impl Guidance {
                 escape: EscapeState::START,
                 under_actuated,
                 strained: false,
+                docking: None,
             });
         }
         Ok(())
@@ -318,6 +326,7 @@ impl Guidance {
     pub fn set_goal(&mut self, handle: RigidBodyHandle, goal: Goal) -> Result<(), GuidanceError> {
         let i = self.guided_index(handle)?;
         self.bodies[i].goal = validate_goal(handle, &goal)?;
+        self.bodies[i].docking = None;
         self.bodies[i].progress = Progress::START;
         self.bodies[i].escape.reset();
         Ok(())
@@ -332,6 +341,7 @@ impl Guidance {
     pub fn move_goal(&mut self, handle: RigidBodyHandle, goal: Goal) -> Result<(), GuidanceError> {
         let i = self.guided_index(handle)?;
         self.bodies[i].goal = validate_goal(handle, &goal)?;
+        self.bodies[i].docking = None;
         Ok(())
     }
 
@@ -477,6 +487,7 @@ impl Guidance {
                 }),
         );
         let safety = self.config.safety;
+        self.update_docking(&*bodies, dt);
 
         // 2. Pairs: the candidate list, then every candidate measured.
         let dispatcher = narrow_phase.query_dispatcher();
@@ -547,6 +558,13 @@ impl Guidance {
             let speed = (first.state.velocity - other.velocity).length();
             safety.reach(speed, brakings[pair.body1] + other.braking, dt)
         });
+        exempt_docking_pairs(
+            &self.bodies,
+            &self.neighbours,
+            &mut self.pair_slots,
+            &*bodies,
+            colliders,
+        );
 
         // 3. Bodies: each one's command from its snapshot and its pairs' pushes.
         let tolerances = self.config.tolerances;
@@ -631,7 +649,9 @@ impl Guidance {
             let Ok(snapshot) = &self.readings[i] else {
                 continue;
             };
-            if !guided.escape.due(self.elapsed) {
+            let docking = guided.docking.as_ref().map(|d| d.report.phase);
+            let in_corridor = docking.is_some_and(|phase| phase != DockingPhase::Approach);
+            if in_corridor || !guided.escape.due(self.elapsed) {
                 continue;
             }
             let position = snapshot.state.position;

@@ -24,6 +24,9 @@ pub(super) enum PairOutcome {
     Near { gap: f32, normal: Vec3 },
     /// parry cannot measure this pair of shapes.
     Unsupported,
+    /// Measured exactly, between two docking faces allowed to touch: nothing pushes,
+    /// guards or turns the pair (see [`Guidance::dock`](crate::Guidance::dock)).
+    Docking,
 }
 
 /// A candidate pair's measurement this step, and what the next step starts from.
@@ -85,7 +88,7 @@ pub(super) fn measure_pairs(
             slot.outcome = near(neighbours, pair, exact, reach);
         } else {
             // A pair within reach last step very likely still is: skip the axis test.
-            let test_axis = !matches!(slot.outcome, PairOutcome::Within(_));
+            let test_axis = !matches!(slot.outcome, PairOutcome::Within(_) | PairOutcome::Docking);
             slot.outcome = measure(context, pair, exact, &mut slot.axis, test_axis);
             if matches!(slot.outcome, PairOutcome::Apart) {
                 slot.outcome = near(neighbours, pair, exact, reach);
@@ -157,12 +160,17 @@ pub(super) fn pair_totals(
     report.pairs_evaluated = 0;
     report.overlapping_pairs = 0;
     report.unsupported_pairs = 0;
+    report.docking_pairs = 0;
     let mut pair_energy = 0.0f64;
     for (pair, slot) in neighbours.pairs.iter().zip(slots) {
         let separation = match slot.outcome {
             PairOutcome::Apart | PairOutcome::Near { .. } => continue,
             PairOutcome::Unsupported => {
                 report.unsupported_pairs += 1;
+                continue;
+            }
+            PairOutcome::Docking => {
+                report.docking_pairs += 1;
                 continue;
             }
             PairOutcome::Within(separation) => separation,

@@ -7,6 +7,7 @@ mod lattice;
 mod arrive;
 mod candidates;
 mod defects;
+mod docking;
 mod faults;
 mod guidance;
 mod moving_goals;

@@ -1,0 +1,149 @@
+//! The docking stage: each docking body's goal from its station's pose and motion, and,
+//! once the pairs are measured, the pairs between docking faces that may touch.
+
+use glam::Vec3;
+use rapier3d::dynamics::{RigidBodyHandle, RigidBodySet};
+use rapier3d::geometry::{Collider, ColliderSet};
+
+use super::pairs::{PairOutcome, PairSlot};
+use super::{Guidance, GuidedBody};
+use crate::docking::{Docking, DockingPhase, DockingReport, DockingState};
+use crate::error::{GuidanceError, ParameterScope};
+use crate::neighbours::Neighbours;
+
+impl Guidance {
+    /// Docks a guided body: its goal becomes `docking`'s port on the station, approached
+    /// along the corridor, with the station's motion as feed-forward, and the two docking
+    /// faces may touch at the end (see [`Docking`] and SPEC §13). A later
+    /// [`Guidance::set_goal`], [`Guidance::move_goal`] or registration ends the docking.
+    ///
+    /// # Errors
+    /// [`GuidanceError::NotGuided`], [`GuidanceError::UnknownBody`] for the station,
+    /// [`GuidanceError::DockingWithItself`], or [`GuidanceError::Parameter`] naming a bad
+    /// field of `docking`.
+    pub fn dock(
+        &mut self,
+        bodies: &RigidBodySet,
+        handle: RigidBodyHandle,
+        docking: Docking,
+    ) -> Result<(), GuidanceError> {
+        let i = self.guided_index(handle)?;
+        if docking.station == handle {
+            return Err(GuidanceError::DockingWithItself(handle));
+        }
+        if bodies.get(docking.station).is_none() {
+            return Err(GuidanceError::UnknownBody(docking.station));
+        }
+        docking
+            .validate()
+            .map_err(|source| GuidanceError::Parameter {
+                scope: ParameterScope::Body(handle),
+                context: "docking",
+                source,
+            })?;
+        let guided = &mut self.bodies[i];
+        guided.docking = Some(DockingState::new(docking));
+        guided.escape.reset();
+        Ok(())
+    }
+
+    /// Ends a body's docking; it holds its current goal. Returns whether it was docking.
+    ///
+    /// # Errors
+    /// [`GuidanceError::NotGuided`].
+    pub fn undock(&mut self, handle: RigidBodyHandle) -> Result<bool, GuidanceError> {
+        let i = self.guided_index(handle)?;
+        Ok(self.bodies[i].docking.take().is_some())
+    }
+
+    /// The docking figures of a docking body, as of the last step.
+    #[must_use]
+    pub fn docking(&self, handle: RigidBodyHandle) -> Option<&DockingReport> {
+        let i = *self.index.get(handle.0)?;
+        self.bodies[i].docking.as_ref().map(|d| &d.report)
+    }
+
+    /// Each docking body's goal for this step, from its station where it stands now. A
+    /// station that is gone leaves its body holding the last goal, at rest, reported as
+    /// [`DockingPhase::StationLost`].
+    pub(super) fn update_docking(&mut self, bodies: &RigidBodySet, dt: f32) {
+        let time = self.elapsed;
+        for guided in &mut self.bodies {
+            let Some(state) = &mut guided.docking else {
+                continue;
+            };
+            if state.report.phase == DockingPhase::StationLost {
+                continue;
+            }
+            let (Some(body), Some(station)) =
+                (bodies.get(guided.handle), bodies.get(state.docking.station))
+            else {
+                log::warn!(
+                    "hyperguide: the station of docking body {:?} is gone; it holds its last goal",
+                    guided.handle
+                );
+                state.report.phase = DockingPhase::StationLost;
+                state.report.contact_allowed = false;
+                let goal = &mut guided.goal;
+                (goal.velocity, goal.acceleration) = (Vec3::ZERO, Vec3::ZERO);
+                (goal.angular_velocity, goal.angular_acceleration) = (Vec3::ZERO, Vec3::ZERO);
+                continue;
+            };
+            let was = state.report.phase;
+            guided.goal = state.plan(body, station, time, dt);
+            if was == DockingPhase::Approach && state.report.phase != DockingPhase::Approach {
+                // In the corridor, the route is the corridor.
+                guided.escape.reset();
+            }
+        }
+    }
+}
+
+/// Marks the measured pairs between a docking body and its station whose witness points
+/// lie on the two docking faces, while the docking allows contact: nothing pushes,
+/// guards or turns them, and the report counts them apart.
+pub(super) fn exempt_docking_pairs(
+    guided_bodies: &[GuidedBody],
+    neighbours: &Neighbours,
+    slots: &mut [PairSlot],
+    bodies: &RigidBodySet,
+    colliders: &ColliderSet,
+) {
+    for (i, guided) in guided_bodies.iter().enumerate() {
+        let Some(state) = &guided.docking else {
+            continue;
+        };
+        if !state.report.contact_allowed {
+            continue;
+        }
+        let docking = &state.docking;
+        let (Some(body), Some(station)) = (bodies.get(guided.handle), bodies.get(docking.station))
+        else {
+            continue;
+        };
+        for &(k, second) in neighbours.pairs_of(i) {
+            let pair = &neighbours.pairs[k];
+            let other = if second {
+                pair.collider1
+            } else {
+                pair.collider2
+            };
+            let slot = &mut slots[k];
+            let PairOutcome::Within(separation) = slot.outcome else {
+                continue;
+            };
+            if colliders.get(other).and_then(Collider::parent) != Some(docking.station) {
+                continue;
+            }
+            let (mine, theirs) = if second {
+                (separation.witness2, separation.witness1)
+            } else {
+                (separation.witness1, separation.witness2)
+            };
+            if docking.faces_meet(body, station, mine, theirs) {
+                slot.outcome = PairOutcome::Docking;
+                (slot.force, slot.energy) = (Vec3::ZERO, 0.0);
+            }
+        }
+    }
+}
