@@ -10,9 +10,10 @@
 //! | [`HyperguideSystems`] | `Follow → Register → Guide → Publish`, between rapier's sync and step |
 //! | [`GuidanceGoal`] | marks an entity guided, with its goal pose and its motion |
 //! | [`GoalFollows`] | ties the goal to a pose in another entity's frame: follow, formations |
+//! | [`DockWith`] | docks with a port on another entity's body, along a corridor |
 //! | [`GuidanceGains`], [`GuidanceLimits`], [`GravityCompensation`] | optional per entity |
 //! | [`GuidanceTelemetry`] | the latest step report, with entities |
-//! | [`BodyConverged`], [`BodyStalled`], [`GuidanceDropped`], [`GuidanceRejected`], [`FollowTargetLost`] | messages |
+//! | [`BodyConverged`], [`BodyStalled`], [`GuidanceDropped`], [`GuidanceRejected`], [`FollowTargetLost`], [`BodyDocked`] | messages |
 //! | [`HyperguideDebugPlugin`] | goal ghosts, commanded-acceleration arrows, the closest pair |
 //! | `ScenarioPlugins` | a whole scenario: bevy_rapier, the guidance and the entities (the `scenario` feature) |
 //!
@@ -26,6 +27,7 @@
 
 mod components;
 mod debug;
+mod docking;
 mod follow;
 mod plugin;
 #[cfg(feature = "scenario")]
@@ -34,6 +36,7 @@ mod telemetry;
 
 pub use components::{GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits};
 pub use debug::{HyperguideDebugPlugin, HyperguideGizmos};
+pub use docking::DockWith;
 pub use follow::GoalFollows;
 pub use plugin::{GuidanceState, HyperguidePlugin, HyperguideSystems};
 #[cfg(feature = "scenario")]
@@ -41,6 +44,6 @@ pub use scenario::{
     ScenarioEntities, ScenarioPlugin, ScenarioPlugins, ScenarioResource, spawn_scenario,
 };
 pub use telemetry::{
-    BodyConverged, BodyStalled, FollowTargetLost, GuidanceDropped, GuidanceRejected,
+    BodyConverged, BodyDocked, BodyStalled, FollowTargetLost, GuidanceDropped, GuidanceRejected,
     GuidanceTelemetry,
 };

@@ -22,9 +22,10 @@ use hyperguide_rapier::{
 };
 
 use crate::components::{GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits};
+use crate::docking::{DockWith, dock_entities, docked_messages};
 use crate::follow::{GoalFollows, follow_targets};
 use crate::telemetry::{
-    BodyConverged, BodyStalled, FollowTargetLost, GuidanceDropped, GuidanceRejected,
+    BodyConverged, BodyDocked, BodyStalled, FollowTargetLost, GuidanceDropped, GuidanceRejected,
     GuidanceTelemetry,
 };
 
@@ -167,11 +168,13 @@ impl Plugin for HyperguidePlugin {
             .register_type::<GuidanceLimits>()
             .register_type::<GravityCompensation>()
             .register_type::<GoalFollows>()
+            .register_type::<DockWith>()
             .add_message::<BodyConverged>()
             .add_message::<BodyStalled>()
             .add_message::<GuidanceDropped>()
             .add_message::<GuidanceRejected>()
             .add_message::<FollowTargetLost>()
+            .add_message::<BodyDocked>()
             .init_resource::<GuidanceTelemetry>()
             .insert_resource(GuidanceState::new(guidance))
             .configure_sets(
@@ -190,7 +193,9 @@ impl Plugin for HyperguidePlugin {
                 self.schedule,
                 (
                     follow_targets.in_set(HyperguideSystems::Follow),
-                    register_goals.in_set(HyperguideSystems::Register),
+                    (register_goals, dock_entities)
+                        .chain()
+                        .in_set(HyperguideSystems::Register),
                     guide.in_set(HyperguideSystems::Guide),
                     publish.in_set(HyperguideSystems::Publish),
                 ),
@@ -207,6 +212,7 @@ pub struct GuidanceState {
     handles: HashMap<Entity, RigidBodyHandle>,
     converged: HashSet<Entity>,
     stalled: HashSet<Entity>,
+    pub(crate) docked: HashSet<Entity>,
     /// Whether the guidance stepped this run of the schedule (not while physics is paused).
     stepped: bool,
 }
@@ -219,6 +225,7 @@ impl GuidanceState {
             handles: HashMap::new(),
             converged: HashSet::new(),
             stalled: HashSet::new(),
+            docked: HashSet::new(),
             stepped: false,
         }
     }
@@ -227,6 +234,10 @@ impl GuidanceState {
     #[must_use]
     pub fn guidance(&self) -> &Guidance {
         &self.guidance
+    }
+
+    pub(crate) fn guidance_mut(&mut self) -> &mut Guidance {
+        &mut self.guidance
     }
 
     /// The entity of a guided rapier body.
@@ -246,6 +257,7 @@ impl GuidanceState {
         self.entities.remove(&handle);
         self.converged.remove(&entity);
         self.stalled.remove(&entity);
+        self.docked.remove(&entity);
         Some(handle)
     }
 }
@@ -450,6 +462,7 @@ fn publish(
         MessageWriter<BodyConverged>,
         MessageWriter<BodyStalled>,
         MessageWriter<GuidanceDropped>,
+        MessageWriter<BodyDocked>,
     ),
 ) {
     let state = &mut *state;
@@ -480,6 +493,12 @@ fn publish(
         } else if !body.converged {
             state.converged.remove(&entity);
         }
+        docked_messages(
+            &mut state.docked,
+            entity,
+            body.docking.map(|d| d.phase),
+            &mut messages.3,
+        );
         if body.stalled && state.stalled.insert(entity) {
             messages.1.write(BodyStalled(entity));
         } else if !body.stalled {

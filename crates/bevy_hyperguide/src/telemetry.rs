@@ -33,6 +33,11 @@ impl GuidanceTelemetry {
 #[derive(Message, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BodyConverged(pub Entity);
 
+/// A docking entity docked: its face met the port within the arrival criteria (see
+/// [`DockWith`](crate::DockWith)).
+#[derive(Message, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BodyDocked(pub Entity);
+
 /// A guided body stalled in a local minimum of the field, away from its goal.
 #[derive(Message, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BodyStalled(pub Entity);

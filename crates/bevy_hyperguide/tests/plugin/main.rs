@@ -5,6 +5,7 @@ mod arrive;
 mod bevy_plugin;
 mod bevy_truss;
 mod defects;
+mod docking;
 mod follow;
 
 use bevy::prelude::*;

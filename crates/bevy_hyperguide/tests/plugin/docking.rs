@@ -1,0 +1,106 @@
+//! Docking through the plugin (`DockWith`): a ship docks with a port on a station turning
+//! at 0.05 rad/s, `BodyDocked` is sent once, and no pair touches but the docking faces.
+
+use std::time::Duration;
+
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use bevy_hyperguide::{BodyDocked, DockWith, GuidanceGains, GuidanceTelemetry, HyperguidePlugin};
+use bevy_rapier3d::prelude::*;
+use hyperguide_rapier::DockingPhase;
+
+#[derive(Resource, Default)]
+struct Docked(Vec<Entity>);
+
+fn collect(mut seen: ResMut<Docked>, mut docked: MessageReader<BodyDocked>) {
+    seen.0.extend(docked.read().map(|m| m.0));
+}
+
+#[test]
+fn a_ship_docks_with_a_turning_station_in_bevy() {
+    let mut app = App::new();
+    app.add_plugins((
+        MinimalPlugins,
+        TransformPlugin,
+        RapierPhysicsPlugin::<NoUserData>::default(),
+        HyperguidePlugin::default(),
+    ))
+    .insert_resource(TimestepMode::Fixed {
+        dt: 1.0 / 60.0,
+        substeps: 1,
+    })
+    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(
+        1.0 / 60.0,
+    )))
+    .init_resource::<Docked>()
+    .add_systems(Last, collect);
+    crate::start_in_free_space(&mut app);
+    let gains = hyperguide_field::Tuning {
+        max_accel: 0.2,
+        coast_speed: 0.3,
+        smoothing_length: 2.0,
+        max_angular_accel: 0.2,
+        coast_angular_speed: 0.2,
+        reference_specific_inertia: Some(0.043),
+    }
+    .gains()
+    .unwrap();
+    let world = app.world_mut();
+    let station = world
+        .spawn((
+            RigidBody::KinematicVelocityBased,
+            Velocity::angular(Vec3::new(0.0, 0.05, 0.0)),
+            Collider::cuboid(1.0, 1.0, 1.0),
+            Transform::default(),
+        ))
+        .id();
+    let out_of_x = Quat::from_rotation_y(std::f32::consts::FRAC_PI_2);
+    let ship = world
+        .spawn((
+            RigidBody::Dynamic,
+            Collider::cuboid(0.3, 0.2, 0.2),
+            ColliderMassProperties::Mass(10.0),
+            Transform::from_xyz(4.0, 1.0, -3.0).with_rotation(Quat::from_rotation_z(0.5)),
+            GuidanceGains(gains),
+            DockWith {
+                face_radius: 0.3,
+                ..DockWith::new(
+                    station,
+                    Transform::from_xyz(1.0, 0.0, 0.0).with_rotation(out_of_x),
+                    Transform::from_xyz(0.3, 0.0, 0.0).with_rotation(out_of_x),
+                )
+            },
+        ))
+        .id();
+    let mut docked_for = 0;
+    for _ in 0..400 * 60 {
+        app.update();
+        let telemetry = app.world().resource::<GuidanceTelemetry>();
+        assert_eq!(
+            telemetry.report.overlapping_pairs, 0,
+            "an unplanned contact"
+        );
+        let docking = telemetry.body(ship).and_then(|b| b.docking);
+        if docking.is_some_and(|d| d.phase == DockingPhase::Docked) {
+            docked_for += 1;
+            if docked_for > 10 * 60 {
+                break;
+            }
+        }
+    }
+    let world = app.world();
+    let report = world
+        .resource::<GuidanceTelemetry>()
+        .body(ship)
+        .unwrap()
+        .docking
+        .unwrap();
+    eprintln!("{report:?}");
+    assert_eq!(report.phase, DockingPhase::Docked, "{report:?}");
+    assert!(
+        report.relative_speed <= 0.01 && report.lateral_error <= 0.01,
+        "{report:?}"
+    );
+    assert!(report.attitude_error_deg <= 0.5, "{report:?}");
+    assert_eq!(world.resource::<Docked>().0, vec![ship], "BodyDocked once");
+}
