@@ -32,6 +32,9 @@ pub struct GoalFollows {
     pub target: Entity,
     /// The goal pose in the target's frame (scale ignored).
     pub offset: Transform,
+    /// Hand the law the target's motion as feed-forward (the default). Off, the goal is
+    /// the pose alone, and the body lags a moving target: for comparison.
+    pub feed_forward: bool,
     #[reflect(ignore)]
     track: Track,
 }
@@ -43,7 +46,17 @@ impl GoalFollows {
         Self {
             target,
             offset,
+            feed_forward: true,
             track: Track::default(),
+        }
+    }
+
+    /// The same, with the pose alone as the goal: no feed-forward (for comparison).
+    #[must_use]
+    pub fn without_feed_forward(self) -> Self {
+        Self {
+            feed_forward: false,
+            ..self
         }
     }
 }
@@ -133,6 +146,11 @@ pub(crate) fn follow_targets(
             acceleration: track.acceleration,
             angular_velocity,
             angular_acceleration: track.angular_acceleration,
+        };
+        let next = if follows.feed_forward {
+            next
+        } else {
+            GuidanceGoal::new(position, rotation)
         };
         // Written only when it moved, so that change detection means what it says.
         goal.set_if_neq(next);

@@ -1,0 +1,267 @@
+//! The harness the `follow`, `formation`, `docking` and `swarm` examples share: the same
+//! command line, clock, window, keys and HUD as the truss demo, and a `summary.json`.
+//!
+//! An example describes itself as a [`Demo`]: how to spawn its scene, what its HUD says,
+//! what its summary holds, and when it is done. Its own systems go in [`Steer`] (before
+//! bevy_rapier reads the scene) and [`Measure`] (after the guidance, before rapier steps).
+
+mod view;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use bevy::app::ScheduleRunnerPlugin;
+use bevy::ecs::schedule::{ScheduleLabel, SingleThreadedExecutor};
+use bevy::prelude::*;
+use bevy::window::ExitCondition;
+use bevy_rapier3d::plugin::RapierContextInitialization;
+use bevy_rapier3d::prelude::*;
+use bevy_rapier3d::rapier::prelude::IntegrationParameters;
+use clap::Parser;
+use hyperguide::bevy::{HyperguidePlugin, HyperguideSystems};
+use hyperguide::rapier::GuidanceConfig;
+
+pub use view::{Orbit, Tint};
+
+/// The command line every example takes.
+#[derive(Parser, Debug, Clone, Resource)]
+pub struct Args {
+    /// Run the same app with no window, as fast as the CPU allows.
+    #[arg(long)]
+    pub headless: bool,
+    /// Where to write summary.json (default `target/<example>`).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Window mode: simulate as fast as possible, save a PNG of the window when done,
+    /// and exit.
+    #[arg(long, value_name = "FILE")]
+    pub screenshot: Option<PathBuf>,
+}
+
+/// One example.
+#[derive(Resource, Clone)]
+pub struct Demo {
+    /// Its name: the window title, the HUD and `target/<name>`.
+    pub name: &'static str,
+    /// The physics step, s.
+    pub dt: f32,
+    /// Simulated seconds to run.
+    pub duration: f32,
+    /// Physics steps per frame when headless, or `None` for as many as fit in 30 ms (as in
+    /// the screenshot mode). The swarm measures frames, one step each.
+    pub steps_per_frame: Option<u32>,
+    /// The guidance's settings.
+    pub config: GuidanceConfig,
+    /// Where the camera starts.
+    pub camera: Orbit,
+    /// Spawns the scene (and resets the example's own resources): at startup and on R.
+    pub spawn: fn(&mut World),
+    /// The example's lines of the HUD.
+    pub hud: fn(&World) -> String,
+    /// The summary, written to `summary.json` when done.
+    pub summary: fn(&World) -> serde_json::Value,
+    /// Done before `duration` (e.g. docked and held): the run ends.
+    pub done: fn(&World) -> bool,
+}
+
+/// The schedule that holds one physics step: the example's steering, bevy_rapier, the
+/// guidance, and the example's measurements.
+#[derive(ScheduleLabel, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct PhysicsStep;
+
+/// Before bevy_rapier reads the scene: set kinematic targets' velocities here.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Steer;
+
+/// After the guidance, before rapier steps: the state the guidance just saw.
+#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
+pub struct Measure;
+
+/// How fast simulated time runs, and how far it has.
+#[derive(Resource, Debug)]
+pub struct Clock {
+    pub paused: bool,
+    /// Simulated seconds per wall second, or `None` for as fast as possible.
+    pub speed: Option<f64>,
+    pub single_steps: u32,
+    owed: f64,
+    /// Steps since the (re)start.
+    pub steps: u64,
+    pub dt: f32,
+    /// The summary was written.
+    pub finished: bool,
+}
+
+impl Clock {
+    /// Simulated time of the state before the coming step, s.
+    pub fn time(&self) -> f32 {
+        self.steps as f32 * self.dt
+    }
+
+    pub(crate) fn restart(&mut self) {
+        self.steps = 0;
+        self.owed = 0.0;
+        self.finished = false;
+    }
+}
+
+/// Runs `demo` with the command line's arguments; `setup` adds the example's systems.
+pub fn run(demo: Demo, setup: impl FnOnce(&mut App)) -> ExitCode {
+    let args = Args::parse();
+    let mut app = App::new();
+    if args.headless {
+        app.add_plugins((
+            MinimalPlugins.set(ScheduleRunnerPlugin::run_loop(Duration::ZERO)),
+            TransformPlugin,
+        ));
+    } else {
+        app.add_plugins(DefaultPlugins.set(WindowPlugin {
+            primary_window: Some(Window {
+                title: format!("hyperguide: {}", demo.name),
+                resolution: (1280u32, 720u32).into(),
+                ..default()
+            }),
+            exit_condition: ExitCondition::OnPrimaryClosed,
+            ..default()
+        }));
+        app.add_plugins(view::ViewPlugin);
+    }
+    let real_time = !args.headless && args.screenshot.is_none();
+    let rapier = RapierPhysicsPlugin::<NoUserData>::default()
+        .with_custom_initialization(
+            RapierContextInitialization::InitializeDefaultRapierContext {
+                integration_parameters: IntegrationParameters {
+                    dt: demo.dt,
+                    ..IntegrationParameters::default()
+                },
+                rapier_configuration: {
+                    let mut configuration = RapierConfiguration::new(1.0);
+                    configuration.gravity = Vec3::ZERO;
+                    configuration
+                },
+            },
+        )
+        .in_schedule(PhysicsStep);
+    let guidance = HyperguidePlugin::default()
+        .with_config(demo.config)
+        .in_schedule(PhysicsStep);
+    // Thousands of short runs per second: the single-threaded executor's dispatch is far
+    // cheaper than the multi-threaded one's for a schedule this small.
+    app.init_schedule(PhysicsStep)
+        .edit_schedule(PhysicsStep, |schedule| {
+            schedule.set_executor(SingleThreadedExecutor::default());
+        })
+        .add_plugins((rapier, guidance))
+        .insert_resource(TimestepMode::Fixed {
+            dt: demo.dt,
+            substeps: 1,
+        })
+        .configure_sets(PhysicsStep, Steer.before(PhysicsSet::SyncBackend))
+        .configure_sets(
+            PhysicsStep,
+            Measure
+                .after(HyperguideSystems::Publish)
+                .before(PhysicsSet::StepSimulation),
+        )
+        .insert_resource(Clock {
+            paused: false,
+            speed: real_time.then_some(1.0),
+            single_steps: 0,
+            owed: 0.0,
+            steps: 0,
+            dt: demo.dt,
+            finished: false,
+        })
+        .insert_resource(demo.clone())
+        .insert_resource(args)
+        .add_systems(Startup, spawn_scene)
+        .add_systems(Update, advance);
+    setup(&mut app);
+    match app.run() {
+        AppExit::Success => ExitCode::SUCCESS,
+        AppExit::Error(_) => ExitCode::FAILURE,
+    }
+}
+
+fn spawn_scene(world: &mut World) {
+    let spawn = world.resource::<Demo>().spawn;
+    spawn(world);
+}
+
+/// Runs the physics schedule as many times as the clock owes this frame, then ends the
+/// run once the example is done or its time is up.
+fn advance(world: &mut World) {
+    // Wall time per frame for physics when not in real time; the screenshot mode spends
+    // more, since a frame rendered in software is what costs there.
+    let budget = if world.resource::<Args>().screenshot.is_some() {
+        Duration::from_millis(500)
+    } else {
+        Duration::from_millis(30)
+    };
+    let delta = f64::from(world.resource::<Time<bevy::time::Real>>().delta_secs());
+    let demo = world.resource::<Demo>().clone();
+    let headless = world.resource::<Args>().headless;
+    let wanted = {
+        let mut clock = world.resource_mut::<Clock>();
+        if clock.finished {
+            return;
+        }
+        if clock.paused {
+            u64::from(std::mem::take(&mut clock.single_steps))
+        } else if let Some(speed) = clock.speed {
+            // Never owe more than a quarter second, so a slow frame does not snowball.
+            clock.owed = (clock.owed + delta * speed).min(0.25 * speed);
+            let steps = (clock.owed / f64::from(demo.dt)).floor();
+            clock.owed -= steps * f64::from(demo.dt);
+            steps as u64
+        } else if headless {
+            demo.steps_per_frame.map_or(u64::MAX, u64::from)
+        } else {
+            u64::MAX
+        }
+    };
+    let start = Instant::now();
+    let mut done = 0;
+    let total = (demo.duration / demo.dt).round() as u64;
+    while done < wanted {
+        let over = world.resource::<Clock>().steps >= total || (demo.done)(world);
+        if over {
+            finish(world);
+            return;
+        }
+        world.run_schedule(PhysicsStep);
+        world.resource_mut::<Clock>().steps += 1;
+        done += 1;
+        if wanted == u64::MAX && start.elapsed() > budget {
+            break;
+        }
+    }
+}
+
+/// Writes `summary.json`, prints it, and ends a headless run (a window stays open,
+/// paused; the screenshot mode takes its picture first).
+fn finish(world: &mut World) {
+    let demo = world.resource::<Demo>().clone();
+    let args = world.resource::<Args>().clone();
+    world.resource_mut::<Clock>().finished = true;
+    let mut summary = (demo.summary)(world);
+    summary["example"] = demo.name.into();
+    summary["simulated_s"] = world.resource::<Clock>().time().into();
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("target").join(demo.name));
+    let text = serde_json::to_string_pretty(&summary).expect("a JSON value");
+    let written = std::fs::create_dir_all(&out)
+        .and_then(|()| std::fs::write(out.join("summary.json"), &text));
+    println!("{text}");
+    if let Err(error) = written {
+        eprintln!("error: cannot write {}: {error}", out.display());
+        world.write_message(AppExit::error());
+        return;
+    }
+    if args.headless {
+        world.write_message(AppExit::Success);
+    }
+}
