@@ -18,7 +18,7 @@ use std::process::ExitCode;
 
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
-use demo::{Clock, Demo, Measure, Orbit, Steer, Tint};
+use demo::{Clock, Demo, Focus, Measure, Orbit, Steer, Tint};
 use hyperguide::bevy::{GoalFollows, GuidanceTelemetry};
 use hyperguide::field::{ActuatorLimits, Tuning};
 use hyperguide::rapier::{BodySettings, GuidanceConfig};
@@ -63,6 +63,7 @@ fn spawn(world: &mut World) {
     let target = world
         .spawn((
             Target,
+            Focus,
             RigidBody::KinematicVelocityBased,
             Velocity::zero(),
             Collider::ball(0.3),
@@ -194,9 +195,9 @@ fn main() -> ExitCode {
         config,
         camera: Orbit {
             focus: Vec3::ZERO,
-            radius: 15.0,
-            yaw: 0.0,
-            pitch: -1.0,
+            radius: 9.0,
+            yaw: 0.5,
+            pitch: -0.8,
         },
         spawn,
         hud,

@@ -18,7 +18,7 @@ use std::process::ExitCode;
 
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
-use demo::{Clock, Demo, Measure, Orbit, Steer, Tint};
+use demo::{Clock, Demo, Focus, Measure, Orbit, Steer, Tint};
 use hyperguide::bevy::{GoalFollows, GuidanceTelemetry};
 use hyperguide::field::{ActuatorLimits, Tuning};
 use hyperguide::rapier::{BodySettings, GuidanceConfig, Safety};
@@ -67,6 +67,7 @@ fn spawn(world: &mut World) {
     let leader = world
         .spawn((
             Leader,
+            Focus,
             RigidBody::KinematicVelocityBased,
             Velocity::zero(),
             Collider::ball(0.4),
@@ -204,9 +205,9 @@ fn main() -> ExitCode {
         config,
         camera: Orbit {
             focus: Vec3::ZERO,
-            radius: 25.0,
-            yaw: 0.0,
-            pitch: -1.1,
+            radius: 14.0,
+            yaw: 0.4,
+            pitch: -0.9,
         },
         spawn,
         hud,

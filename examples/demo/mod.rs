@@ -22,7 +22,11 @@ use clap::Parser;
 use hyperguide::bevy::{HyperguidePlugin, HyperguideSystems};
 use hyperguide::rapier::GuidanceConfig;
 
-pub use view::{Orbit, Tint};
+#[allow(
+    unused_imports,
+    reason = "not every example uses every part of the harness"
+)]
+pub use view::{Focus, Orbit, Tint};
 
 /// The command line every example takes.
 #[derive(Parser, Debug, Clone, Resource)]

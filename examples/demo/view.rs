@@ -34,6 +34,10 @@ const KEYS: &str = "Space pause/resume   N single step   R restart   G gizmos   
 #[derive(Component, Clone, Copy, Debug)]
 pub struct Tint(pub Color);
 
+/// The camera keeps this entity at the centre of the view.
+#[derive(Component, Clone, Copy, Debug)]
+pub struct Focus;
+
 #[derive(Component)]
 struct Hud;
 
@@ -95,12 +99,13 @@ struct Palette {
     materials: HashMap<[u32; 3], Handle<StandardMaterial>>,
 }
 
-/// Colliders that have no mesh yet.
+/// Colliders that have no mesh yet: whether they are guided, and their tint.
 type Unmeshed = (With<Collider>, Without<Mesh3d>);
+type NewShape<'a> = (Entity, &'a Collider, Has<GuidanceGoal>, Option<&'a Tint>);
 
 fn add_meshes(
     mut commands: Commands,
-    new: Query<(Entity, &Collider, Has<GuidanceGoal>, Option<&Tint>), Unmeshed>,
+    new: Query<NewShape, Unmeshed>,
     mut palette: ResMut<Palette>,
     mut meshes: ResMut<Assets<Mesh>>,
     mut materials: ResMut<Assets<StandardMaterial>>,
@@ -169,7 +174,8 @@ fn mesh_of(collider: &Collider) -> Mesh {
 }
 
 fn orbit(
-    mut camera: Query<(&mut Orbit, &mut Transform)>,
+    mut camera: Query<(&mut Orbit, &mut Transform), Without<Focus>>,
+    focus: Query<&Transform, With<Focus>>,
     buttons: Res<ButtonInput<MouseButton>>,
     motion: Res<AccumulatedMouseMotion>,
     scroll: Res<AccumulatedMouseScroll>,
@@ -177,6 +183,9 @@ fn orbit(
     let Ok((mut orbit, mut transform)) = camera.single_mut() else {
         return;
     };
+    if let Ok(focus) = focus.single() {
+        orbit.focus = focus.translation;
+    }
     if buttons.pressed(MouseButton::Left) {
         orbit.yaw -= motion.delta.x * 0.005;
         orbit.pitch = (orbit.pitch - motion.delta.y * 0.005).clamp(-1.5, 1.5);
@@ -244,14 +253,15 @@ fn hud(world: &mut World) {
     }
 }
 
-/// In screenshot mode: once done, and the renderer has had a second to compile its
-/// pipelines for the new meshes, save the window and exit.
+/// In screenshot mode: once done, and the renderer has had 30 frames and 3 s to compile
+/// its pipelines for the new meshes (asynchronously: until then it draws without them),
+/// save the window and exit.
 fn screenshot_when_done(
     mut commands: Commands,
     args: Res<Args>,
     clock: Res<Clock>,
     time: Res<Time<bevy::time::Real>>,
-    mut done_at: Local<Option<f32>>,
+    mut since_done: Local<Option<(f32, u32)>>,
     mut taken: Local<bool>,
 ) {
     let Some(path) = args.screenshot.clone() else {
@@ -261,7 +271,9 @@ fn screenshot_when_done(
         return;
     }
     let now = time.elapsed_secs();
-    if now - *done_at.get_or_insert(now) < 1.0 {
+    let (done_at, frames) = since_done.get_or_insert((now, 0));
+    *frames += 1;
+    if now - *done_at < 3.0 || *frames < 30 {
         return;
     }
     *taken = true;

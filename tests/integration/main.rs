@@ -1,6 +1,7 @@
 //! The facade's end-to-end tests, in one binary: the truss through the `hyperguide`
-//! facade, and the truss demo in a real window. The adapter's and the plugin's own tests
+//! facade, the examples headless, and the demos in a real window. The adapter's and the plugin's own tests
 //! live beside their crates.
 
+mod examples;
 mod truss;
 mod window;

@@ -1,24 +1,14 @@
-//! A real window: the truss demo under Xvfb with Mesa's software Vulkan driver, in
-//! `--screenshot` mode. The PNG must exist and show the beams: more than 1 % of its pixels
-//! differ clearly from the background colour.
+//! A real window: the truss demo and the other examples under Xvfb with Mesa's software
+//! Vulkan driver, in `--screenshot` mode. Each PNG must exist and show the bodies: enough of
+//! its pixels differ clearly from the background colour.
 //!
 //! Needs `Xvfb` (Debian `xvfb`) and a Vulkan driver (`mesa-vulkan-drivers`), so it is
 //! `#[ignore]`d: `cargo test --workspace --release` lists it as ignored, with the reason, and
 //! `cargo test --workspace --release -- --ignored` runs it. `.ci/run` installs both packages
 //! and runs it after the README's test command. Without `Xvfb` it fails and says so.
 
-use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-/// The truss example, built by `cargo test` next to this test binary.
-fn truss_example() -> PathBuf {
-    let deps = std::env::current_exe().unwrap();
-    let profile_dir = deps.parent().unwrap().parent().unwrap();
-    profile_dir
-        .join("examples")
-        .join(format!("truss{}", std::env::consts::EXE_SUFFIX))
-}
 
 struct Xvfb(Child);
 
@@ -60,24 +50,27 @@ fn start_xvfb() -> (Xvfb, String) {
     (Xvfb(child), display)
 }
 
-#[test]
-#[ignore = "needs Xvfb and Mesa's Vulkan driver (Debian xvfb, mesa-vulkan-drivers); run with `-- --ignored`"]
-fn truss_window_renders_the_assembled_truss() {
-    let example = truss_example();
+/// The rows the HUD's text takes at the top of the window.
+const HUD_ROWS: usize = 80;
+
+/// Runs `example --screenshot` under Xvfb with `out` for its outputs, and returns the
+/// share of the pixels below the HUD that differ clearly from the background (the colour
+/// of the right end of the first row below it), after checking the picture's size.
+fn screenshot(example: &str, out: &std::path::Path) -> f64 {
+    let binary = super::examples::example(example);
     assert!(
-        example.exists(),
+        binary.exists(),
         "{} is missing: run through `cargo test`",
-        example.display()
+        binary.display()
     );
     let (_xvfb, display) = start_xvfb();
-    let out = std::env::temp_dir().join(format!("hyperguide-window-{}", std::process::id()));
-    let screenshot = out.join("truss.png");
+    let picture = out.join(format!("{example}.png"));
     let started = Instant::now();
-    let mut child = Command::new(&example)
+    let mut child = Command::new(&binary)
         .arg("--screenshot")
-        .arg(&screenshot)
+        .arg(&picture)
         .arg("--out")
-        .arg(&out)
+        .arg(out)
         .env("DISPLAY", &display)
         .env_remove("WAYLAND_DISPLAY")
         .stdout(Stdio::piped())
@@ -90,17 +83,20 @@ fn truss_window_renders_the_assembled_truss() {
         }
         if started.elapsed() > Duration::from_secs(600) {
             let _ = child.kill();
-            panic!("the truss window did not finish within 10 minutes");
+            panic!("the {example} window did not finish within 10 minutes");
         }
         std::thread::sleep(Duration::from_millis(200));
     };
     let output = child.wait_with_output().unwrap();
     let log = String::from_utf8_lossy(&output.stdout) + String::from_utf8_lossy(&output.stderr);
-    assert!(status.success(), "truss exited with {status}:\n{log}");
-    eprintln!("window run took {:.1} s", started.elapsed().as_secs_f32());
+    assert!(status.success(), "{example} exited with {status}:\n{log}");
+    eprintln!(
+        "{example}: window run took {:.1} s",
+        started.elapsed().as_secs_f32()
+    );
 
     let decoder = png::Decoder::new(std::io::BufReader::new(
-        std::fs::File::open(&screenshot).unwrap(),
+        std::fs::File::open(&picture).unwrap(),
     ));
     let mut reader = decoder.read_info().unwrap();
     let mut pixels = vec![0; reader.output_buffer_size()];
@@ -108,12 +104,15 @@ fn truss_window_renders_the_assembled_truss() {
     let channels = info.color_type.samples();
     assert!(
         info.width >= 640 && info.height >= 360,
-        "{}x{}",
+        "{example}: {}x{}",
         info.width,
         info.height
     );
-    let pixels: Vec<&[u8]> = pixels[..info.buffer_size()].chunks(channels).collect();
-    // The background is the colour of the top-right corner (sky), away from the HUD.
+    // Below the HUD's three lines of text: the scene alone.
+    let pixels: Vec<&[u8]> = pixels[..info.buffer_size()]
+        .chunks(channels)
+        .skip(HUD_ROWS * info.width as usize)
+        .collect();
     let background = pixels[info.width as usize - 1];
     let differs = pixels
         .iter()
@@ -126,9 +125,21 @@ fn truss_window_renders_the_assembled_truss() {
         .count();
     let fraction = differs as f64 / pixels.len() as f64;
     eprintln!(
-        "{:.2} % of the pixels differ from the background",
+        "{example}: {:.2} % of the pixels differ from the background",
         100.0 * fraction
     );
+    fraction
+}
+
+fn temporary(name: &str) -> std::path::PathBuf {
+    std::env::temp_dir().join(format!("hyperguide-window-{name}-{}", std::process::id()))
+}
+
+#[test]
+#[ignore = "needs Xvfb and Mesa's Vulkan driver (Debian xvfb, mesa-vulkan-drivers); run with `-- --ignored`"]
+fn truss_window_renders_the_assembled_truss() {
+    let out = temporary("truss");
+    let fraction = screenshot("truss", &out);
     assert!(
         fraction > 0.01,
         "the screenshot is nearly blank ({fraction})"
@@ -140,4 +151,26 @@ fn truss_window_renders_the_assembled_truss() {
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     assert!(summary.contains("\"assembled\": true"), "{summary}");
     std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// Each example's window, when its run is done: the bodies drawn (the follow example's
+/// three balls and the gizmos fill the least, about 0.4 % of the scene), not a blank or a
+/// solid frame, and its summary written.
+#[test]
+#[ignore = "needs Xvfb and Mesa's Vulkan driver (Debian xvfb, mesa-vulkan-drivers); run with `-- --ignored`"]
+fn examples_render_in_a_window() {
+    for example in ["follow", "formation", "docking", "swarm"] {
+        let out = temporary(example);
+        let fraction = screenshot(example, &out);
+        assert!(
+            fraction > 0.001,
+            "{example}: the screenshot is nearly blank ({fraction})"
+        );
+        assert!(
+            fraction < 0.9,
+            "{example}: the screenshot is nearly all foreground ({fraction})"
+        );
+        assert!(out.join("summary.json").exists(), "{example}: no summary");
+        std::fs::remove_dir_all(&out).unwrap();
+    }
 }
