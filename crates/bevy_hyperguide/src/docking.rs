@@ -59,7 +59,8 @@ fn pose(transform: &Transform) -> Pose {
 }
 
 /// Hands new and changed dockings to the guidance, and docks again a body whose docking a
-/// new goal or registration ended; undocks the removed ones.
+/// new goal or registration ended; undocks the removed ones. A docking that was rejected is
+/// tried again only once its `DockWith` changes, so the rejection is reported once.
 pub(crate) fn dock_entities(
     mut state: ResMut<GuidanceState>,
     context: Query<&RapierRigidBodySet, With<DefaultRapierContext>>,
@@ -72,6 +73,7 @@ pub(crate) fn dock_entities(
         return;
     };
     for entity in removed.read() {
+        state.rejected_docks.remove(&entity);
         if let Some(handle) = state.handle(entity) {
             let _ = state.guidance_mut().undock(handle);
         }
@@ -80,7 +82,11 @@ pub(crate) fn dock_entities(
         let Some(handle) = state.handle(entity) else {
             continue;
         };
-        if !dock.is_changed() && state.guidance().docking(handle).is_some() {
+        if dock.is_changed() {
+            state.rejected_docks.remove(&entity);
+        } else if state.guidance().docking(handle).is_some()
+            || state.rejected_docks.contains(&entity)
+        {
             continue;
         }
         let Ok(station) = handles.get(dock.station) else {
@@ -90,6 +96,7 @@ pub(crate) fn dock_entities(
             );
             warn!("DockWith on {entity} rejected: {error}");
             rejected.write(GuidanceRejected { entity, error });
+            state.rejected_docks.insert(entity);
             continue;
         };
         let docking = Docking {
@@ -100,6 +107,7 @@ pub(crate) fn dock_entities(
             corridor: dock.corridor,
         };
         if let Err(error) = state.guidance_mut().dock(&set.bodies, handle, docking) {
+            state.rejected_docks.insert(entity);
             warn!("DockWith on {entity} rejected: {error}");
             rejected.write(GuidanceRejected {
                 entity,

@@ -213,6 +213,8 @@ pub struct GuidanceState {
     converged: HashSet<Entity>,
     stalled: HashSet<Entity>,
     pub(crate) docked: HashSet<Entity>,
+    /// Entities whose `DockWith` was rejected, until it changes.
+    pub(crate) rejected_docks: HashSet<Entity>,
     /// Whether the guidance stepped this run of the schedule (not while physics is paused).
     stepped: bool,
 }
@@ -226,6 +228,7 @@ impl GuidanceState {
             converged: HashSet::new(),
             stalled: HashSet::new(),
             docked: HashSet::new(),
+            rejected_docks: HashSet::new(),
             stepped: false,
         }
     }
@@ -258,6 +261,7 @@ impl GuidanceState {
         self.converged.remove(&entity);
         self.stalled.remove(&entity);
         self.docked.remove(&entity);
+        self.rejected_docks.remove(&entity);
         Some(handle)
     }
 }

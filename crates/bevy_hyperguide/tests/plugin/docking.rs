@@ -104,3 +104,62 @@ fn a_ship_docks_with_a_turning_station_in_bevy() {
     assert!(report.attitude_error_deg <= 0.5, "{report:?}");
     assert_eq!(world.resource::<Docked>().0, vec![ship], "BodyDocked once");
 }
+
+/// A `DockWith` whose station has no rigid body is rejected once, by name, not every frame;
+/// fixed, it docks.
+#[test]
+fn a_docking_without_a_station_body_is_rejected_once() {
+    use bevy_hyperguide::GuidanceRejected;
+
+    #[derive(Resource, Default)]
+    struct Rejections(Vec<String>);
+    let mut app = App::new();
+    app.add_plugins((
+        MinimalPlugins,
+        TransformPlugin,
+        RapierPhysicsPlugin::<NoUserData>::default(),
+        HyperguidePlugin::default(),
+    ))
+    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(
+        1.0 / 60.0,
+    )))
+    .init_resource::<Rejections>()
+    .add_systems(
+        Last,
+        |mut seen: ResMut<Rejections>, mut rejected: MessageReader<GuidanceRejected>| {
+            seen.0.extend(rejected.read().map(|r| r.error.clone()));
+        },
+    );
+    crate::start_in_free_space(&mut app);
+    let world = app.world_mut();
+    let nothing = world.spawn(Transform::default()).id();
+    let ship = world
+        .spawn((
+            RigidBody::Dynamic,
+            Collider::ball(0.3),
+            Transform::from_xyz(3.0, 0.0, 0.0),
+            DockWith::new(nothing, Transform::default(), Transform::default()),
+        ))
+        .id();
+    for _ in 0..30 {
+        app.update();
+    }
+    let rejections = &app.world().resource::<Rejections>().0;
+    assert_eq!(rejections.len(), 1, "{rejections:?}");
+    assert!(
+        rejections[0].contains("no rapier rigid body"),
+        "{rejections:?}"
+    );
+    let world = app.world_mut();
+    let station = world
+        .spawn((RigidBody::Fixed, Collider::cuboid(1.0, 1.0, 1.0)))
+        .id();
+    world.get_mut::<DockWith>(ship).unwrap().station = station;
+    for _ in 0..3 {
+        app.update();
+    }
+    let telemetry = app.world().resource::<GuidanceTelemetry>();
+    let docking = telemetry.body(ship).and_then(|b| b.docking);
+    assert!(docking.is_some(), "docking after the fix");
+    assert_eq!(app.world().resource::<Rejections>().0.len(), 1);
+}

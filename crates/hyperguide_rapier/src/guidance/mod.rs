@@ -334,7 +334,8 @@ impl Guidance {
 
     /// Moves a guided body's goal on without starting over: unlike
     /// [`Guidance::set_goal`], its stall progress and escape route are kept. For goals that
-    /// move continuously, with their feed-forward: followers, formations, docking.
+    /// move continuously, with their feed-forward: followers, formations. Like any goal
+    /// given by hand, it ends a docking ([`Guidance::dock`]), which sets the goal itself.
     ///
     /// # Errors
     /// [`GuidanceError::NotGuided`], or [`GuidanceError::Parameter`] for a bad goal.
