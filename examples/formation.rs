@@ -20,8 +20,7 @@ use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
 use demo::{Clock, Demo, Focus, Measure, Orbit, Steer, Tint};
 use hyperguide::bevy::{GoalFollows, GuidanceTelemetry};
-use hyperguide::field::{ActuatorLimits, Tuning};
-use hyperguide::rapier::{BodySettings, GuidanceConfig, Safety};
+use hyperguide::rapier::Safety;
 
 const RADIUS: f32 = 10.0;
 const SPEED: f32 = 0.5;
@@ -178,31 +177,12 @@ fn summary(world: &World) -> serde_json::Value {
 }
 
 fn main() -> ExitCode {
-    let gains = Tuning {
-        max_accel: 0.5,
-        coast_speed: 0.5,
-        smoothing_length: 2.0,
-        ..Tuning::default()
-    }
-    .gains_without_overshoot()
-    .expect("a critically damped tuning");
-    let config = GuidanceConfig {
-        default_settings: BodySettings {
-            gains,
-            limits: ActuatorLimits {
-                max_force: 2.0,
-                max_torque: 1.0,
-            },
-            ..BodySettings::default()
-        },
-        ..GuidanceConfig::default()
-    };
     let demo = Demo {
         name: "formation",
         dt: 1.0 / 60.0,
         duration: 240.0,
         steps_per_frame: None,
-        config,
+        config: demo::ball_config(),
         camera: Orbit {
             focus: Vec3::ZERO,
             radius: 14.0,

@@ -22,8 +22,6 @@ use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
 use demo::{Clock, Demo, Orbit, Steer, Tint};
 use hyperguide::bevy::{GuidanceGoal, GuidanceTelemetry, HyperguideSystems};
-use hyperguide::field::{ActuatorLimits, Tuning};
-use hyperguide::rapier::{BodySettings, GuidanceConfig};
 
 const SIDE: usize = 10;
 const SPACING: f32 = 1.5;
@@ -175,31 +173,12 @@ fn summary(world: &World) -> serde_json::Value {
 }
 
 fn main() -> ExitCode {
-    let gains = Tuning {
-        max_accel: 0.5,
-        coast_speed: 0.5,
-        smoothing_length: 2.0,
-        ..Tuning::default()
-    }
-    .gains_without_overshoot()
-    .expect("a critically damped tuning");
-    let config = GuidanceConfig {
-        default_settings: BodySettings {
-            gains,
-            limits: ActuatorLimits {
-                max_force: 2.0,
-                max_torque: 1.0,
-            },
-            ..BodySettings::default()
-        },
-        ..GuidanceConfig::default()
-    };
     let demo = Demo {
         name: "swarm",
         dt: 1.0 / 60.0,
         duration: 20.0,
         steps_per_frame: Some(1),
-        config,
+        config: demo::ball_config(),
         camera: Orbit {
             focus: Vec3::ZERO,
             radius: 32.0,

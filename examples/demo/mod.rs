@@ -20,7 +20,8 @@ use bevy_rapier3d::prelude::*;
 use bevy_rapier3d::rapier::prelude::IntegrationParameters;
 use clap::Parser;
 use hyperguide::bevy::{HyperguidePlugin, HyperguideSystems};
-use hyperguide::rapier::GuidanceConfig;
+use hyperguide::field::{ActuatorLimits, Tuning};
+use hyperguide::rapier::{BodySettings, GuidanceConfig};
 
 #[allow(
     unused_imports,
@@ -107,6 +108,31 @@ impl Clock {
         self.steps = 0;
         self.owed = 0.0;
         self.finished = false;
+    }
+}
+
+/// The settings the examples with balls share: 0.5 m/s² at most, coasting at 0.5 m/s,
+/// critically damped, with 2 N and 1 N·m actuators (a 1 kg ball brakes at 2 m/s²).
+#[allow(dead_code, reason = "not every example guides balls")]
+pub fn ball_config() -> GuidanceConfig {
+    let gains = Tuning {
+        max_accel: 0.5,
+        coast_speed: 0.5,
+        smoothing_length: 2.0,
+        ..Tuning::default()
+    }
+    .gains_without_overshoot()
+    .expect("a critically damped tuning");
+    GuidanceConfig {
+        default_settings: BodySettings {
+            gains,
+            limits: ActuatorLimits {
+                max_force: 2.0,
+                max_torque: 1.0,
+            },
+            ..BodySettings::default()
+        },
+        ..GuidanceConfig::default()
     }
 }
 

@@ -85,6 +85,23 @@ fn guidance() -> Guidance {
     .unwrap()
 }
 
+/// A guidance with `ship` registered (with `settings`, or the defaults) and docking.
+fn docking_guidance(
+    world: &PhysicsWorld,
+    ship: RigidBodyHandle,
+    docking: Docking,
+    settings: Option<BodySettings>,
+) -> Guidance {
+    let mut guidance = guidance();
+    let settings = settings.unwrap_or(guidance.config().default_settings);
+    let start = hyperguide_field::Goal::at(Vec3::ZERO, Quat::IDENTITY);
+    guidance
+        .register_with(&world.bodies, ship, start, settings)
+        .unwrap();
+    guidance.dock(&world.bodies, ship, docking).unwrap();
+    guidance
+}
+
 fn distance(world: &PhysicsWorld, a: ColliderHandle, b: ColliderHandle) -> f32 {
     let (a, b) = (&world.colliders[a], &world.colliders[b]);
     query::distance(a.position(), a.shape(), b.position(), b.shape()).unwrap()
@@ -99,25 +116,12 @@ fn a_body_docks_with_a_turning_station_touching_only_the_faces() {
         Vec3::new(5.0, 1.5, 3.0),
         Quat::from_rotation_z(0.7) * Quat::from_rotation_x(-0.4),
     );
-    let mut guidance = guidance();
-    guidance
-        .register(
-            &world.bodies,
-            ship,
-            hyperguide_field::Goal::at(Vec3::ZERO, Quat::IDENTITY),
-        )
-        .unwrap();
-    guidance
-        .dock(
-            &world.bodies,
-            ship,
-            Docking {
-                // Half the diagonal of the ship's 0.4 m square face, and a little.
-                face_radius: 0.3,
-                ..Docking::new(station.body, station.port, face())
-            },
-        )
-        .unwrap();
+    let docking = Docking {
+        // Half the diagonal of the ship's 0.4 m square face, and a little.
+        face_radius: 0.3,
+        ..Docking::new(station.body, station.port, face())
+    };
+    let mut guidance = docking_guidance(&world, ship, docking, None);
     let dt = world.integration_parameters.dt;
     let (mut closest_collar, mut closest_hull_outside) = (f32::INFINITY, f32::INFINITY);
     let mut docked_at = None;
@@ -181,29 +185,15 @@ fn a_body_closing_too_fast_may_not_touch() {
         Quat::from_rotation_y(std::f32::consts::PI),
     );
     world.bodies[ship].set_linvel(Vec3::new(-0.3, 0.0, 0.0), true);
-    let mut guidance = guidance();
     let settings = BodySettings {
         limits: hyperguide_field::ActuatorLimits {
             max_force: 2.0,
             max_torque: 2.0,
         },
-        ..guidance.config().default_settings
+        ..guidance().config().default_settings
     };
-    guidance
-        .register_with(
-            &world.bodies,
-            ship,
-            hyperguide_field::Goal::at(Vec3::ZERO, Quat::IDENTITY),
-            settings,
-        )
-        .unwrap();
-    guidance
-        .dock(
-            &world.bodies,
-            ship,
-            Docking::new(station.body, station.port, face()),
-        )
-        .unwrap();
+    let docking = Docking::new(station.body, station.port, face());
+    let mut guidance = docking_guidance(&world, ship, docking, Some(settings));
     let mut closest = f32::INFINITY;
     for _ in 0..600 {
         let report = guidance.step_world(&mut world);
@@ -276,21 +266,8 @@ fn a_lost_station_is_reported_and_the_goal_held() {
     let mut world = free_space();
     let station = station(&mut world, 0.05);
     let (ship, _) = ship(&mut world, Vec3::new(5.0, 0.0, 0.0), Quat::IDENTITY);
-    let mut guidance = guidance();
-    guidance
-        .register(
-            &world.bodies,
-            ship,
-            hyperguide_field::Goal::at(Vec3::ZERO, Quat::IDENTITY),
-        )
-        .unwrap();
-    guidance
-        .dock(
-            &world.bodies,
-            ship,
-            Docking::new(station.body, station.port, face()),
-        )
-        .unwrap();
+    let docking = Docking::new(station.body, station.port, face());
+    let mut guidance = docking_guidance(&world, ship, docking, None);
     for _ in 0..120 {
         guidance.step_world(&mut world);
         world.step();
