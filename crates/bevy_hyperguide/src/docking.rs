@@ -40,15 +40,15 @@ pub struct DockWith {
 }
 
 impl DockWith {
-    /// Docks `face` with `port` on `station`, with the default corridor and a 0.5 m face
-    /// radius.
+    /// Docks `face` with `port` on `station`, with the default corridor and face radius
+    /// (`Docking::DEFAULT_FACE_RADIUS`).
     #[must_use]
     pub fn new(station: Entity, port: Transform, face: Transform) -> Self {
         Self {
             station,
             port,
             face,
-            face_radius: 0.5,
+            face_radius: Docking::DEFAULT_FACE_RADIUS,
             corridor: Corridor::default(),
         }
     }

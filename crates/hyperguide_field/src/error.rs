@@ -46,8 +46,12 @@ pub enum ParameterError {
     },
 }
 
-/// Checks that `value` is finite.
-pub(crate) fn finite(field: &'static str, value: f32) -> Result<f32, ParameterError> {
+/// Checks that `value` is finite. Public so that the adapter's settings are checked, and
+/// reported, the same way.
+///
+/// # Errors
+/// [`ParameterError::NotFinite`] naming `field`.
+pub fn finite(field: &'static str, value: f32) -> Result<f32, ParameterError> {
     if value.is_finite() {
         Ok(value)
     } else {
@@ -56,7 +60,10 @@ pub(crate) fn finite(field: &'static str, value: f32) -> Result<f32, ParameterEr
 }
 
 /// Checks that `value` is finite and strictly positive.
-pub(crate) fn positive(field: &'static str, value: f32) -> Result<f32, ParameterError> {
+///
+/// # Errors
+/// [`ParameterError::NotFinite`] or [`ParameterError::NotPositive`] naming `field`.
+pub fn positive(field: &'static str, value: f32) -> Result<f32, ParameterError> {
     if finite(field, value)? > 0.0 {
         Ok(value)
     } else {

@@ -21,6 +21,7 @@
 //! Every other pair, including the body and the rest of the station, stays guarded.
 
 use glam::{Quat, Vec3};
+use hyperguide_field::error::positive;
 use hyperguide_field::{Goal, ParameterError, error_angle, error_quaternion};
 use rapier3d::dynamics::{RigidBody, RigidBodyHandle};
 use rapier3d::math::Pose;
@@ -97,16 +98,6 @@ impl Corridor {
     }
 }
 
-fn positive(field: &'static str, value: f32) -> Result<(), ParameterError> {
-    if !value.is_finite() {
-        Err(ParameterError::NotFinite { field, value })
-    } else if value <= 0.0 {
-        Err(ParameterError::NotPositive { field, value })
-    } else {
-        Ok(())
-    }
-}
-
 impl Docking {
     /// Docked: the face's centre within this of the port's axis, m.
     pub const DOCKED_LATERAL: f32 = 0.01;
@@ -116,6 +107,8 @@ impl Docking {
     pub const DOCKED_SPEED: f32 = 0.01;
     /// Docked: the attitude error, degrees.
     pub const DOCKED_ATTITUDE_DEG: f32 = 0.5;
+    /// The face radius [`Docking::new`] gives, m.
+    pub const DEFAULT_FACE_RADIUS: f32 = 0.5;
 
     /// Docks `face` (in the guided body's frame) with `port` (in `station`'s frame), with
     /// the default corridor and a 0.5 m face radius.
@@ -125,7 +118,7 @@ impl Docking {
             station,
             port,
             face,
-            face_radius: 0.5,
+            face_radius: Self::DEFAULT_FACE_RADIUS,
             corridor: Corridor::default(),
         }
     }

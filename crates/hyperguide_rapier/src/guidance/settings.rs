@@ -1,5 +1,6 @@
 //! What a guidance is told: guidance-wide and per-body settings, and their validation.
 
+use hyperguide_field::error::positive;
 use hyperguide_field::{ActuatorLimits, Barrier, Deflection, Gains, Goal, ParameterError, Safety};
 use rapier3d::dynamics::RigidBodyHandle;
 use rapier3d::geometry::{Collider, ColliderHandle};
@@ -160,12 +161,7 @@ impl Tolerances {
             ("stall_speed", self.stall_speed),
             ("stall_progress", self.stall_progress),
         ] {
-            if !value.is_finite() {
-                return Err(ParameterError::NotFinite { field, value });
-            }
-            if value <= 0.0 {
-                return Err(ParameterError::NotPositive { field, value });
-            }
+            positive(field, value)?;
         }
         Ok(())
     }
