@@ -65,16 +65,21 @@ pub struct BodyReport {
     pub saturated: bool,
     /// Within tolerance of its goal and at rest.
     pub converged: bool,
-    /// Away from its goal, slow, and at its recent rate of progress further from arriving
-    /// than the stall horizon ([`Tolerances`](crate::Tolerances)): stuck, not merely slow.
-    /// This step's judgement, not a latch; [`Guidance::stall_history`](crate::Guidance::stall_history)
-    /// keeps the history.
+    /// Stuck, not merely slow (SPEC §10, [`Tolerances`](crate::Tolerances)): away from
+    /// its goal, and over the last one to two stall times either slow, pushed or turned by
+    /// an obstacle, with no progress, while nothing that pushes it is on its way; or
+    /// pushed back from its goal and losing ground. This step's judgement, not a latch;
+    /// [`Guidance::stall_history`](crate::Guidance::stall_history) keeps the history.
     pub stalled: bool,
-    /// Following a route around static colliders that block its way to its goal.
+    /// A guided body that pushes it is escaping, making way for it: it waits, and is not
+    /// stalled.
+    pub waiting: bool,
+    /// Following a route around static colliders that block its way to its goal, or
+    /// sidestepping the bodies that hold it.
     pub escaping: bool,
-    /// While escaping, the point on the route the well pulls toward instead of the goal.
+    /// While escaping, the point the well pulls toward instead of the goal.
     pub sub_goal: Option<glam::Vec3>,
-    /// Routes started, replanned and ended for this body so far (see
+    /// Routes and sidesteps started, replanned and ended for this body so far (see
     /// [`Escape`](crate::Escape)).
     pub escape_switches: u32,
     /// The last plan found no route to the goal around the static colliders.

@@ -33,7 +33,9 @@ pub struct Outcome {
     pub final_error: f32,
     /// Stall events (a body flagged stalled, from when it was not).
     pub stalls: u32,
-    /// Stalls of a body that then arrived without any escape switch in between.
+    /// Stalls of a body that then arrived without any escape switch of its own in between,
+    /// and that did not end with a body that held it making way (see
+    /// `BodyReport::waiting`).
     pub false_stalls: u32,
 }
 
@@ -70,8 +72,9 @@ pub fn run_guided(
         min_separation: f32::INFINITY,
         ..Outcome::default()
     };
-    // Per body: the escape switches at each stall's start, and at its arrival.
-    let mut stall_starts: Vec<Vec<u32>> = vec![Vec::new(); count];
+    // Per body: the escape switches at each stall's start, and whether the stall ended
+    // with a body that held it making way; and the switches at its arrival.
+    let mut stall_starts: Vec<Vec<(u32, bool)>> = vec![Vec::new(); count];
     let mut arrived: Vec<Option<u32>> = vec![None; count];
     let mut was_stalled = vec![false; count];
     let mut resting = 0usize;
@@ -95,7 +98,14 @@ pub fn run_guided(
         outcome.contact |= report.min_separation < CONTACT || report.overlapping_pairs > 0;
         for (i, body) in report.bodies.iter().enumerate() {
             if body.stalled && !was_stalled[i] {
-                stall_starts[i].push(body.escape_switches);
+                stall_starts[i].push((body.escape_switches, false));
+            }
+            if !body.stalled
+                && was_stalled[i]
+                && body.waiting
+                && let Some(last) = stall_starts[i].last_mut()
+            {
+                last.1 = true;
             }
             was_stalled[i] = body.stalled;
             if body.converged && arrived[i].is_none() {
@@ -122,7 +132,10 @@ pub fn run_guided(
     for (starts, arrival) in stall_starts.iter().zip(&arrived) {
         outcome.stalls += starts.len() as u32;
         if let Some(at) = arrival {
-            outcome.false_stalls += starts.iter().filter(|&&s| s == *at).count() as u32;
+            outcome.false_stalls += starts
+                .iter()
+                .filter(|&&(switches, given_way)| switches == *at && !given_way)
+                .count() as u32;
         }
     }
     outcome

@@ -9,16 +9,27 @@
 //! dropped and the paper's law runs as written. Where nothing static blocks the way,
 //! nothing changes.
 //!
-//! Each start, replan and end of a route is a *switch*, counted in the report: `W` (with
-//! the real goals) is non-increasing between switches when no route is active; while one
-//! is, the well pulls toward the sub-goal and `W` may rise.
+//! What the route cannot see, other bodies, can still hold a body: two beams that meet on
+//! the wrong sides of each other, or a crowd. A body that stalls with no route to follow
+//! while what pushes it pushes it back from its goal *sidesteps* (the randomized escape of Barraquand and Latombe's planner, made
+//! deterministic): its sub-goal moves its bounding radius plus `d0` across the plane of its
+//! goal direction and of the push that holds it, so that it slides past what holds it, and
+//! the paper's law resumes once it gets there (or after twice the time that should take).
+//! Of bodies that hold each other, one sidesteps at a time, the first in registration
+//! order, so that two do not step the same way together.
+//!
+//! Each start, replan and end of a route or sidestep is a *switch*, counted in the report:
+//! `W` (with the real goals) is non-increasing between switches when no route or sidestep
+//! is active; while one is, the well pulls toward the sub-goal and `W` may rise.
 
 mod planner;
+mod sidestep;
 mod sight;
 
 use glam::Vec3;
 use hyperguide_field::{AttractiveShape, Gains, ParameterError};
 
+pub(crate) use sidestep::{Sidestep, SidestepStep};
 pub(crate) use sight::Sight;
 
 /// The settings of the escape from static traps.
@@ -113,6 +124,8 @@ pub(crate) struct EscapeState {
     /// The segment `route[segment]..route[segment + 1]` the body is along.
     segment: usize,
     sub_goal: Option<Vec3>,
+    /// The sidestep under way, if the body is making way among other bodies.
+    sidestep: Option<Sidestep>,
     /// When to check the line of sight next, s.
     next_check: f64,
     /// Starts, replans and ends of routes so far.
@@ -138,6 +151,7 @@ impl EscapeState {
         route: Vec::new(),
         segment: 0,
         sub_goal: None,
+        sidestep: None,
         next_check: 0.0,
         switches: 0,
         no_route: false,
@@ -153,19 +167,61 @@ impl EscapeState {
         !self.route.is_empty() || time >= self.next_check
     }
 
-    /// Drops the route (the goal changed); the next step checks the line of sight.
+    /// Whether the body is sidestepping.
+    pub fn sidestepping(&self) -> bool {
+        self.sidestep.is_some()
+    }
+
+    /// Drops the route or sidestep (the goal changed); the next step checks the line of
+    /// sight.
     pub fn reset(&mut self) {
-        if !self.route.is_empty() {
+        if !self.route.is_empty() || self.sidestep.is_some() {
             self.switches += 1;
         }
         self.route.clear();
+        self.sidestep = None;
         self.sub_goal = None;
         self.next_check = 0.0;
         self.no_route = false;
     }
 
+    /// One step of a body's sidestep: ends the one under way when it is done, or starts
+    /// one when the body is stalled with no route to follow, `may_start`, and held back
+    /// from its goal; `free(motion)` is the fraction of a motion the body can make
+    /// before it touches anything. Returns whether a sidestep started or ended, after which the
+    /// body's progress is judged afresh.
+    pub fn update_sidestep(
+        &mut self,
+        step: &SidestepStep,
+        may_start: bool,
+        free: impl Fn(Vec3) -> f32,
+    ) -> bool {
+        if let Some(sidestep) = &self.sidestep {
+            if !sidestep.done(step) {
+                return false;
+            }
+            self.sidestep = None;
+            self.sub_goal = None;
+            self.switches += 1;
+            return true;
+        }
+        if !self.route.is_empty() || !step.stalled || !may_start || !step.held_back() {
+            return false;
+        }
+        let Some(sidestep) = Sidestep::choose(step, u64::from(self.switches), free) else {
+            return false;
+        };
+        self.switches += 1;
+        self.sub_goal = Some(sidestep.to);
+        self.sidestep = Some(sidestep);
+        true
+    }
+
     /// One step: checks the line of sight when due, plans, follows or ends the route.
     pub fn update(&mut self, sight: &Sight<'_>, step: &EscapeStep, position: Vec3, goal: Vec3) {
+        if self.sidestep.is_some() {
+            return;
+        }
         if self.route.is_empty() {
             if step.time < self.next_check {
                 return;

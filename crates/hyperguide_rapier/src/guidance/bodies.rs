@@ -33,6 +33,13 @@ pub(super) struct BodyStep {
     pub settled: bool,
     /// Some obstacle pushes or turns it.
     pub pressed: bool,
+    /// The obstacles' push on it (`Σ -φ'(d) n`).
+    pub held: Vec3,
+    /// The obstacles push it back from its goal, within 60° of straight back.
+    pub pushed_back: bool,
+    /// See [`Push::stirring`] and [`Push::waiting`].
+    pub stirring: f32,
+    pub waiting: bool,
 }
 
 impl BodyStep {
@@ -55,6 +62,7 @@ impl BodyStep {
                 saturated: false,
                 converged: false,
                 stalled: false,
+                waiting: false,
                 escaping: false,
                 sub_goal: None,
                 escape_switches: 0,
@@ -67,6 +75,10 @@ impl BodyStep {
             },
             settled: false,
             pressed: false,
+            held: Vec3::ZERO,
+            pushed_back: false,
+            stirring: 0.0,
+            waiting: false,
         }
     }
 }
@@ -78,6 +90,14 @@ pub(super) struct Push {
     pub wrench: ObstacleWrench,
     /// `Σ Ω_k`, rad/s (see [`Deflection`]).
     pub turn: Vec3,
+    /// The fastest that the other body's witness point of a pushing pair moves, m/s: what
+    /// holds the body is still moving.
+    pub stirring: f32,
+    /// Some pushing pair's other body is guided and still getting closer to its goal, or
+    /// escaping.
+    pub waiting: bool,
+    /// Some pushing pair's other body is guided and escaping: it makes way for this one.
+    pub given_way: bool,
     /// The closest pairs, each with this body's witness point relative to its centre.
     safety: [(PairState, Vec3); MAX_SAFETY_PAIRS],
     safety_count: usize,
@@ -110,6 +130,10 @@ pub(super) struct Other {
     /// It is guided, and could not meet its safety constraints last step: this body takes
     /// the whole of their pair's requirement.
     pub strained: bool,
+    /// It is guided, and still getting closer to its goal.
+    pub advancing: bool,
+    /// It is guided, and escaping: it makes way.
+    pub escaping: bool,
 }
 
 impl Other {
@@ -120,6 +144,8 @@ impl Other {
         centre: Vec3::ZERO,
         braking: 0.0,
         strained: false,
+        advancing: false,
+        escaping: false,
     };
 
     /// The velocity of its point `at`.
@@ -165,6 +191,10 @@ pub(super) fn obstacle_push(
                 };
                 if slot.force != Vec3::ZERO {
                     push.wrench.add(sign * slot.force, mine, centre);
+                    let other = other_of(k, second);
+                    push.stirring = push.stirring.max(other.velocity_at(theirs).length());
+                    push.waiting |= other.advancing || other.escaping;
+                    push.given_way |= other.escaping;
                 }
                 (
                     separation.distance,
@@ -321,6 +351,7 @@ pub(super) fn evaluate(
             saturated: actuation.force_saturated || actuation.torque_saturated,
             converged,
             stalled: false,
+            waiting: push.given_way,
             escaping: sub_goal.is_some(),
             sub_goal,
             escape_switches: guided.escape.switches,
@@ -332,6 +363,11 @@ pub(super) fn evaluate(
             docking: guided.docking.as_ref().map(|d| d.report),
         },
         settled,
+        held: obstacle.force,
+        pushed_back: obstacle.force.dot(goal.position - state.position)
+            < -0.5 * obstacle.force.length() * position_error,
+        stirring: push.stirring,
+        waiting: push.waiting,
         pressed: obstacle.force != Vec3::ZERO
             || obstacle.torque != Vec3::ZERO
             || deflecting
@@ -363,7 +399,7 @@ pub(super) fn apply_and_total(
     for (guided, step) in guided.iter_mut().zip(steps) {
         let mut body_report = step.report;
         let was_stalled = guided.progress.stalled;
-        body_report.stalled = guided.progress.judge(&body_report, tolerances, dt);
+        body_report.stalled = guided.progress.judge(&body_report, step, tolerances, dt);
         if body_report.stalled != was_stalled {
             record_stall(
                 stall_history,
@@ -383,6 +419,7 @@ pub(super) fn apply_and_total(
         );
         guided.applied = step.applied;
         guided.strained = step.report.infeasible;
+        guided.held = step.held;
 
         energy += f64::from(body_report.energy);
         report.max_accel = report.max_accel.max(body_report.commanded_accel.length());
@@ -422,21 +459,49 @@ pub(super) fn record_stall(
     }
 }
 
+/// The least fall of its error, per stall time and as a fraction of what is left, of a
+/// body that others wait for: at that rate it arrives within ten stall times.
+const ADVANCING: f32 = 0.1;
+
+/// How long, as a fraction of the stall time, a body must be stuck to be flagged.
+const ONSET: f32 = 0.4;
+
 impl Progress {
     pub(super) const START: Self = Self {
         checkpoint: f32::INFINITY,
         previous: f32::INFINITY,
         age: 0.0,
         stalled: false,
+        advancing: false,
+        stuck_for: 0.0,
     };
 
+    /// Judges the body's progress afresh from the next step on: it cannot be stalled
+    /// again for a stall time. `stalled` stays as it was, so that the next judgement closes
+    /// an open stall event.
+    pub(super) fn restart(&mut self) {
+        *self = Self {
+            stalled: self.stalled,
+            ..Self::START
+        };
+    }
+
     /// Records this step's error and returns whether the body is stalled: away from its
-    /// goal, slower than the stall speed, and its error (in tolerances) fell by less than
-    /// the stall progress, or than a tenth of what is left to arrive if that is less,
-    /// since the checkpoint before last, one to two stall times ago. (The second keeps a
-    /// body's slow exponential approach of its tolerance from reading as a stall.) A
+    /// goal and slower than the stall speed, its error (in tolerances) fell by less than
+    /// the stall progress, or than a tenth of what is left to arrive if that is less, since
+    /// the checkpoint before last, one to two stall times ago (the second keeps a body's
+    /// slow exponential approach of its tolerance from reading as a stall), and nothing
+    /// that pushes it is still on its way: no other body's witness point moves faster than
+    /// the stall speed, and no guided body among them is advancing. A body that waits
+    /// while another passes or settles is not stuck; two that hold each other are. A
     /// stalled body stays stalled up to twice the stall speed and the least progress.
-    fn judge(&mut self, report: &BodyReport, tolerances: &Tolerances, dt: f32) -> bool {
+    fn judge(
+        &mut self,
+        report: &BodyReport,
+        step: &BodyStep,
+        tolerances: &Tolerances,
+        dt: f32,
+    ) -> bool {
         let error = (report.position_error / tolerances.position)
             .max(report.attitude_error_deg / tolerances.attitude_deg);
         if !self.checkpoint.is_finite() {
@@ -452,9 +517,30 @@ impl Progress {
         // to be moving again, so that one jittering about a threshold does not flicker.
         let factor = if self.stalled { 2.0 } else { 1.0 };
         let least_progress = tolerances.stall_progress.min(0.1 * (error - 1.0));
-        self.stalled = error > 1.0
-            && report.speed <= factor * tolerances.stall_speed
-            && self.previous - error < factor * least_progress;
+        let slow = factor * tolerances.stall_speed;
+        // A body nothing pushes or turns, pulled by its own goal, is on its way: `W`
+        // falls. Toward a sub-goal it is not.
+        let held = step.pressed || report.escaping;
+        let getting_nowhere =
+            report.speed <= slow && self.previous - error < factor * least_progress;
+        // At its rate, it arrives within a few stall times: a body it holds may wait.
+        let progress = self.previous - error;
+        self.advancing = error > 1.0 && progress >= least_progress.max(ADVANCING * (error - 1.0));
+        // Pushed back from its goal, further from it at each checkpoint, it is losing
+        // ground, however fast; unless the deflection turns it, which is how bodies pass,
+        // or it escapes, away from its goal on purpose.
+        let losing_ground = step.pushed_back
+            && !report.deflecting
+            && !report.escaping
+            && self.previous + factor * least_progress < self.checkpoint
+            && self.checkpoint <= error;
+        let stuck = error > 1.0
+            && !step.waiting
+            && ((getting_nowhere && held && step.stirring <= slow) || losing_ground);
+        // Only a stall that lasts counts: a body that a passing push holds for a moment
+        // is not stuck.
+        self.stuck_for = if stuck { self.stuck_for + dt } else { 0.0 };
+        self.stalled = stuck && (self.stalled || self.stuck_for >= ONSET * tolerances.stall_time);
         self.stalled
     }
 }
@@ -480,6 +566,7 @@ mod tests {
             applied: Wrench::default(),
             progress: Progress::START,
             escape: EscapeState::START,
+            held: Vec3::ZERO,
             under_actuated: false,
             strained: false,
             docking: None,
@@ -509,5 +596,71 @@ mod tests {
         );
         assert!(step.settled, "at its goal and at rest");
         assert!(step.pressed, "a pure couple presses on the body");
+    }
+
+    /// Judges a body held 5 cm from its goal, at rest, for `seconds`; `step` says what
+    /// holds it. Returns when it was first flagged, s.
+    fn first_flagged(step: &BodyStep, error_per_second: f32, seconds: f32) -> Option<f32> {
+        let tolerances = Tolerances::default();
+        let dt = 1.0 / 60.0;
+        let mut progress = Progress::START;
+        let mut report = step.report;
+        (0..(seconds / dt) as usize).find_map(|k| {
+            let t = k as f32 * dt;
+            report.position_error = 0.05 + error_per_second * t;
+            progress.judge(&report, step, &tolerances, dt).then_some(t)
+        })
+    }
+
+    fn held_at_rest() -> BodyStep {
+        let mut step = BodyStep::scratch();
+        step.pressed = true;
+        step.held = Vec3::X;
+        step
+    }
+
+    /// A body an obstacle holds at rest is flagged within two stall times and the onset;
+    /// the same body with nothing pushing it is on its way (`W` falls) and never is.
+    #[test]
+    fn only_a_held_body_stalls() {
+        let tolerances = Tolerances::default();
+        let flagged = first_flagged(&held_at_rest(), 0.0, 30.0).expect("never flagged");
+        assert!(
+            flagged <= (2.0 + ONSET) * tolerances.stall_time + 0.05,
+            "{flagged} s"
+        );
+        assert!(
+            flagged >= ONSET * tolerances.stall_time,
+            "{flagged} s: no onset"
+        );
+        let free = BodyStep::scratch();
+        assert_eq!(first_flagged(&free, 0.0, 30.0), None);
+    }
+
+    /// A body held by a guided body that is still on its way, or by one whose witness point
+    /// moves faster than the stall speed, waits: it is not stuck.
+    #[test]
+    fn a_body_that_waits_is_not_stalled() {
+        let mut waiting = held_at_rest();
+        waiting.waiting = true;
+        assert_eq!(first_flagged(&waiting, 0.0, 30.0), None);
+        let mut stirred = held_at_rest();
+        stirred.stirring = 2.0 * Tolerances::default().stall_speed;
+        assert_eq!(first_flagged(&stirred, 0.0, 30.0), None);
+    }
+
+    /// Pushed back from its goal and further from it at every checkpoint, a body is losing
+    /// ground and stalled, however fast it moves; unless the deflection is turning it.
+    #[test]
+    fn losing_ground_is_a_stall_however_fast() {
+        let mut pushed = held_at_rest();
+        pushed.report.speed = 0.1;
+        pushed.pushed_back = true;
+        assert!(first_flagged(&pushed, 0.01, 30.0).is_some());
+        pushed.pushed_back = false;
+        assert_eq!(first_flagged(&pushed, 0.01, 30.0), None, "not pushed back");
+        pushed.pushed_back = true;
+        pushed.report.deflecting = true;
+        assert_eq!(first_flagged(&pushed, 0.01, 30.0), None, "deflecting");
     }
 }

@@ -27,12 +27,12 @@ use hyperguide_field::{Deflection, Goal, Safety, Wrench};
 use rapier3d::data::Coarena;
 use rapier3d::dynamics::{IntegrationParameters, RigidBodyHandle, RigidBodySet};
 use rapier3d::geometry::{BroadPhaseBvh, Collider, ColliderHandle, ColliderSet, NarrowPhase};
-use rapier3d::parry::query::QueryDispatcher;
+use rapier3d::parry::query::{QueryDispatcher, ShapeCastOptions};
 use rapier3d::pipeline::{PhysicsWorld, QueryFilter};
 
 use crate::docking::DockingPhase;
 use crate::error::{GuidanceError, ParameterScope};
-use crate::escape::{Escape, EscapeState, EscapeStep, Sight};
+use crate::escape::{Escape, EscapeState, EscapeStep, SidestepStep, Sight};
 use crate::neighbours::{CandidatePair, CandidateSearch, GuidedColliders, Neighbours, Reach};
 use crate::parallel::fill;
 use crate::report::{DroppedBody, StallEvent, StepReport};
@@ -56,8 +56,10 @@ struct GuidedBody {
     applied: Wrench,
     /// Its recent errors, for stall detection.
     progress: Progress,
-    /// Its route around static colliders, if one blocks its way.
+    /// Its route around static colliders, if one blocks its way, or its sidestep.
     escape: EscapeState,
+    /// The obstacles' push on it last step (`Σ -φ'(d) n`), which a sidestep steps across.
+    held: Vec3,
     /// Its gains ask for more than its actuators give (see
     /// [`BodyReport::under_actuated`](crate::BodyReport::under_actuated)).
     under_actuated: bool,
@@ -65,6 +67,17 @@ struct GuidedBody {
     strained: bool,
     /// Its docking, if it is docking.
     docking: Option<crate::docking::DockingState>,
+}
+
+/// What a guided body's last step tells the bodies near it.
+#[derive(Clone, Copy, Debug)]
+struct Peer {
+    /// It could not meet its safety constraints.
+    strained: bool,
+    /// It is still getting closer to its goal (see [`Progress::advancing`]).
+    advancing: bool,
+    /// It follows a route or sidesteps: it makes way.
+    escaping: bool,
 }
 
 /// Tracks whether a body is still getting closer to its goal: its error, in tolerances,
@@ -76,6 +89,10 @@ struct Progress {
     /// Time since the last checkpoint, s.
     age: f32,
     stalled: bool,
+    /// Away from its goal and getting closer: a body it holds waits for it.
+    advancing: bool,
+    /// How long it has been stuck, s (see [`Progress::judge`]).
+    stuck_for: f32,
 }
 
 /// Guides dynamic rapier bodies to goal poses, without collisions.
@@ -122,14 +139,16 @@ pub struct Guidance {
     neighbours: Neighbours,
     // Per-step scratch, reused so that steady-state steps do not allocate.
     readings: Vec<Reading>,
-    /// Each body's braking this step, m/s² (see [`BodySettings::braking`]), and whether it
-    /// missed its safety constraints last step.
+    /// Each body's braking this step, m/s² (see [`BodySettings::braking`]), and what the
+    /// bodies near it need to know of its last step.
     brakings: Vec<f32>,
-    strained: Vec<bool>,
+    peers: Vec<Peer>,
     pair_slots: Vec<PairSlot>,
     body_steps: Vec<BodyStep>,
     report: StepReport,
     stall_history: Vec<StallEvent>,
+    /// The bounding spheres of the bodies sidestepping, for the escape stage.
+    sidestepping: Vec<(Vec3, f32)>,
     /// Simulated time of the next step's state, s.
     elapsed: f64,
 }
@@ -150,11 +169,12 @@ impl Guidance {
             neighbours: Neighbours::default(),
             readings: Vec::new(),
             brakings: Vec::new(),
-            strained: Vec::new(),
+            peers: Vec::new(),
             pair_slots: Vec::new(),
             body_steps: Vec::new(),
             report: StepReport::default(),
             stall_history: Vec::new(),
+            sidestepping: Vec::new(),
             elapsed: 0.0,
         })
     }
@@ -309,6 +329,7 @@ impl Guidance {
                 applied: Wrench::default(),
                 progress: Progress::START,
                 escape: EscapeState::START,
+                held: Vec3::ZERO,
                 under_actuated,
                 strained: false,
                 docking: None,
@@ -519,8 +540,12 @@ impl Guidance {
         if update.rebuilt {
             self.pair_slots.clear();
         }
-        // Escape: routes for the bodies whose way a static collider blocks.
-        if self.config.escape.enabled && self.neighbours.has_static_colliders() {
+        // Escape: routes for the bodies whose way a static collider blocks, sidesteps for
+        // the ones other bodies hold.
+        let held = |g: &GuidedBody| g.progress.stalled || g.escape.sidestepping();
+        if self.config.escape.enabled
+            && (self.neighbours.has_static_colliders() || self.bodies.iter().any(held))
+        {
             self.update_escapes(&*bodies, colliders, broad_phase, dispatcher);
         }
 
@@ -533,10 +558,13 @@ impl Guidance {
             naive: self.config.candidate_search == CandidateSearch::AllPairs,
             parallel,
         };
-        self.strained.clear();
-        self.strained
-            .extend(self.bodies.iter().map(|guided| guided.strained));
-        let (readings, brakings, strained) = (&self.readings, &self.brakings, &self.strained);
+        self.peers.clear();
+        self.peers.extend(self.bodies.iter().map(|guided| Peer {
+            strained: guided.strained,
+            advancing: guided.progress.advancing,
+            escaping: guided.escape.sub_goal().is_some(),
+        }));
+        let (readings, brakings, peers) = (&self.readings, &self.brakings, &self.peers);
         let world_bodies = &*bodies;
         let other_of = |pair: &CandidatePair, second: bool| {
             other_body(
@@ -544,7 +572,7 @@ impl Guidance {
                 second,
                 readings,
                 brakings,
-                strained,
+                peers,
                 colliders,
                 world_bodies,
             )
@@ -624,7 +652,8 @@ impl Guidance {
     }
 
     /// The escape stage: each guided body checks its line of sight among the static
-    /// colliders when due, and plans, follows or ends its route (SPEC §10).
+    /// colliders when due, and plans, follows or ends its route; a stalled one with no
+    /// route sidesteps, unless a body near it already does (SPEC §10).
     fn update_escapes(
         &mut self,
         bodies: &RigidBodySet,
@@ -644,33 +673,105 @@ impl Guidance {
                 .exclude_sensors()
                 .predicate(&accept),
         );
+        let has_static = self.neighbours.has_static_colliders();
         let escape = self.config.escape;
-        let margin = self.config.barrier.influence() + escape.clearance;
+        let d0 = self.config.barrier.influence();
+        let margin = d0 + escape.clearance;
+        // The bodies sidestepping, as bounding spheres: the ones near them wait.
+        let sidestepping = &mut self.sidestepping;
+        sidestepping.clear();
+        for (guided, reading) in self.bodies.iter().zip(&self.readings) {
+            if let (true, Ok(snapshot)) = (guided.escape.sidestepping(), reading) {
+                let centre = snapshot.state.position;
+                sidestepping.push((
+                    centre,
+                    bounding_radius(&bodies[guided.handle], colliders, centre),
+                ));
+            }
+        }
         for (i, guided) in self.bodies.iter_mut().enumerate() {
             let Ok(snapshot) = &self.readings[i] else {
                 continue;
             };
             let docking = guided.docking.as_ref().map(|d| d.report.phase);
-            let in_corridor = docking.is_some_and(|phase| phase != DockingPhase::Approach);
-            if in_corridor || !guided.escape.due(self.elapsed) {
+            if docking.is_some_and(|phase| phase != DockingPhase::Approach) {
                 continue;
             }
             let position = snapshot.state.position;
-            let sight = Sight {
-                query: &query,
-                radius: bounding_radius(&bodies[guided.handle], colliders, position),
-                margin,
-            };
-            let step = EscapeStep {
+            let radius = || bounding_radius(&bodies[guided.handle], colliders, position);
+            if has_static && guided.escape.due(self.elapsed) {
+                let sight = Sight {
+                    query: &query,
+                    radius: radius(),
+                    margin,
+                };
+                let step = EscapeStep {
+                    time: self.elapsed,
+                    check_interval: escape.check_interval,
+                    lookahead: escape.lookahead_for(&guided.settings.gains),
+                    stalled: guided.progress.stalled,
+                    seed: i as u64,
+                };
+                guided
+                    .escape
+                    .update(&sight, &step, position, guided.goal.position);
+            }
+            if !guided.progress.stalled && !guided.escape.sidestepping() {
+                continue;
+            }
+            let radius = radius();
+            let gains = &guided.settings.gains;
+            let length = radius + d0;
+            let step = SidestepStep {
                 time: self.elapsed,
-                check_interval: escape.check_interval,
-                lookahead: escape.lookahead_for(&guided.settings.gains),
+                position,
+                goal: guided.goal.position,
+                held: guided.held,
+                length,
+                reach: d0,
+                duration: 2.0
+                    * (length / gains.coast_speed() + gains.coast_speed() / gains.max_accel()),
                 stalled: guided.progress.stalled,
                 seed: i as u64,
             };
-            guided
-                .escape
-                .update(&sight, &step, position, guided.goal.position);
+            let clear = sidestepping
+                .iter()
+                .all(|&(centre, r)| centre.distance(position) > r + radius + margin);
+            let was_sidestepping = guided.escape.sidestepping();
+            // The fraction of a motion the body's colliders can make before touching any
+            // collider not their own.
+            let handle = guided.handle;
+            let others = broad_phase.as_query_pipeline(
+                dispatcher,
+                bodies,
+                colliders,
+                QueryFilter::new()
+                    .exclude_sensors()
+                    .exclude_rigid_body(handle)
+                    .predicate(&accept),
+            );
+            let free = |motion: Vec3| {
+                let options = ShapeCastOptions {
+                    max_time_of_impact: 1.0,
+                    target_distance: 0.0,
+                    stop_at_penetration: false,
+                    compute_impact_geometry_on_penetration: false,
+                };
+                bodies[handle]
+                    .colliders()
+                    .iter()
+                    .filter_map(|&c| colliders.get(c))
+                    .filter_map(|c| others.cast_shape(c.position(), motion, c.shape(), options))
+                    .map(|(_, hit)| hit.time_of_impact)
+                    .fold(1.0, f32::min)
+            };
+            if guided.escape.update_sidestep(&step, clear, free) {
+                // Its progress is judged afresh, from where the sidestep starts or ends.
+                guided.progress.restart();
+                if !was_sidestepping {
+                    sidestepping.push((position, radius));
+                }
+            }
         }
     }
 
@@ -717,7 +818,7 @@ fn other_body(
     second: bool,
     readings: &[Reading],
     brakings: &[f32],
-    strained: &[bool],
+    peers: &[Peer],
     colliders: &ColliderSet,
     bodies: &RigidBodySet,
 ) -> Other {
@@ -730,7 +831,9 @@ fn other_body(
             angular_velocity: snapshot.state.angular_velocity,
             centre: snapshot.state.position,
             braking: brakings[j],
-            strained: strained[j],
+            strained: peers[j].strained,
+            advancing: peers[j].advancing,
+            escaping: peers[j].escaping,
         };
     }
     colliders
@@ -744,5 +847,7 @@ fn other_body(
             centre: b.center_of_mass(),
             braking: 0.0,
             strained: false,
+            advancing: false,
+            escaping: false,
         })
 }

@@ -23,13 +23,15 @@ pub struct Tolerances {
     pub speed: f32,
     /// Angular speed below which a body is at rest, rad/s.
     pub angular_speed: f32,
-    /// The window over which a body's progress is judged, s: a body is stalled once its
-    /// error has fallen by less than `stall_progress` (or a tenth of what is left to
-    /// arrive, if less) since the checkpoint before last, one to two windows ago. A body stuck for good is flagged within two windows of
-    /// slowing below `stall_speed`.
+    /// The window over which a body's progress is judged, s: a body an obstacle holds is
+    /// stalled once its error has fallen by less than `stall_progress` (or a tenth of what
+    /// is left to arrive, if less) since the checkpoint before last, one to two windows
+    /// ago, and it has been stuck for 0.4 windows (SPEC §10). A body stuck for good is
+    /// flagged within 2.4 windows of slowing below `stall_speed`.
     pub stall_time: f32,
-    /// Only a body slower than this can be stalled, m/s: a body detouring around an
-    /// obstacle makes no progress for a while but keeps moving.
+    /// Only a body slower than this can be stalled, unless it is pushed back and losing
+    /// ground, m/s: a body detouring around an obstacle makes no progress for a while but
+    /// keeps moving. A body whose holder's witness point moves faster is not stuck either.
     pub stall_speed: f32,
     /// The least fall of a body's error over the window that counts as progress, in
     /// tolerances: the error is the larger of position error / `position` and attitude
