@@ -137,8 +137,9 @@ impl HyperguidePlugin {
         self
     }
 
-    /// The escape from static traps: routes around fixed colliders that block a body's
-    /// way (on by default; `Escape::OFF` for the paper's law alone).
+    /// The escape from traps: routes around fixed colliders that block a body's way, and
+    /// sidesteps for a body other bodies hold (on by default; `Escape::OFF` for the
+    /// paper's law alone).
     #[must_use]
     pub fn with_escape(mut self, escape: Escape) -> Self {
         self.config.escape = escape;

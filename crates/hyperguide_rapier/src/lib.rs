@@ -11,7 +11,7 @@
 //! off with [`Deflection::OFF`], [`Escape::OFF`] and [`Safety::OFF`], make bodies arrive
 //! and never touch: a zero-work gyroscopic [`Deflection`] that turns closing bodies around
 //! each other with one handedness, an [`Escape`] that leads a body around static colliders
-//! that block its way, and a braking-aware [`Safety`] filter that keeps every pair able to
+//! that block its way and sidesteps a jam of bodies, and a braking-aware [`Safety`] filter that keeps every pair able to
 //! stop before its margin with the actuators it has.
 //!
 //! ```

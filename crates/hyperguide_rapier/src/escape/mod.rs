@@ -48,16 +48,21 @@ pub struct Escape {
     pub lookahead: f32,
     /// How often a body that is not escaping checks its line of sight to its goal, s.
     pub check_interval: f32,
+    /// Let a stalled body with no route, held back from its goal by what pushes it
+    /// (other bodies, as a rule), sidestep.
+    pub sidestep: bool,
 }
 
 impl Default for Escape {
-    /// On, 0.25 m beyond `d0`, the automatic lookahead, checking twice a second.
+    /// On, 0.25 m beyond `d0`, the automatic lookahead, checking twice a second, with
+    /// sidesteps.
     fn default() -> Self {
         Self {
             enabled: true,
             clearance: 0.25,
             lookahead: 0.0,
             check_interval: 0.5,
+            sidestep: true,
         }
     }
 }
@@ -69,6 +74,7 @@ impl Escape {
         clearance: 0.25,
         lookahead: 0.0,
         check_interval: 0.5,
+        sidestep: false,
     };
 
     /// Checks that the distances are finite and not negative and the interval positive.

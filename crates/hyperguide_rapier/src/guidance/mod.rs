@@ -220,8 +220,8 @@ impl Guidance {
         Ok(())
     }
 
-    /// Changes the escape from static traps, from the next step on ([`Escape::OFF`] for
-    /// the paper's law). Routes under way are dropped.
+    /// Changes the escape from traps, from the next step on ([`Escape::OFF`] for the
+    /// paper's law). Routes and sidesteps under way are dropped.
     ///
     /// # Errors
     /// [`GuidanceError::Parameter`] naming the bad field.
@@ -542,9 +542,11 @@ impl Guidance {
         }
         // Escape: routes for the bodies whose way a static collider blocks, sidesteps for
         // the ones other bodies hold.
-        let held = |g: &GuidedBody| g.progress.stalled || g.escape.sidestepping();
-        if self.config.escape.enabled
-            && (self.neighbours.has_static_colliders() || self.bodies.iter().any(held))
+        let escape = self.config.escape;
+        let stuck_or_stepping = |g: &GuidedBody| g.progress.stalled || g.escape.sidestepping();
+        if escape.enabled
+            && (self.neighbours.has_static_colliders()
+                || (escape.sidestep && self.bodies.iter().any(stuck_or_stepping)))
         {
             self.update_escapes(&*bodies, colliders, broad_phase, dispatcher);
         }
@@ -716,7 +718,7 @@ impl Guidance {
                     .escape
                     .update(&sight, &step, position, guided.goal.position);
             }
-            if !guided.progress.stalled && !guided.escape.sidestepping() {
+            if !escape.sidestep || !(guided.progress.stalled || guided.escape.sidestepping()) {
                 continue;
             }
             let radius = radius();

@@ -104,8 +104,9 @@ pub struct GuidanceConfig {
     /// The zero-work gyroscopic deflection that turns closing bodies around each other
     /// and around obstacles (on by default; [`Deflection::OFF`] for the paper's law).
     pub deflection: Deflection,
-    /// The escape from static traps: a route around static colliders that block the way
-    /// (on by default; [`Escape::OFF`] for the paper's law).
+    /// The escape from traps: a route around static colliders that block the way, and a
+    /// sidestep for a body other bodies hold (on by default; [`Escape::OFF`] for the
+    /// paper's law).
     pub escape: Escape,
     /// The braking-aware safety filter that keeps every pair able to stop before its
     /// margin with the actuators it has (on by default; [`Safety::OFF`] for the barrier

@@ -219,6 +219,17 @@ fn the_escape_is_what_gets_through() {
     assert_eq!(world.guidance.stall_history()[0].until, None);
 }
 
+/// With the sidestep off, the jam of `a_jam_of_guided_beams_is_sidestepped` holds: the
+/// sidestep is what gets it through.
+#[test]
+fn the_sidestep_is_what_gets_a_jam_through() {
+    let mut jam = scene("truss", 15);
+    jam.scenario.escape.sidestep = false;
+    let held = run_guided(&jam, Variant::Full, None);
+    assert!(!held.arrived && held.final_error > 1.0, "{held:?}");
+    assert!(held.stalls > 0, "the jam was not flagged");
+}
+
 /// A stalled body that leaves guidance closes its stall in the history: it is no longer
 /// stalled, and nothing is left open for a body that is not guided.
 #[test]
