@@ -1,22 +1,23 @@
-//! Escape from the traps of static obstacles: when a static collider blocks a body's
-//! straight line to its goal, the well is led along a route around it (SPEC §10).
+//! Escape from traps: when a static collider blocks a body's straight line to its goal,
+//! the well is led along a route around it; when other bodies hold a body, it sidesteps
+//! (SPEC §10).
 //!
 //! A body whose line of sight to its goal is blocked (checked every
 //! [`Escape::check_interval`]) gets a route from [`planner::plan`]; one that stalls on its
-//! route, or loses sight of every point of it, replans. While it follows the route, the well's goal is a sub-goal on the
-//! route, [`Escape::lookahead`] ahead of the body and in its sight (pure pursuit); the
-//! attitude goal stays the body's own. As soon as the goal itself is in sight the route is
-//! dropped and the paper's law runs as written. Where nothing static blocks the way,
-//! nothing changes.
+//! route, or loses sight of every point of it, replans. While it follows the route, the
+//! well's goal is a sub-goal on the route, [`Escape::lookahead`] ahead of the body and in
+//! its sight (pure pursuit); the attitude goal stays the body's own. As soon as the goal
+//! itself is in sight the route is dropped and the paper's law runs as written. Where
+//! nothing static blocks the way, nothing changes.
 //!
 //! What the route cannot see, other bodies, can still hold a body: two beams that meet on
-//! the wrong sides of each other, or a crowd. A body that stalls with no route to follow
-//! while what pushes it pushes it back from its goal *sidesteps* (the randomized escape of Barraquand and Latombe's planner, made
-//! deterministic): its sub-goal moves its bounding radius plus `d0` across the plane of its
-//! goal direction and of the push that holds it, so that it slides past what holds it, and
-//! the paper's law resumes once it gets there (or after twice the time that should take).
-//! Of bodies that hold each other, one sidesteps at a time, the first in registration
-//! order, so that two do not step the same way together.
+//! the wrong sides of each other, or a crowd. A body that stalls with no route to follow,
+//! while what pushes it pushes it back from its goal, *sidesteps* (the randomized escape
+//! of Barraquand and Latombe's planner, made deterministic): square to its goal
+//! direction, the freest way by shape casts of its own colliders, starting from the
+//! direction square to the push as well, so that it slides past what holds it
+//! ([`sidestep`]). The paper's law resumes once it is clear. Of bodies that hold each
+//! other, one sidesteps at a time, the first in registration order, and the others wait.
 //!
 //! Each start, replan and end of a route or sidestep is a *switch*, counted in the report:
 //! `W` (with the real goals) is non-increasing between switches when no route or sidestep
