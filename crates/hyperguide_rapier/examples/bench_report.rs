@@ -5,7 +5,7 @@
 //! cargo run --profile bench -p hyperguide_rapier --features parallel --example bench-report
 //! ```
 //!
-//! `--quick` stops at N = 1,000 and times fewer steps.
+//! `--quick` stops at N = 1,000 and times fewer steps. The full run goes to N = 100,000.
 
 #[path = "../benches/support/mod.rs"]
 mod support;
@@ -33,12 +33,13 @@ fn main() {
     let sizes: &[usize] = if quick {
         &[7, 100, 1000]
     } else {
-        &[7, 100, 1000, 10_000]
+        &[7, 100, 1000, 10_000, 100_000]
     };
     let steps_at = |n: usize| match (n, quick) {
         (..=100, false) => 300,
         (..=1000, false) => 100,
-        (_, false) => 40,
+        (..=10_000, false) => 40,
+        (_, false) => 20,
         (_, true) => 20,
     };
     println!(
@@ -80,12 +81,10 @@ fn main() {
             serial_mean / mean(&t.rapier),
         );
     }
-    if let (Some(&(_, small, small_mean)), Some(&(_, large, large_mean))) = (
-        serial_at.iter().find(|(n, ..)| *n == 1000),
-        serial_at.iter().find(|(n, ..)| *n == 10_000),
-    ) {
+    for pair in serial_at.windows(2).filter(|pair| pair[0].0 >= 1000) {
+        let ((small_n, small, small_mean), (large_n, large, large_mean)) = (pair[0], pair[1]);
         println!(
-            "\nScaling, guidance at N = 10,000 / N = 1,000: {:.2} (medians), {:.2} (means).",
+            "\nScaling, guidance at N = {large_n} / N = {small_n}: {:.2} (medians), {:.2} (means).",
             large / small,
             large_mean / small_mean
         );
