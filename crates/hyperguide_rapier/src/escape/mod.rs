@@ -30,7 +30,7 @@ mod sight;
 use glam::Vec3;
 use hyperguide_field::{AttractiveShape, Gains, ParameterError};
 
-pub(crate) use sidestep::{Sidestep, SidestepStep};
+pub(crate) use sidestep::{Sidestep, SidestepStep, pushes_back};
 pub(crate) use sight::Sight;
 
 /// The settings of the escape from static traps.

@@ -29,13 +29,17 @@ pub(crate) struct SidestepStep {
     pub seed: u64,
 }
 
+/// Whether `push` holds a body back from its goal, `toward` away: it points within 60° of
+/// straight back. A body pushed sideways is going around what pushes it, and a stall
+/// there passes.
+pub(crate) fn pushes_back(push: Vec3, toward: Vec3) -> bool {
+    push.dot(toward) < -0.5 * push.length() * toward.length()
+}
+
 impl SidestepStep {
-    /// Whether the push holds the body back from its goal: it points within 60° of
-    /// straight back. A body pushed sideways is going around what pushes it, and a stall
-    /// there passes.
+    /// Whether last step's push holds the body back from its goal (see [`pushes_back`]).
     pub fn held_back(&self) -> bool {
-        let toward = (self.goal - self.position).normalize_or_zero();
-        self.held.dot(toward) < -0.5 * self.held.length()
+        pushes_back(self.held, self.goal - self.position)
     }
 }
 

@@ -14,6 +14,7 @@ use super::pairs::{PairOutcome, PairSlot};
 use super::rigid_body::{Snapshot, replace_applied};
 use super::settings::Tolerances;
 use super::{GuidedBody, Progress};
+use crate::escape::pushes_back;
 use crate::report::{BodyReport, StallEvent, StepReport};
 
 /// The safety filter keeps at most this many pairs per body, the closest.
@@ -364,8 +365,7 @@ pub(super) fn evaluate(
         },
         settled,
         held: obstacle.force,
-        pushed_back: obstacle.force.dot(goal.position - state.position)
-            < -0.5 * obstacle.force.length() * position_error,
+        pushed_back: pushes_back(obstacle.force, goal.position - state.position),
         stirring: push.stirring,
         waiting: push.waiting,
         pressed: obstacle.force != Vec3::ZERO
@@ -486,15 +486,22 @@ impl Progress {
         };
     }
 
-    /// Records this step's error and returns whether the body is stalled: away from its
-    /// goal and slower than the stall speed, its error (in tolerances) fell by less than
-    /// the stall progress, or than a tenth of what is left to arrive if that is less, since
-    /// the checkpoint before last, one to two stall times ago (the second keeps a body's
-    /// slow exponential approach of its tolerance from reading as a stall), and nothing
-    /// that pushes it is still on its way: no other body's witness point moves faster than
-    /// the stall speed, and no guided body among them is advancing. A body that waits
-    /// while another passes or settles is not stuck; two that hold each other are. A
-    /// stalled body stays stalled up to twice the stall speed and the least progress.
+    /// Records this step's error and returns whether the body is stalled (SPEC §10). It is
+    /// stuck when it is away from its goal, no guided body that pushes it is advancing or
+    /// escaping (a body that waits while another passes or settles is not stuck; two that
+    /// hold each other are), and either
+    ///
+    /// - it gets nowhere: slower than the stall speed, its error (in tolerances) fell by
+    ///   less than the stall progress, or than a tenth of what is left to arrive if that is
+    ///   less, since the checkpoint before last, one to two stall times ago (the second
+    ///   keeps a body's slow exponential approach of its tolerance from reading as a
+    ///   stall), an obstacle pushes or turns it or it follows a sub-goal, and no other
+    ///   body's witness point of a pushing pair moves faster than the stall speed; or
+    /// - it loses ground: pushed back from its goal, further from it at the last checkpoint
+    ///   than at the one before and no nearer since, neither deflecting nor escaping.
+    ///
+    /// It is stalled once it has been stuck for [`ONSET`] stall times; a stalled body stays
+    /// stalled up to twice the stall speed and the least progress.
     fn judge(
         &mut self,
         report: &BodyReport,
@@ -520,11 +527,10 @@ impl Progress {
         let slow = factor * tolerances.stall_speed;
         // A body nothing pushes or turns, pulled by its own goal, is on its way: `W`
         // falls. Toward a sub-goal it is not.
-        let held = step.pressed || report.escaping;
-        let getting_nowhere =
-            report.speed <= slow && self.previous - error < factor * least_progress;
-        // At its rate, it arrives within a few stall times: a body it holds may wait.
+        let pressed = step.pressed || report.escaping;
         let progress = self.previous - error;
+        let getting_nowhere = report.speed <= slow && progress < factor * least_progress;
+        // At its rate, it arrives within a few stall times: a body it holds may wait.
         self.advancing = error > 1.0 && progress >= least_progress.max(ADVANCING * (error - 1.0));
         // Pushed back from its goal, further from it at each checkpoint, it is losing
         // ground, however fast; unless the deflection turns it, which is how bodies pass,
@@ -536,7 +542,7 @@ impl Progress {
             && self.checkpoint <= error;
         let stuck = error > 1.0
             && !step.waiting
-            && ((getting_nowhere && held && step.stirring <= slow) || losing_ground);
+            && ((getting_nowhere && pressed && step.stirring <= slow) || losing_ground);
         // Only a stall that lasts counts: a body that a passing push holds for a moment
         // is not stuck.
         self.stuck_for = if stuck { self.stuck_for + dt } else { 0.0 };
