@@ -104,22 +104,26 @@ impl Deflection {
     /// horizon, or not closing, and for non-finite inputs.
     #[must_use]
     pub fn turn_rate(&self, distance: f32, normal: Vec3, closing_speed: f32) -> Vec3 {
-        // Written so that NaN fails every test: a body read as NaN turns nothing.
-        let usable = self.enabled
-            && distance < self.range
-            && closing_speed > 0.0
-            && closing_speed.is_finite()
-            && normal.is_finite();
-        if !usable {
+        if !(self.turns(distance, closing_speed) && normal.is_finite()) {
             return Vec3::ZERO;
         }
         let time_to_contact = distance.max(0.0) / closing_speed;
-        if time_to_contact >= self.horizon {
-            return Vec3::ZERO;
-        }
         let urgency = 1.0 / time_to_contact.max(1e-3);
         let fade = 1.0 - time_to_contact / self.horizon;
         self.max_turn_rate.min(urgency) * fade * self.axis(normal)
+    }
+
+    /// Whether a pair this far apart and closing this fast turns at all: on, within the
+    /// range, closing, and meeting within the horizon. [`Deflection::turn_rate`] is zero
+    /// otherwise, which lets a caller skip a pair before it has its normal.
+    #[must_use]
+    pub fn turns(&self, distance: f32, closing_speed: f32) -> bool {
+        // Written so that NaN fails every test: a body read as NaN turns nothing.
+        self.enabled
+            && distance < self.range
+            && closing_speed > 0.0
+            && closing_speed.is_finite()
+            && distance.max(0.0) / closing_speed < self.horizon
     }
 
     /// The handed axis for a pair with this normal: `up` without its part along the

@@ -6,6 +6,8 @@
 //! ```
 //!
 //! `--quick` stops at N = 1,000 and times fewer steps. The full run goes to N = 100,000.
+//! `--profile N` only steps the mixed lattice of N bodies (60 steps, then 100), for
+//! `valgrind --tool=callgrind`.
 
 #[path = "../benches/support/mod.rs"]
 mod support;
@@ -17,6 +19,18 @@ use support::LatticeShapes;
 use support::{Moving, Part, Variant, lockstep, median, time_per_call};
 
 fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(at) = args.iter().position(|a| a == "--profile") {
+        let n = args
+            .get(at + 1)
+            .and_then(|n| n.parse().ok())
+            .unwrap_or(1000);
+        let mut world = support::scene(n, LatticeShapes::Mixed);
+        for _ in 0..160 {
+            world.step();
+        }
+        return;
+    }
     let quick = std::env::args().any(|a| a == "--quick");
     let cores = std::thread::available_parallelism().map_or(1, usize::from);
     let cpu = std::fs::read_to_string("/proc/cpuinfo")

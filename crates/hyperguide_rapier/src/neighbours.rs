@@ -267,10 +267,10 @@ impl Neighbours {
     }
 
     /// Rebuilds the list. With a `tree`, candidates are the leaves whose AABBs meet each
-    /// guided collider's AABB loosened by the reach its body can need (at twice the
-    /// fastest guided body's speed, the fastest any pair can close, with its own braking
-    /// alone) plus the skin and the tree's staleness `margin`; without one, every collider
-    /// is a candidate. With `keep_within`, a candidate is listed only if a lower bound of
+    /// guided collider's AABB loosened by the largest reach a pair of its body can have (at
+    /// its speed plus the fastest other body's, the fastest the pair can close) plus the
+    /// skin and the tree's staleness `margin`; without one, every collider is a
+    /// candidate. With `keep_within`, a candidate is listed only if a lower bound of
     /// its distance now (bounding spheres, then the gap along the line between the
     /// centres) is at most the pair's reach (at its relative speed, with the braking of
     /// both bodies if both are guided) plus the skin: a pair farther apart cannot come
@@ -298,22 +298,33 @@ impl Neighbours {
                 .and_then(|h| world.bodies.get(h))
                 .map_or(Vec3::ZERO, |b| b.linvel())
         };
+        // Every pair's reach is at most the reach at the fastest it can close (this body's
+        // speed and the fastest other body's) with its own braking, alone or with the
+        // largest other: the safety's reach is convex in the braking.
         let fastest = world
-            .handles
+            .bodies
             .iter()
-            .filter_map(|&h| world.bodies.get(h))
-            .map(|b| b.linvel().length())
+            .filter(|(_, b)| !b.is_fixed())
+            .map(|(_, b)| b.linvel().length())
             .fold(0.0, f32::max);
         let braking_of = |body: usize| world.brakings.get(body).copied().unwrap_or(0.0);
+        let most_braking = world
+            .brakings
+            .iter()
+            .copied()
+            .filter(|b| b.is_finite())
+            .fold(0.0, f32::max);
         for (body1, &handle) in world.handles.iter().enumerate() {
             let Some(body) = world.bodies.get(handle) else {
                 continue;
             };
             let velocity1 = body.linvel();
             let search = keep_within.map_or(0.0, |(reach, skin)| {
+                let closing = velocity1.length() + fastest;
+                let braking = braking_of(body1);
                 reach
-                    .max()
-                    .max(reach.for_speed(2.0 * fastest, braking_of(body1)))
+                    .for_speed(closing, braking)
+                    .max(reach.for_speed(closing, braking + most_braking))
                     + skin
             });
             for &collider1 in body.colliders() {
@@ -335,8 +346,12 @@ impl Neighbours {
                     }
                     let braking = braking_of(body1) + body2.map_or(0.0, braking_of);
                     if let Some((reach, skin)) = keep_within
-                        && lower_bound(tracked, collider1, c1, collider2, c2)
-                            > reach.for_speed(velocity1.distance(velocity(c2)), braking) + skin
+                        && farther_than(
+                            tracked,
+                            (collider1, c1),
+                            (collider2, c2),
+                            reach.for_speed(velocity1.distance(velocity(c2)), braking) + skin,
+                        )
                     {
                         return;
                     }
@@ -461,25 +476,25 @@ impl Neighbours {
     }
 }
 
-/// A lower bound of the distance of two tracked colliders: their bounding spheres' gap, or
-/// the gap along the line between the spheres' centres, whichever is larger.
-fn lower_bound(
+/// Whether a lower bound of the distance of two tracked colliders exceeds `distance`: their
+/// bounding spheres' gap, or else (two support points more) the gap along the line between
+/// the spheres' centres.
+fn farther_than(
     tracked: &[Option<Tracked>],
-    handle1: ColliderHandle,
-    first: &Collider,
-    handle2: ColliderHandle,
-    second: &Collider,
-) -> f32 {
+    (handle1, first): (ColliderHandle, &Collider),
+    (handle2, second): (ColliderHandle, &Collider),
+    distance: f32,
+) -> bool {
     let (Some(Some(a)), Some(Some(b))) = (tracked.get(index(handle1)), tracked.get(index(handle2)))
     else {
-        return f32::NEG_INFINITY;
+        return false;
     };
-    let spheres = a.centre.distance(b.centre) - a.radius - b.radius;
-    let axis = (a.centre - b.centre).normalize_or_zero();
-    if axis == Vec3::ZERO {
-        return spheres;
+    let between = a.centre - b.centre;
+    let length = between.length();
+    if length - a.radius - b.radius > distance {
+        return true;
     }
-    spheres.max(gap_along(axis, first, second))
+    length > 0.0 && gap_along(between / length, first, second) > distance
 }
 
 /// Whether `other` is an obstacle for collider `own` of guided body `body`: enabled, not a

@@ -94,10 +94,22 @@ impl ObstacleModel {
         }
         let (pos1, pos2) = (first.position(), second.position());
         let (shape1, shape2) = (first.shape(), second.shape());
-        if let (Some(ball1), Some(ball2)) = (shape1.as_ball(), shape2.as_ball()) {
-            let separation = balls(pos1, ball1.radius, pos2, ball2.radius);
-            *axis = separation.normal;
-            return Ok(Some(separation).filter(|s| s.distance <= max_distance));
+        if let (Some(core1), Some(core2)) = (rounded(shape1), rounded(shape2)) {
+            let separation = match (core1, core2) {
+                (Rounded::Ball(radius1), Rounded::Ball(radius2)) => {
+                    Some(balls(pos1, radius1, pos2, radius2))
+                }
+                _ => rounded_pair(pos1, core1, pos2, core2),
+            };
+            // Cores that meet have no normal of their own: the dispatcher's penetration.
+            let separation = match separation {
+                Some(separation) => Some(separation).filter(|s| s.distance <= max_distance),
+                None => exact(dispatcher, first, second, max_distance)?,
+            };
+            if let Some(separation) = separation {
+                *axis = separation.normal;
+            }
+            return Ok(separation);
         }
         let probe = if *axis == Vec3::ZERO {
             (pos1.translation - pos2.translation).normalize_or_zero()
@@ -167,6 +179,101 @@ fn balls(pos1: &Pose, radius1: f32, pos2: &Pose, radius2: f32) -> Separation {
     }
 }
 
+/// A ball or a capsule: a point or a segment (in the shape's frame) grown by a radius, whose
+/// separation from another has a closed form.
+#[derive(Clone, Copy, Debug)]
+enum Rounded {
+    Ball(f32),
+    Capsule { a: Vec3, b: Vec3, radius: f32 },
+}
+
+impl Rounded {
+    /// The core's ends in the world, and the radius.
+    fn in_world(self, pose: &Pose) -> (Vec3, Vec3, f32) {
+        match self {
+            Self::Ball(radius) => (pose.translation, pose.translation, radius),
+            Self::Capsule { a, b, radius } => (pose * a, pose * b, radius),
+        }
+    }
+}
+
+fn rounded(shape: &dyn Shape) -> Option<Rounded> {
+    match shape.as_typed_shape() {
+        TypedShape::Ball(ball) => Some(Rounded::Ball(ball.radius)),
+        TypedShape::Capsule(capsule) => Some(Rounded::Capsule {
+            a: capsule.segment.a,
+            b: capsule.segment.b,
+            radius: capsule.radius,
+        }),
+        _ => None,
+    }
+}
+
+/// A capsule and a ball or a capsule, in closed form: the closest points of their cores
+/// (segment–segment, or point–segment), each a radius out along the line between them.
+/// `None` when the cores meet, where that line has no direction.
+fn rounded_pair(pos1: &Pose, core1: Rounded, pos2: &Pose, core2: Rounded) -> Option<Separation> {
+    let (a1, b1, radius1) = core1.in_world(pos1);
+    let (a2, b2, radius2) = core2.in_world(pos2);
+    let (core_point1, core_point2) = closest_on_segments((a1, b1), (a2, b2));
+    let between = core_point1 - core_point2;
+    let length = between.length();
+    (length > 0.0).then(|| {
+        let normal = between / length;
+        Separation {
+            distance: length - radius1 - radius2,
+            normal,
+            witness1: core_point1 - radius1 * normal,
+            witness2: core_point2 + radius2 * normal,
+        }
+    })
+}
+
+/// The closest points of two segments (either may be a point): the closest of the four
+/// endpoints' projections on the other segment and, unless the segments are parallel,
+/// the clamped closest points of their lines (Ericson, *Real-Time Collision Detection*
+/// §5.1.9). Every candidate is a pair of points on the segments, so the result never
+/// reads shorter than the truth, and one candidate is exact in every case: an endpoint
+/// when the closest points include one, the lines' otherwise. (parry's version takes
+/// short segments within a few degrees of parallel as parallel and then reads up to 1 mm
+/// long.)
+fn closest_on_segments((a1, b1): (Vec3, Vec3), (a2, b2): (Vec3, Vec3)) -> (Vec3, Vec3) {
+    let (d1, d2, r) = (b1 - a1, b2 - a2, a1 - a2);
+    let (a, e) = (d1.length_squared(), d2.length_squared());
+    let project = |p: Vec3, start: Vec3, d: Vec3, dd: f32| {
+        if dd > 0.0 {
+            start + ((p - start).dot(d) / dd).clamp(0.0, 1.0) * d
+        } else {
+            start
+        }
+    };
+    let mut best = (a1, project(a1, a2, d2, e));
+    let mut consider = |p1: Vec3, p2: Vec3| {
+        if p1.distance_squared(p2) < best.0.distance_squared(best.1) {
+            best = (p1, p2);
+        }
+    };
+    consider(b1, project(b1, a2, d2, e));
+    consider(project(a2, a1, d1, a), a2);
+    consider(project(b2, a1, d1, a), b2);
+    let (b, c, f) = (d1.dot(d2), d1.dot(r), d2.dot(r));
+    let denom = a * e - b * b;
+    // Positive only if neither segment is a point (a, e > 0).
+    if denom > 0.0 {
+        let s = ((b * f - c * e) / denom).clamp(0.0, 1.0);
+        let t = (b * s + f) / e;
+        let (s, t) = if t < 0.0 {
+            ((-c / a).clamp(0.0, 1.0), 0.0)
+        } else if t > 1.0 {
+            (((b - c) / a).clamp(0.0, 1.0), 1.0)
+        } else {
+            (s, t)
+        };
+        consider(a1 + s * d1, a2 + t * d2);
+    }
+    best
+}
+
 /// The support map GJK runs on, and the margin the shape adds around it: a capsule is its
 /// segment grown by its radius, and GJK converges much faster on the sharp segment.
 fn core(shape: &dyn Shape) -> Option<(&dyn SupportMap, f32)> {
@@ -182,16 +289,28 @@ pub(crate) fn gap_along(axis: Vec3, first: &Collider, second: &Collider) -> f32 
     -extent(first, -axis) - extent(second, axis)
 }
 
-/// `max x·direction` over the collider: exact for support maps, its bounding sphere's
-/// otherwise.
+/// `max x·direction` over the collider: exact for support maps (in closed form for balls,
+/// cuboids and capsules), its bounding sphere's otherwise.
 fn extent(collider: &Collider, direction: Vec3) -> f32 {
     let pose: &Pose = collider.position();
-    match collider.shape().as_support_map() {
-        Some(support) => support.support_point(pose, direction).dot(direction),
-        None => {
-            let sphere = collider.shape().compute_local_bounding_sphere();
-            (pose * sphere.center).dot(direction) + sphere.radius
+    let shape = collider.shape();
+    let local = || pose.rotation.inverse() * direction;
+    let centre = pose.translation.dot(direction);
+    match shape.as_typed_shape() {
+        TypedShape::Ball(ball) => centre + ball.radius,
+        TypedShape::Cuboid(cuboid) => centre + local().abs().dot(cuboid.half_extents),
+        TypedShape::Capsule(capsule) => {
+            let local = local();
+            let segment = &capsule.segment;
+            centre + segment.a.dot(local).max(segment.b.dot(local)) + capsule.radius
         }
+        _ => match shape.as_support_map() {
+            Some(support) => support.support_point(pose, direction).dot(direction),
+            None => {
+                let sphere = shape.compute_local_bounding_sphere();
+                (pose * sphere.center).dot(direction) + sphere.radius
+            }
+        },
     }
 }
 
@@ -349,5 +468,133 @@ mod tests {
             within > 500 && rejected > 500,
             "{within} within, {rejected} beyond"
         );
+    }
+
+    fn random_pose(rng: &mut StdRng, spread: f32) -> Pose {
+        let position = Vec3::from_array(std::array::from_fn(|_| rng.random_range(-spread..spread)));
+        let axis = Vec3::from_array(std::array::from_fn(|_| rng.random_range(-1.0..1.0)));
+        let rotation = Quat::from_axis_angle(
+            axis.try_normalize().unwrap_or(Vec3::Z),
+            rng.random_range(0.0..6.3),
+        );
+        Pose::from_parts(position, rotation)
+    }
+
+    /// The closed-form extents of balls, cuboids and capsules are parry's support points.
+    #[test]
+    fn closed_form_extents_are_the_support_points() {
+        let mut rng = StdRng::seed_from_u64(5);
+        for _ in 0..20_000 {
+            let collider = random_collider(&mut rng);
+            let direction = Vec3::from_array(std::array::from_fn(|_| rng.random_range(-1.0..1.0)))
+                .normalize_or_zero();
+            let Some(support) = collider.shape().as_support_map() else {
+                continue;
+            };
+            let reference = support
+                .support_point(collider.position(), direction)
+                .dot(direction);
+            let ours = extent(&collider, direction);
+            assert!((ours - reference).abs() < 1e-5, "{ours} vs {reference}");
+        }
+    }
+
+    /// The distance from `p` to segment `a`–`b`, in f64.
+    fn point_segment(p: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
+        let d: [f64; 3] = std::array::from_fn(|i| b[i] - a[i]);
+        let ap: [f64; 3] = std::array::from_fn(|i| p[i] - a[i]);
+        let dd: f64 = d.iter().map(|x| x * x).sum();
+        let t = if dd > 0.0 {
+            (ap.iter().zip(&d).map(|(x, y)| x * y).sum::<f64>() / dd).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (0..3)
+            .map(|i| (ap[i] - t * d[i]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// An independent reference for the distance of two segments, in f64: the distance of a
+    /// point sliding along the first to the second is convex in where it is, so a golden
+    /// section search finds its minimum.
+    fn segment_segment(a1: [f64; 3], b1: [f64; 3], a2: [f64; 3], b2: [f64; 3]) -> f64 {
+        let along = |s: f64| {
+            let p = std::array::from_fn(|i| a1[i] + s * (b1[i] - a1[i]));
+            point_segment(p, a2, b2)
+        };
+        let ratio = (5f64.sqrt() - 1.0) / 2.0;
+        let (mut low, mut high) = (0.0, 1.0);
+        for _ in 0..90 {
+            let (x1, x2) = (high - ratio * (high - low), low + ratio * (high - low));
+            if along(x1) <= along(x2) {
+                high = x2;
+            } else {
+                low = x1;
+            }
+        }
+        along(0.5 * (low + high)).min(along(0.0)).min(along(1.0))
+    }
+
+    /// Capsule–capsule and capsule–ball pairs in closed form agree with an f64 reference
+    /// to 1e-5 m on 10⁵ random pairs, and never read longer than it (beyond f32 rounding),
+    /// which is the unsafe direction for a barrier.
+    #[test]
+    fn closed_form_capsule_pairs_match_an_f64_reference() {
+        let mut rng = StdRng::seed_from_u64(8);
+        let dispatcher = DefaultQueryDispatcher;
+        let (mut measured, mut worst, mut longest) = (0, 0.0f64, f64::NEG_INFINITY);
+        for n in 0..100_000 {
+            let mut capsule = |rng: &mut StdRng, ball: bool| {
+                let radius = rng.random_range(0.02..0.4);
+                let shape = if ball {
+                    SharedShape::ball(radius)
+                } else {
+                    SharedShape::capsule_y(rng.random_range(0.01..0.8), radius)
+                };
+                ColliderBuilder::new(shape)
+                    .position(random_pose(rng, 1.0))
+                    .build()
+            };
+            let first = capsule(&mut rng, n % 4 == 1);
+            let second = capsule(&mut rng, n % 4 == 2);
+            let mut axis = Vec3::ZERO;
+            let Some(ours) = ObstacleModel::Exact
+                .separation_from(&dispatcher, &first, &second, f32::MAX, &mut axis, true)
+                .unwrap()
+            else {
+                panic!("a pair within any distance is measured");
+            };
+            let core = |collider: &Collider| {
+                let pose = collider.position();
+                let (a, b, radius) = match rounded(collider.shape()).unwrap() {
+                    Rounded::Ball(radius) => (Vec3::ZERO, Vec3::ZERO, radius),
+                    Rounded::Capsule { a, b, radius } => (a, b, radius),
+                };
+                let world = |p: Vec3| (pose * p).as_dvec3().to_array();
+                (world(a), world(b), f64::from(radius))
+            };
+            let ((a1, b1, r1), (a2, b2, r2)) = (core(&first), core(&second));
+            let truth = segment_segment(a1, b1, a2, b2) - r1 - r2;
+            if truth <= 0.0 {
+                continue;
+            }
+            measured += 1;
+            let error = f64::from(ours.distance) - truth;
+            worst = worst.max(error.abs());
+            longest = longest.max(error);
+            assert!(
+                error.abs() < 1e-5,
+                "{ours:?} vs {truth}: {a1:?} {b1:?} {a2:?} {b2:?}"
+            );
+            assert!(error < 2e-6, "reads long: {ours:?} vs {truth}");
+            let gap = ours.witness1 - ours.witness2;
+            assert!(
+                (gap - ours.distance * ours.normal).length() < 1e-5,
+                "{ours:?}"
+            );
+        }
+        println!("{measured} pairs apart: worst error {worst:e} m, longest {longest:e} m");
+        assert!(measured > 50_000, "{measured}");
     }
 }

@@ -185,31 +185,31 @@ pub(super) fn obstacle_push(
         let sign = if second { -1.0 } else { 1.0 };
         let (distance, normal, witnesses) = match slot.outcome {
             PairOutcome::Within(separation) => {
-                let (mine, theirs) = if second {
+                let witnesses = if second {
                     (separation.witness2, separation.witness1)
                 } else {
                     (separation.witness1, separation.witness2)
                 };
-                if slot.force != Vec3::ZERO {
-                    push.wrench.add(sign * slot.force, mine, centre);
-                    let other = other_of(k, second);
-                    push.stirring = push.stirring.max(other.velocity_at(theirs).length());
-                    push.waiting |= other.advancing || other.escaping;
-                    push.given_way |= other.escaping;
-                }
                 (
                     separation.distance,
                     sign * separation.normal,
-                    Some((mine, theirs)),
+                    Some(witnesses),
                 )
             }
             PairOutcome::Near { gap, normal } => (gap, sign * normal, None),
             PairOutcome::Apart | PairOutcome::Unsupported | PairOutcome::Docking => continue,
         };
-        if !(deflection.enabled || guarded) {
+        let pushing = slot.force != Vec3::ZERO;
+        if !(pushing || deflection.enabled || guarded) {
             continue;
         }
         let other = other_of(k, second);
+        if pushing && let Some((mine, theirs)) = witnesses {
+            push.wrench.add(sign * slot.force, mine, centre);
+            push.stirring = push.stirring.max(other.velocity_at(theirs).length());
+            push.waiting |= other.advancing || other.escaping;
+            push.given_way |= other.escaping;
+        }
         if deflection.enabled {
             let closing = -(state.velocity - other.velocity).dot(normal);
             push.turn += deflection.turn_rate(distance, normal, closing);

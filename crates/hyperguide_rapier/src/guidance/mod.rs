@@ -38,7 +38,7 @@ use crate::parallel::fill;
 use crate::report::{DroppedBody, StallEvent, StepReport};
 use bodies::{BodyStep, BodyWorld, Other, apply_and_total, evaluate, obstacle_push, record_stall};
 use docking::exempt_docking_pairs;
-use pairs::{PairContext, PairSlot, measure_pairs, pair_totals};
+use pairs::{PairContext, PairMotion, PairSlot, measure_pairs, pair_totals};
 use rigid_body::{Reading, bounding_radius, has_usable_mass, read, replace_applied};
 use settings::{
     guidance_wide, validate_goal, validate_parallel, validate_search, validate_settings,
@@ -556,6 +556,9 @@ impl Guidance {
             colliders,
             model: self.config.obstacle_model,
             barrier: self.config.barrier,
+            deflection: self.config.deflection,
+            safety,
+            dt,
             reach: reach.max(),
             naive: self.config.candidate_search == CandidateSearch::AllPairs,
             parallel,
@@ -580,14 +583,14 @@ impl Guidance {
             )
         };
         measure_pairs(context, &self.neighbours, &mut self.pair_slots, |pair| {
-            if !safety.enabled || !brakings[pair.body1].is_finite() {
-                return 0.0;
-            }
             let (Ok(first), other) = (&readings[pair.body1], other_of(pair, false)) else {
-                return 0.0;
+                return None;
             };
-            let speed = (first.state.velocity - other.velocity).length();
-            safety.reach(speed, brakings[pair.body1] + other.braking, dt)
+            let braking = brakings[pair.body1];
+            Some(PairMotion {
+                relative_velocity: first.state.velocity - other.velocity,
+                braking: braking.is_finite().then(|| braking + other.braking),
+            })
         });
         exempt_docking_pairs(
             &self.bodies,

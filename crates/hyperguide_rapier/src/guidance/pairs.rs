@@ -2,7 +2,7 @@
 //! the serial and the parallel path), then the pairs' totals added up in list order.
 
 use glam::Vec3;
-use hyperguide_field::Barrier;
+use hyperguide_field::{Barrier, Deflection, Safety};
 use rapier3d::geometry::{Collider, ColliderSet};
 use rapier3d::parry::query::QueryDispatcher;
 
@@ -56,6 +56,9 @@ pub(super) struct PairContext<'a> {
     pub colliders: &'a ColliderSet,
     pub model: ObstacleModel,
     pub barrier: Barrier,
+    pub deflection: Deflection,
+    pub safety: Safety,
+    pub dt: f32,
     /// The deflection's reach (at least `d0`): pairs up to this far apart matter; beyond
     /// the exact reach they are estimated, not measured.
     pub reach: f32,
@@ -65,19 +68,41 @@ pub(super) struct PairContext<'a> {
     pub parallel: bool,
 }
 
+/// How the bodies of a pair move, for the reaches that depend on it.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct PairMotion {
+    /// The first body's velocity less the other's, m/s.
+    pub relative_velocity: Vec3,
+    /// Their braking together, m/s², if the safety filter guards the first body.
+    pub braking: Option<f32>,
+}
+
 /// Measures every listed pair into its slot (on rayon's pool if asked): exactly within
-/// `d0`, and beyond it as far as `safety_reach` says the pair needs to stop; from the
-/// bounding spheres for the deflection beyond that.
+/// `d0`, and beyond it as far as the pair needs to stop (from its `motion`, if the first
+/// body was read); from the bounding spheres beyond that, for the pairs that the
+/// deflection turns or the safety filter guards.
 pub(super) fn measure_pairs(
     context: PairContext<'_>,
     neighbours: &Neighbours,
     slots: &mut Vec<PairSlot>,
-    safety_reach: impl Fn(&CandidatePair) -> f32 + Sync,
+    motion: impl Fn(&CandidatePair) -> Option<PairMotion> + Sync,
 ) {
     slots.resize(neighbours.pairs.len(), PairSlot::NEW);
     update(context.parallel, slots, |k, slot| {
         let pair = &neighbours.pairs[k];
-        let exact = context.barrier.influence().max(safety_reach(pair));
+        let motion = motion(pair);
+        let safety_reach = match motion {
+            Some(PairMotion {
+                relative_velocity,
+                braking: Some(braking),
+            }) if context.safety.enabled => {
+                context
+                    .safety
+                    .reach(relative_velocity.length(), braking, context.dt)
+            }
+            _ => 0.0,
+        };
+        let exact = context.barrier.influence().max(safety_reach);
         let reach = context.reach.max(exact);
         if context.naive {
             let mut fresh = Vec3::ZERO;
@@ -85,13 +110,13 @@ pub(super) fn measure_pairs(
         } else if neighbours.clearly_apart(pair, reach) {
             slot.outcome = PairOutcome::Apart;
         } else if neighbours.clearly_apart(pair, exact) {
-            slot.outcome = near(neighbours, pair, exact, reach);
+            slot.outcome = near(context, neighbours, pair, exact, reach, motion);
         } else {
             // A pair within reach last step very likely still is: skip the axis test.
             let test_axis = !matches!(slot.outcome, PairOutcome::Within(_) | PairOutcome::Docking);
             slot.outcome = measure(context, pair, exact, &mut slot.axis, test_axis);
             if matches!(slot.outcome, PairOutcome::Apart) {
-                slot.outcome = near(neighbours, pair, exact, reach);
+                slot.outcome = near(context, neighbours, pair, exact, reach, motion);
             }
         }
         (slot.force, slot.energy) = match slot.outcome {
@@ -106,15 +131,35 @@ pub(super) fn measure_pairs(
     });
 }
 
-/// A pair known to be farther apart than `exact`, for the deflection: the gap of its
-/// bounding spheres (at least `exact`), if that is within reach.
-fn near(neighbours: &Neighbours, pair: &CandidatePair, exact: f32, reach: f32) -> PairOutcome {
-    match neighbours.sphere_gap(pair) {
-        Some((gap, normal)) if reach > exact && gap < reach => PairOutcome::Near {
-            gap: gap.max(exact),
-            normal,
-        },
-        _ => PairOutcome::Apart,
+/// A pair known to be farther apart than `exact`, for the deflection and the safety
+/// filter: the gap of its bounding spheres (at least `exact`), if that is within reach
+/// and, when the pair's motion is known, the pair closes fast enough for the deflection
+/// to turn it or is guarded and closing (the body stage ignores it otherwise).
+fn near(
+    context: PairContext<'_>,
+    neighbours: &Neighbours,
+    pair: &CandidatePair,
+    exact: f32,
+    reach: f32,
+    motion: Option<PairMotion>,
+) -> PairOutcome {
+    let Some((gap, normal)) = neighbours.sphere_gap(pair) else {
+        return PairOutcome::Apart;
+    };
+    if !(reach > exact && gap < reach) {
+        return PairOutcome::Apart;
+    }
+    let gap = gap.max(exact);
+    let matters = motion.is_none_or(|motion| {
+        let closing = -motion.relative_velocity.dot(normal);
+        let safety = &context.safety;
+        context.deflection.turns(gap, closing)
+            || (safety.enabled && (closing > 0.0 || gap <= 2.0 * safety.margin))
+    });
+    if matters {
+        PairOutcome::Near { gap, normal }
+    } else {
+        PairOutcome::Apart
     }
 }
 
