@@ -589,7 +589,7 @@ impl Guidance {
             let braking = brakings[pair.body1];
             Some(PairMotion {
                 relative_velocity: first.state.velocity - other.velocity,
-                braking: braking.is_finite().then(|| braking + other.braking),
+                braking: braking.is_finite().then_some(braking + other.braking),
             })
         });
         exempt_docking_pairs(
