@@ -545,7 +545,7 @@ mod tests {
         let dispatcher = DefaultQueryDispatcher;
         let (mut measured, mut worst, mut longest) = (0, 0.0f64, f64::NEG_INFINITY);
         for n in 0..100_000 {
-            let mut capsule = |rng: &mut StdRng, ball: bool| {
+            let capsule = |rng: &mut StdRng, ball: bool| {
                 let radius = rng.random_range(0.02..0.4);
                 let shape = if ball {
                     SharedShape::ball(radius)
