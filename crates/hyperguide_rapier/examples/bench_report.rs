@@ -6,8 +6,8 @@
 //! ```
 //!
 //! `--quick` stops at N = 1,000 and times fewer steps. The full run goes to N = 100,000.
-//! `--profile N` only steps the mixed lattice of N bodies (60 steps, then 100), for
-//! `valgrind --tool=callgrind`.
+//! `--profile N [--floor]` only steps the mixed lattice of N bodies (60 steps, then 100;
+//! on the floor if asked), for `valgrind --tool=callgrind`.
 
 #[path = "../benches/support/mod.rs"]
 mod support;
@@ -25,10 +25,34 @@ fn main() {
             .get(at + 1)
             .and_then(|n| n.parse().ok())
             .unwrap_or(1000);
-        let mut world = support::scene(n, LatticeShapes::Mixed);
-        for _ in 0..160 {
+        let shapes = if args.iter().any(|a| a == "--floor") {
+            LatticeShapes::MixedOnFloor
+        } else {
+            LatticeShapes::Mixed
+        };
+        let mut world = support::scene(n, shapes);
+        for _ in 0..159 {
             world.step();
         }
+        let report = world.step().clone();
+        let count = |f: fn(&hyperguide_rapier::BodyReport) -> bool| {
+            report.bodies.iter().filter(|b| f(b)).count()
+        };
+        let (moving, escaping, stalled) = (
+            count(|b| b.speed > 0.01),
+            count(|b| b.escaping),
+            count(|b| b.stalled),
+        );
+        let contacts = world
+            .world
+            .narrow_phase
+            .contact_pairs()
+            .filter(|pair| pair.has_any_active_contact())
+            .count();
+        println!(
+            "{n} bodies: {moving} moving, {escaping} escaping, {stalled} stalled; {} pairs within d0, closest {:.3} m; {contacts} rapier contact pairs",
+            report.pairs_evaluated, report.min_separation
+        );
         return;
     }
     let quick = std::env::args().any(|a| a == "--quick");
@@ -101,6 +125,32 @@ fn main() {
             "\nScaling, guidance at N = {large_n} / N = {small_n}: {:.2} (medians), {:.2} (means).",
             large / small,
             large_mean / small_mean
+        );
+    }
+
+    println!(
+        "\n## A second scene: one layer on a floor under gravity (a contact per body for rapier)\n"
+    );
+    println!(
+        "| N | candidate pairs / body | pairs within d0 / body | rapier step (ms) | guidance (ms) | guidance / rapier |"
+    );
+    println!("|---|---|---|---|---|---|");
+    for &n in sizes.iter().filter(|&&n| (1000..=10_000).contains(&n)) {
+        let t = lockstep(
+            n,
+            LatticeShapes::MixedOnFloor,
+            &[Variant::Serial],
+            60,
+            steps_at(n),
+        );
+        let (rapier, guidance) = (median(&t.rapier), median(&t.guidance[0]));
+        println!(
+            "| {n} | {:.2} | {:.2} | {} | {} | {:.2} |",
+            t.candidates_per_body,
+            t.within_per_body,
+            ms(rapier),
+            ms(guidance),
+            guidance / rapier
         );
     }
 

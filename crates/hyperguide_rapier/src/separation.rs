@@ -7,7 +7,7 @@ use rapier3d::math::Pose;
 use rapier3d::parry::query::contact::contact_support_map_support_map_with_params;
 use rapier3d::parry::query::gjk::{GJKResult, VoronoiSimplex};
 use rapier3d::parry::query::{QueryDispatcher, Unsupported};
-use rapier3d::parry::shape::{Shape, SupportMap, TypedShape};
+use rapier3d::parry::shape::{Cuboid, Segment, Shape, SupportMap, TypedShape};
 
 /// How the guidance measures the separation of two colliders.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -93,14 +93,8 @@ impl ObstacleModel {
             return self.separation(dispatcher, first, second, max_distance);
         }
         let (pos1, pos2) = (first.position(), second.position());
-        let (shape1, shape2) = (first.shape(), second.shape());
-        if let (Some(core1), Some(core2)) = (rounded(shape1), rounded(shape2)) {
-            let separation = match (core1, core2) {
-                (Rounded::Ball(radius1), Rounded::Ball(radius2)) => {
-                    Some(balls(pos1, radius1, pos2, radius2))
-                }
-                _ => rounded_pair(pos1, core1, pos2, core2),
-            };
+        let (core1, core2) = (Core::of(first.shape()), Core::of(second.shape()));
+        if let Some(separation) = closed_form(pos1, core1, pos2, core2) {
             // Cores that meet have no normal of their own: the dispatcher's penetration.
             let separation = match separation {
                 Some(separation) => Some(separation).filter(|s| s.distance <= max_distance),
@@ -120,29 +114,12 @@ impl ObstacleModel {
             *axis = probe;
             return Ok(None);
         }
-        // A ball and another shape go to the dispatcher, whose point projection is exact
-        // and cheaper than GJK.
-        let no_ball = shape1.as_ball().is_none() && shape2.as_ball().is_none();
-        let (mut margin1, mut margin2) = (0.0, 0.0);
-        let gjk = match (core(shape1), core(shape2)) {
-            (Some((s1, m1)), Some((s2, m2))) if no_ball => {
-                (margin1, margin2) = (m1, m2);
-                // GJK starts from the line between the origins, as parry's own query does,
-                // not from `axis`: its f32 tolerance (about 1e-3 of the distance) would
-                // otherwise make the result depend on the history of the pair.
-                let pos12 = pos1.inv_mul(pos2);
-                let simplex = &mut VoronoiSimplex::new();
-                contact_support_map_support_map_with_params(
-                    &pos12,
-                    s1,
-                    s2,
-                    max_distance + margin1 + margin2,
-                    simplex,
-                    None,
-                )
-            }
-            _ => GJKResult::Intersection,
-        };
+        let (margin1, margin2) = (core1.margin(), core2.margin());
+        // GJK starts from the line between the origins, as parry's own query does, not
+        // from `axis`: its f32 tolerance (about 1e-3 of the distance) would otherwise make
+        // the result depend on the history of the pair.
+        let pos12 = pos1.inv_mul(pos2);
+        let gjk = gjk(&pos12, core1, core2, max_distance + margin1 + margin2);
         let separation = match gjk {
             // The closest points of rounded shapes lie a margin out from their cores'.
             GJKResult::ClosestPoints(point1, point2_1, normal1) => Some(Separation {
@@ -167,6 +144,122 @@ impl ObstacleModel {
     }
 }
 
+/// What the exact query sees of a shape.
+#[derive(Clone, Copy)]
+enum Core<'a> {
+    /// A ball or a capsule: closed forms with each other.
+    Rounded(Rounded),
+    Cuboid(&'a Cuboid),
+    /// Another support map, for GJK.
+    Support(&'a dyn SupportMap),
+    /// Not a support map: parry's dispatcher.
+    Other,
+}
+
+impl<'a> Core<'a> {
+    fn of(shape: &'a dyn Shape) -> Self {
+        match shape.as_typed_shape() {
+            TypedShape::Ball(ball) => Self::Rounded(Rounded::Ball(ball.radius)),
+            TypedShape::Capsule(capsule) => Self::Rounded(Rounded::Capsule {
+                segment: capsule.segment,
+                radius: capsule.radius,
+            }),
+            TypedShape::Cuboid(cuboid) => Self::Cuboid(cuboid),
+            _ => shape.as_support_map().map_or(Self::Other, Self::Support),
+        }
+    }
+
+    /// How far the shape reaches out from what GJK runs on: a capsule's radius.
+    fn margin(self) -> f32 {
+        match self {
+            Self::Rounded(Rounded::Capsule { radius, .. }) => radius,
+            _ => 0.0,
+        }
+    }
+}
+
+/// The pairs with a closed form: balls and capsules with each other, and a ball with a
+/// cuboid. `Some(None)` when the cores meet (no normal of their own); `None` for other
+/// pairs.
+fn closed_form(pos1: &Pose, core1: Core, pos2: &Pose, core2: Core) -> Option<Option<Separation>> {
+    Some(match (core1, core2) {
+        (Core::Rounded(Rounded::Ball(radius1)), Core::Rounded(Rounded::Ball(radius2))) => {
+            Some(balls(pos1, radius1, pos2, radius2))
+        }
+        (Core::Rounded(rounded1), Core::Rounded(rounded2)) => {
+            rounded_pair(pos1, rounded1, pos2, rounded2)
+        }
+        (Core::Rounded(Rounded::Ball(radius)), Core::Cuboid(cuboid)) => {
+            ball_cuboid(pos1.translation, radius, pos2, cuboid)
+        }
+        (Core::Cuboid(cuboid), Core::Rounded(Rounded::Ball(radius))) => {
+            ball_cuboid(pos2.translation, radius, pos1, cuboid).map(Separation::swapped)
+        }
+        _ => return None,
+    })
+}
+
+/// Parry's GJK on the pair's cores, with the cuboids and segments by type rather than
+/// behind `dyn`, so that their support functions inline; `Intersection` (the dispatcher)
+/// for shapes that are not support maps, or for a ball with anything but a ball, a capsule
+/// or a cuboid (parry's point projection is exact there, and cheaper).
+fn gjk(pos12: &Pose, core1: Core, core2: Core, max_distance: f32) -> GJKResult {
+    fn with<G1: SupportMap + ?Sized>(pos12: &Pose, g1: &G1, core2: Core, max: f32) -> GJKResult {
+        match core2 {
+            Core::Cuboid(g2) => run(pos12, g1, g2, max),
+            Core::Rounded(Rounded::Capsule { segment, .. }) => run(pos12, g1, &segment, max),
+            Core::Support(g2) => run(pos12, g1, g2, max),
+            Core::Rounded(Rounded::Ball(_)) | Core::Other => GJKResult::Intersection,
+        }
+    }
+    fn run<G1, G2>(pos12: &Pose, g1: &G1, g2: &G2, max: f32) -> GJKResult
+    where
+        G1: SupportMap + ?Sized,
+        G2: SupportMap + ?Sized,
+    {
+        let simplex = &mut VoronoiSimplex::new();
+        contact_support_map_support_map_with_params(pos12, g1, g2, max, simplex, None)
+    }
+    match core1 {
+        Core::Cuboid(g1) => with(pos12, g1, core2, max_distance),
+        Core::Rounded(Rounded::Capsule { segment, .. }) => with(pos12, &segment, core2, max_distance),
+        Core::Support(g1) => with(pos12, g1, core2, max_distance),
+        Core::Rounded(Rounded::Ball(_)) | Core::Other => GJKResult::Intersection,
+    }
+}
+
+/// A ball and a cuboid, in closed form: the ball's centre clamped into the cuboid, in the
+/// cuboid's frame. `None` when the centre is inside, where the clamp gives no normal.
+/// The separation is the ball's (normal from the cuboid toward the ball).
+fn ball_cuboid(centre: Vec3, radius: f32, pose: &Pose, cuboid: &Cuboid) -> Option<Separation> {
+    let local = pose.rotation.inverse() * (centre - pose.translation);
+    let half = cuboid.half_extents;
+    let closest = local.clamp(-half, half);
+    let between = local - closest;
+    let length = between.length();
+    (length > 0.0).then(|| {
+        let normal = pose.rotation * (between / length);
+        Separation {
+            distance: length - radius,
+            normal,
+            witness1: centre - radius * normal,
+            witness2: pose * closest,
+        }
+    })
+}
+
+impl Separation {
+    /// The same separation seen from the other collider.
+    fn swapped(self) -> Self {
+        Self {
+            distance: self.distance,
+            normal: -self.normal,
+            witness1: self.witness2,
+            witness2: self.witness1,
+        }
+    }
+}
+
 /// Two balls, in closed form (parry's `contact_ball_ball`, without the dispatch).
 fn balls(pos1: &Pose, radius1: f32, pos2: &Pose, radius2: f32) -> Separation {
     let (centre1, centre2) = (pos1.translation, pos2.translation);
@@ -184,7 +277,7 @@ fn balls(pos1: &Pose, radius1: f32, pos2: &Pose, radius2: f32) -> Separation {
 #[derive(Clone, Copy, Debug)]
 enum Rounded {
     Ball(f32),
-    Capsule { a: Vec3, b: Vec3, radius: f32 },
+    Capsule { segment: Segment, radius: f32 },
 }
 
 impl Rounded {
@@ -192,20 +285,8 @@ impl Rounded {
     fn in_world(self, pose: &Pose) -> (Vec3, Vec3, f32) {
         match self {
             Self::Ball(radius) => (pose.translation, pose.translation, radius),
-            Self::Capsule { a, b, radius } => (pose * a, pose * b, radius),
+            Self::Capsule { segment, radius } => (pose * segment.a, pose * segment.b, radius),
         }
-    }
-}
-
-fn rounded(shape: &dyn Shape) -> Option<Rounded> {
-    match shape.as_typed_shape() {
-        TypedShape::Ball(ball) => Some(Rounded::Ball(ball.radius)),
-        TypedShape::Capsule(capsule) => Some(Rounded::Capsule {
-            a: capsule.segment.a,
-            b: capsule.segment.b,
-            radius: capsule.radius,
-        }),
-        _ => None,
     }
 }
 
@@ -272,15 +353,6 @@ fn closest_on_segments((a1, b1): (Vec3, Vec3), (a2, b2): (Vec3, Vec3)) -> (Vec3,
         consider(a1 + s * d1, a2 + t * d2);
     }
     best
-}
-
-/// The support map GJK runs on, and the margin the shape adds around it: a capsule is its
-/// segment grown by its radius, and GJK converges much faster on the sharp segment.
-fn core(shape: &dyn Shape) -> Option<(&dyn SupportMap, f32)> {
-    match shape.as_capsule() {
-        Some(capsule) => Some((&capsule.segment, capsule.radius)),
-        None => shape.as_support_map().map(|support| (support, 0.0)),
-    }
 }
 
 /// How far apart `first` and `second` are along the unit `axis` (pointing from `second`
@@ -567,9 +639,12 @@ mod tests {
             };
             let core = |collider: &Collider| {
                 let pose = collider.position();
-                let (a, b, radius) = match rounded(collider.shape()).unwrap() {
+                let Core::Rounded(core) = Core::of(collider.shape()) else {
+                    unreachable!("balls and capsules only");
+                };
+                let (a, b, radius) = match core {
                     Rounded::Ball(radius) => (Vec3::ZERO, Vec3::ZERO, radius),
-                    Rounded::Capsule { a, b, radius } => (a, b, radius),
+                    Rounded::Capsule { segment, radius } => (segment.a, segment.b, radius),
                 };
                 let world = |p: Vec3| (pose * p).as_dvec3().to_array();
                 (world(a), world(b), f64::from(radius))
@@ -593,6 +668,62 @@ mod tests {
                 (gap - ours.distance * ours.normal).length() < 1e-5,
                 "{ours:?}"
             );
+        }
+        println!("{measured} pairs apart: worst error {worst:e} m, longest {longest:e} m");
+        assert!(measured > 50_000, "{measured}");
+    }
+
+    /// Ball–cuboid pairs in closed form agree with an f64 reference (the centre clamped
+    /// into the cuboid, in f64) to 1e-5 m on 10⁵ random pairs, and never read longer than
+    /// it beyond f32 rounding.
+    #[test]
+    fn closed_form_ball_cuboid_matches_an_f64_reference() {
+        let mut rng = StdRng::seed_from_u64(9);
+        let dispatcher = DefaultQueryDispatcher;
+        let (mut measured, mut worst, mut longest) = (0, 0.0f64, f64::NEG_INFINITY);
+        for n in 0..100_000 {
+            let half = Vec3::from_array(std::array::from_fn(|_| rng.random_range(0.02..0.6)));
+            let radius = rng.random_range(0.02..0.4);
+            let cuboid = ColliderBuilder::cuboid(half.x, half.y, half.z)
+                .position(random_pose(&mut rng, 1.0))
+                .build();
+            let ball = ColliderBuilder::ball(radius)
+                .position(random_pose(&mut rng, 1.0))
+                .build();
+            let (first, second) = if n % 2 == 0 {
+                (&ball, &cuboid)
+            } else {
+                (&cuboid, &ball)
+            };
+            let mut axis = Vec3::ZERO;
+            let ours = ObstacleModel::Exact
+                .separation_from(&dispatcher, first, second, f32::MAX, &mut axis, true)
+                .unwrap()
+                .expect("a pair within any distance is measured");
+            let pose = cuboid.position();
+            let rotation = pose.rotation.as_dquat();
+            let local = rotation.inverse()
+                * (ball.position().translation.as_dvec3() - pose.translation.as_dvec3());
+            let clamped = local.clamp(-half.as_dvec3(), half.as_dvec3());
+            let truth = local.distance(clamped) - f64::from(radius);
+            if truth <= 0.0 {
+                continue;
+            }
+            measured += 1;
+            let error = f64::from(ours.distance) - truth;
+            worst = worst.max(error.abs());
+            longest = longest.max(error);
+            assert!(error.abs() < 1e-5, "{ours:?} vs {truth}");
+            assert!(error < 2e-6, "reads long: {ours:?} vs {truth}");
+            let gap = ours.witness1 - ours.witness2;
+            assert!((gap - ours.distance * ours.normal).length() < 1e-5, "{ours:?}");
+            let on_cuboid = if n % 2 == 0 {
+                ours.witness2
+            } else {
+                ours.witness1
+            };
+            let off = cuboid.shape().distance_to_point(pose, on_cuboid, true);
+            assert!(off < 1e-5, "{ours:?}");
         }
         println!("{measured} pairs apart: worst error {worst:e} m, longest {longest:e} m");
         assert!(measured > 50_000, "{measured}");

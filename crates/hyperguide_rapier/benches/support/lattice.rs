@@ -10,7 +10,7 @@
 use glam::{Quat, Vec3};
 use hyperguide_field::{Barrier, Tuning};
 use hyperguide_rapier::scenario::{
-    BodySpec, GainsSpec, LimitsSpec, MassSpec, PoseSpec, Scenario, ShapeSpec,
+    BodySpec, GainsSpec, LimitsSpec, MassSpec, ObstacleSpec, PoseSpec, Scenario, ShapeSpec,
 };
 use hyperguide_rapier::{Deflection, Escape, ObstacleModel, Safety, Tolerances};
 use rand::{Rng, SeedableRng, rngs::StdRng};
@@ -27,6 +27,8 @@ pub enum LatticeShapes {
     Mixed,
     /// Balls only (radius 0.15 m): the sphere-agent scene of the peer comparison.
     Balls,
+    /// The mixed shapes in one layer on a floor, under gravity (see [`floor_lattice`]).
+    MixedOnFloor,
 }
 
 /// `count` bodies of 1 kg on a cubic grid of [`LATTICE_SPACING`], each jittered by up to
@@ -51,7 +53,7 @@ pub fn lattice(count: usize, shapes: LatticeShapes, seed: u64) -> Scenario {
             );
             let shear = if k % 2 == 0 { 1.0 } else { -1.0 };
             let kind = match shapes {
-                LatticeShapes::Mixed => (i + j + k) % 3,
+                LatticeShapes::Mixed | LatticeShapes::MixedOnFloor => (i + j + k) % 3,
                 LatticeShapes::Balls => 1,
             };
             let shape = match kind {
@@ -114,4 +116,86 @@ pub fn lattice(count: usize, shapes: LatticeShapes, seed: u64) -> Scenario {
         bodies,
         obstacles: Vec::new(),
     }
+}
+
+/// The name of [`floor_lattice`]'s floor, which the guidance's filter leaves out.
+pub const FLOOR: &str = "floor";
+
+/// [`lattice`]'s mixed bodies in one square layer lying on a floor under gravity, so that
+/// rapier's narrow phase and solver have a contact per body. Each body's weight is
+/// compensated and its goal is half a cell away (along `+x` or `-x` in alternate rows,
+/// and `+z`): the bodies slide along the floor in contact with it, next to their
+/// neighbours. Beams and capsules lie along `x`.
+#[must_use]
+pub fn floor_lattice(count: usize, seed: u64) -> Scenario {
+    let side = (1..).find(|s| s * s >= count).unwrap_or(1);
+    let mut rng = StdRng::seed_from_u64(seed);
+    let a = LATTICE_SPACING;
+    let lying = Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
+    let bodies = (0..count)
+        .map(|n| {
+            let (i, j) = (n % side, n / side);
+            let (shape, height, rotation) = match (i + j) % 3 {
+                0 => (
+                    ShapeSpec::Cuboid {
+                        half_extents: Vec3::new(0.3, 0.1, 0.1),
+                    },
+                    0.1,
+                    Quat::IDENTITY,
+                ),
+                1 => (ShapeSpec::Ball { radius: 0.15 }, 0.15, Quat::IDENTITY),
+                _ => (
+                    ShapeSpec::Capsule {
+                        half_height: 0.2,
+                        radius: 0.1,
+                    },
+                    0.1,
+                    lying,
+                ),
+            };
+            let jitter = Vec3::new(
+                rng.random_range(-0.05..0.05),
+                0.0,
+                rng.random_range(-0.05..0.05),
+            );
+            let cell = Vec3::new(a * i as f32, height, a * j as f32);
+            let shear = if j % 2 == 0 { 1.0 } else { -1.0 };
+            BodySpec {
+                name: format!("b{n}"),
+                shape,
+                mass: MassSpec::Total(1.0),
+                start: PoseSpec {
+                    position: cell + jitter,
+                    rotation,
+                },
+                velocity: Vec3::ZERO,
+                angular_velocity: Vec3::ZERO,
+                goal: PoseSpec {
+                    position: cell + 0.5 * a * Vec3::new(shear, 0.0, 1.0),
+                    rotation,
+                },
+                gains: None,
+                limits: None,
+                gravity_compensation: true,
+            }
+        })
+        .collect();
+    let half = 0.5 * a * side as f32 + 2.0;
+    let mut scenario = lattice(0, LatticeShapes::Mixed, seed);
+    scenario.name = format!("floor-lattice-{count}");
+    scenario.description =
+        format!("{count} bodies on a floor under gravity slide half a cell (benchmark scene).");
+    scenario.gravity = Vec3::new(0.0, -9.81, 0.0);
+    scenario.bodies = bodies;
+    scenario.obstacles = vec![ObstacleSpec {
+        name: FLOOR.into(),
+        shape: ShapeSpec::Cuboid {
+            half_extents: Vec3::new(half, 0.5, half),
+        },
+        pose: PoseSpec {
+            position: Vec3::new(half - 2.0, -0.5, half - 2.0),
+            rotation: Quat::IDENTITY,
+        },
+    }];
+    scenario
 }

@@ -6,7 +6,7 @@
 
 mod lattice;
 
-pub use lattice::{LatticeShapes, lattice};
+pub use lattice::{LatticeShapes, floor_lattice, lattice};
 
 use std::borrow::Cow;
 use std::collections::HashMap;
@@ -16,7 +16,9 @@ use std::time::Instant;
 use glam::{Quat, Vec3};
 use hyperguide_field::{BodyState, Goal, MassProperties, ObstacleWrench, Tuning};
 use hyperguide_rapier::scenario::{ScenarioWorld, truss};
-use hyperguide_rapier::{CandidateSearch, Deflection, Escape, ObstacleModel, Safety};
+use hyperguide_rapier::{
+    CandidateSearch, Deflection, Escape, Guidance, GuidanceConfig, ObstacleModel, Safety,
+};
 use rapier3d::parry::query::QueryDispatcher;
 use rapier3d::prelude::*;
 
@@ -33,14 +35,21 @@ pub enum Variant {
     PlainLaw,
 }
 
-/// The lattice of `count` bodies, or the truss for `count == 7`.
+/// The lattice of `count` bodies, or the truss for `count == 7`. On a floor, the guidance
+/// leaves the floor out: its contacts are the scene's, not obstacles to keep `d0` from.
 pub fn scene(count: usize, shapes: LatticeShapes) -> ScenarioWorld {
-    let scenario = if count == 7 && shapes == LatticeShapes::Mixed {
-        truss()
-    } else {
-        lattice(count, shapes, 7)
+    let scenario = match shapes {
+        LatticeShapes::Mixed if count == 7 => truss(),
+        LatticeShapes::MixedOnFloor => floor_lattice(count, 7),
+        _ => lattice(count, shapes, 7),
     };
-    scenario.build().expect("the benchmark scenes build")
+    let mut world = scenario.build().expect("the benchmark scenes build");
+    if let Some(&floor) = world.obstacle_colliders.first() {
+        let placeholder = Guidance::new(GuidanceConfig::default()).expect("the default is valid");
+        let guidance = std::mem::replace(&mut world.guidance, placeholder);
+        world.guidance = guidance.with_filter(move |handle, _| handle != floor);
+    }
+    world
 }
 
 fn configure(world: &mut ScenarioWorld, variant: Variant) {
