@@ -18,7 +18,12 @@ use rapier3d::parry::query::QueryDispatcher;
 use rapier3d::pipeline::QueryFilter;
 
 use crate::guidance::ObstacleFilter;
+use crate::parallel::update_chunks;
 use crate::separation::gap_along;
+
+/// A rebuild lists the pairs of this many guided bodies at a time (one task of a parallel
+/// rebuild).
+const BODIES_PER_LIST: usize = 256;
 
 /// How the guidance finds the pairs within the influence distance `d0`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -162,6 +167,9 @@ pub(crate) struct Neighbours {
     /// own pushes, in parallel, in the order a serial pass over the list would.
     offsets: Vec<usize>,
     incidence: Vec<(usize, bool)>,
+    /// The pairs of each run of [`BODIES_PER_LIST`] guided bodies at the last rebuild,
+    /// before they are joined into `pairs`.
+    listed: Vec<Vec<CandidatePair>>,
     /// By collider index; `None` for an index with no collider.
     tracked: Vec<Option<Tracked>>,
     tracked_count: usize,
@@ -186,13 +194,15 @@ impl Neighbours {
     }
 
     /// Brings the candidate list up to date for this step: reuses it while it still holds
-    /// every pair within `d0`, and lists the pairs afresh otherwise.
+    /// every pair within `d0`, and lists the pairs afresh otherwise (on rayon's pool if
+    /// `parallel`).
     pub fn update(
         &mut self,
         search: CandidateSearch,
         reach: Reach,
         dt: f32,
         world: GuidedColliders<'_>,
+        parallel: bool,
     ) -> Update {
         let current = match search {
             CandidateSearch::NeighbourList { skin } => self.refresh(world.colliders, skin),
@@ -207,7 +217,7 @@ impl Neighbours {
         }
         let skin = match search {
             CandidateSearch::AllPairs => {
-                self.rebuild(&world, None, None);
+                self.rebuild(&world, None, None, parallel);
                 return update;
             }
             CandidateSearch::NeighbourList { skin } => skin,
@@ -242,7 +252,7 @@ impl Neighbours {
         } else {
             (&fresh, 1e-3)
         };
-        self.rebuild(&world, Some((tree, margin)), Some((reach, skin)));
+        self.rebuild(&world, Some((tree, margin)), Some((reach, skin)), parallel);
         self.fresh_tree = fresh;
         update
     }
@@ -284,11 +294,11 @@ impl Neighbours {
         world: &GuidedColliders<'_>,
         tree: Option<(&Bvh, f32)>,
         keep_within: Option<(Reach, f32)>,
+        parallel: bool,
     ) {
         let colliders = world.colliders;
         self.track(world.bodies, colliders);
-        self.pairs.clear();
-        let (tracked, pairs) = (&self.tracked, &mut self.pairs);
+        let tracked = &self.tracked;
         let accept = |handle: ColliderHandle, collider: &Collider| {
             world.filter.is_none_or(|accept| accept(handle, collider))
         };
@@ -314,70 +324,85 @@ impl Neighbours {
             .copied()
             .filter(|b| b.is_finite())
             .fold(0.0, f32::max);
-        for (body1, &handle) in world.handles.iter().enumerate() {
-            let Some(body) = world.bodies.get(handle) else {
-                continue;
-            };
-            let velocity1 = body.linvel();
-            let search = keep_within.map_or(0.0, |(reach, skin)| {
-                let closing = velocity1.length() + fastest;
-                let braking = braking_of(body1);
-                reach
-                    .for_speed(closing, braking)
-                    .max(reach.for_speed(closing, braking + most_braking))
-                    + skin
-            });
-            for &collider1 in body.colliders() {
-                let Some(c1) = colliders.get(collider1) else {
+        // Each run of bodies lists its pairs (on rayon's pool if asked), and the lists are
+        // joined in body order: the serial list, whoever listed what. A list per run rather
+        // than per body keeps its storage steady from one rebuild to the next.
+        let runs = world.handles.len().div_ceil(BODIES_PER_LIST);
+        self.listed.resize_with(runs, Vec::new);
+        update_chunks(parallel, &mut self.listed, BODIES_PER_LIST, |run, pairs| {
+            pairs.clear();
+            let first = run * BODIES_PER_LIST;
+            let last = (first + BODIES_PER_LIST).min(world.handles.len());
+            for body1 in first..last {
+                let handle = world.handles[body1];
+                let Some(body) = world.bodies.get(handle) else {
                     continue;
                 };
-                if c1.is_sensor() || !c1.is_enabled() {
-                    continue;
-                }
-                let mut consider = |collider2: ColliderHandle, c2: &Collider| {
-                    if !is_obstacle(handle, c1, c2) || !accept(collider2, c2) {
-                        return;
+                let velocity1 = body.linvel();
+                let search = keep_within.map_or(0.0, |(reach, skin)| {
+                    let closing = velocity1.length() + fastest;
+                    let braking = braking_of(body1);
+                    reach
+                        .for_speed(closing, braking)
+                        .max(reach.for_speed(closing, braking + most_braking))
+                        + skin
+                });
+                for &collider1 in body.colliders() {
+                    let Some(c1) = colliders.get(collider1) else {
+                        continue;
+                    };
+                    if c1.is_sensor() || !c1.is_enabled() {
+                        continue;
                     }
-                    let body2 = c2.parent().and_then(|h| world.guided.get(h.0).copied());
-                    if body2.is_some()
-                        && (index(collider2) < index(collider1) || !accept(collider1, c1))
-                    {
-                        return;
-                    }
-                    let braking = braking_of(body1) + body2.map_or(0.0, braking_of);
-                    if let Some((reach, skin)) = keep_within
-                        && farther_than(
-                            tracked,
-                            (collider1, c1),
-                            (collider2, c2),
-                            reach.for_speed(velocity1.distance(velocity(c2)), braking) + skin,
-                        )
-                    {
-                        return;
-                    }
-                    pairs.push(CandidatePair {
-                        collider1,
-                        collider2,
-                        body1,
-                        body2,
-                    });
-                };
-                match tree {
-                    Some((tree, margin)) => {
-                        let aabb = c1.compute_aabb().loosened(search + margin);
-                        for leaf in tree.intersect_aabb(&aabb) {
-                            if let Some((c2, collider2)) = colliders.get_unknown_gen(leaf) {
+                    let mut consider = |collider2: ColliderHandle, c2: &Collider| {
+                        if !is_obstacle(handle, c1, c2) || !accept(collider2, c2) {
+                            return;
+                        }
+                        let body2 = c2.parent().and_then(|h| world.guided.get(h.0).copied());
+                        if body2.is_some()
+                            && (index(collider2) < index(collider1) || !accept(collider1, c1))
+                        {
+                            return;
+                        }
+                        let braking = braking_of(body1) + body2.map_or(0.0, braking_of);
+                        if let Some((reach, skin)) = keep_within
+                            && farther_than(
+                                tracked,
+                                (collider1, c1),
+                                (collider2, c2),
+                                reach.for_speed(velocity1.distance(velocity(c2)), braking) + skin,
+                            )
+                        {
+                            return;
+                        }
+                        pairs.push(CandidatePair {
+                            collider1,
+                            collider2,
+                            body1,
+                            body2,
+                        });
+                    };
+                    match tree {
+                        Some((tree, margin)) => {
+                            let aabb = c1.compute_aabb().loosened(search + margin);
+                            for leaf in tree.intersect_aabb(&aabb) {
+                                if let Some((c2, collider2)) = colliders.get_unknown_gen(leaf) {
+                                    consider(collider2, c2);
+                                }
+                            }
+                        }
+                        None => {
+                            for (collider2, c2) in colliders.iter() {
                                 consider(collider2, c2);
                             }
                         }
                     }
-                    None => {
-                        for (collider2, c2) in colliders.iter() {
-                            consider(collider2, c2);
-                        }
-                    }
                 }
             }
+        });
+        self.pairs.clear();
+        for pairs in &self.listed {
+            self.pairs.extend_from_slice(pairs);
         }
         self.index_incidence(world.handles.len());
         self.valid = true;

@@ -28,17 +28,28 @@ pub(crate) fn update<T: Send>(
     slots: &mut [T],
     slot: impl Fn(usize, &mut T) + Sync,
 ) {
+    update_chunks(parallel, slots, 1, slot);
+}
+
+/// [`update`] for slots that each stand for `per_slot` items: as parallel as that many
+/// items would be.
+pub(crate) fn update_chunks<T: Send>(
+    parallel: bool,
+    slots: &mut [T],
+    per_slot: usize,
+    slot: impl Fn(usize, &mut T) + Sync,
+) {
     #[cfg(feature = "parallel")]
-    if parallel && slots.len() >= MIN_SLOTS_IN_PARALLEL {
+    if parallel && slots.len() * per_slot >= MIN_SLOTS_IN_PARALLEL {
         use rayon::prelude::*;
         slots
             .par_iter_mut()
             .enumerate()
-            .with_min_len(MIN_SLOTS_PER_TASK)
+            .with_min_len(MIN_SLOTS_PER_TASK.div_ceil(per_slot))
             .for_each(|(i, s)| slot(i, s));
         return;
     }
-    let _ = parallel;
+    let _ = (parallel, per_slot);
     for (i, s) in slots.iter_mut().enumerate() {
         slot(i, s);
     }

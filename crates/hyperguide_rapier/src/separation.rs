@@ -222,7 +222,9 @@ fn gjk(pos12: &Pose, core1: Core, core2: Core, max_distance: f32) -> GJKResult {
     }
     match core1 {
         Core::Cuboid(g1) => with(pos12, g1, core2, max_distance),
-        Core::Rounded(Rounded::Capsule { segment, .. }) => with(pos12, &segment, core2, max_distance),
+        Core::Rounded(Rounded::Capsule { segment, .. }) => {
+            with(pos12, &segment, core2, max_distance)
+        }
         Core::Support(g1) => with(pos12, g1, core2, max_distance),
         Core::Rounded(Rounded::Ball(_)) | Core::Other => GJKResult::Intersection,
     }
@@ -716,7 +718,10 @@ mod tests {
             assert!(error.abs() < 1e-5, "{ours:?} vs {truth}");
             assert!(error < 2e-6, "reads long: {ours:?} vs {truth}");
             let gap = ours.witness1 - ours.witness2;
-            assert!((gap - ours.distance * ours.normal).length() < 1e-5, "{ours:?}");
+            assert!(
+                (gap - ours.distance * ours.normal).length() < 1e-5,
+                "{ours:?}"
+            );
             let on_cuboid = if n % 2 == 0 {
                 ours.witness2
             } else {

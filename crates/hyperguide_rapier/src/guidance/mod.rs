@@ -69,17 +69,6 @@ struct GuidedBody {
     docking: Option<crate::docking::DockingState>,
 }
 
-/// What a guided body's last step tells the bodies near it.
-#[derive(Clone, Copy, Debug)]
-struct Peer {
-    /// It could not meet its safety constraints.
-    strained: bool,
-    /// It is still getting closer to its goal (see [`Progress::advancing`]).
-    advancing: bool,
-    /// It follows a route or sidesteps: it makes way.
-    escaping: bool,
-}
-
 /// Tracks whether a body is still getting closer to its goal: its error, in tolerances,
 /// at the last two checkpoints, a stall time apart.
 #[derive(Clone, Copy, Debug)]
@@ -139,10 +128,10 @@ pub struct Guidance {
     neighbours: Neighbours,
     // Per-step scratch, reused so that steady-state steps do not allocate.
     readings: Vec<Reading>,
-    /// Each body's braking this step, m/s² (see [`BodySettings::braking`]), and what the
-    /// bodies near it need to know of its last step.
+    /// Each body's braking this step, m/s² (see [`BodySettings::braking`]), and the body
+    /// as the bodies near it see it (`None` if it could not be read).
     brakings: Vec<f32>,
-    peers: Vec<Peer>,
+    peers: Vec<Option<Other>>,
     pair_slots: Vec<PairSlot>,
     body_steps: Vec<BodyStep>,
     report: StepReport,
@@ -534,6 +523,7 @@ impl Guidance {
                 brakings: &self.brakings,
                 filter: self.filter.as_deref(),
             },
+            parallel,
         );
         self.report.candidates_rebuilt = update.rebuilt;
         self.report.rebuilt_search_tree = update.rebuilt_search_tree;
@@ -563,32 +553,37 @@ impl Guidance {
             naive: self.config.candidate_search == CandidateSearch::AllPairs,
             parallel,
         };
+        // Each guided body as the bodies near it see it, packed, so that the pair and body
+        // stages read one small record per other body rather than its whole snapshot.
         self.peers.clear();
-        self.peers.extend(self.bodies.iter().map(|guided| Peer {
-            strained: guided.strained,
-            advancing: guided.progress.advancing,
-            escaping: guided.escape.sub_goal().is_some(),
-        }));
+        self.peers.extend(
+            self.bodies
+                .iter()
+                .zip(&self.readings)
+                .zip(&self.brakings)
+                .map(|((guided, reading), &braking)| {
+                    reading.as_ref().ok().map(|snapshot| Other {
+                        velocity: snapshot.state.velocity,
+                        angular_velocity: snapshot.state.angular_velocity,
+                        centre: snapshot.state.position,
+                        braking,
+                        strained: guided.strained,
+                        advancing: guided.progress.advancing,
+                        escaping: guided.escape.sub_goal().is_some(),
+                    })
+                }),
+        );
         let (readings, brakings, peers) = (&self.readings, &self.brakings, &self.peers);
         let world_bodies = &*bodies;
         let other_of = |pair: &CandidatePair, second: bool| {
-            other_body(
-                pair,
-                second,
-                readings,
-                brakings,
-                peers,
-                colliders,
-                world_bodies,
-            )
+            other_body(pair, second, peers, colliders, world_bodies)
         };
         measure_pairs(context, &self.neighbours, &mut self.pair_slots, |pair| {
-            let (Ok(first), other) = (&readings[pair.body1], other_of(pair, false)) else {
-                return None;
-            };
+            let first = peers[pair.body1]?;
+            let other = other_of(pair, false);
             let braking = brakings[pair.body1];
             Some(PairMotion {
-                relative_velocity: first.state.velocity - other.velocity,
+                relative_velocity: first.velocity - other.velocity,
                 braking: braking.is_finite().then_some(braking + other.braking),
             })
         });
@@ -821,25 +816,13 @@ impl Guidance {
 fn other_body(
     pair: &CandidatePair,
     second: bool,
-    readings: &[Reading],
-    brakings: &[f32],
-    peers: &[Peer],
+    peers: &[Option<Other>],
     colliders: &ColliderSet,
     bodies: &RigidBodySet,
 ) -> Other {
     let guided = if second { Some(pair.body1) } else { pair.body2 };
-    if let Some(j) = guided
-        && let Ok(snapshot) = &readings[j]
-    {
-        return Other {
-            velocity: snapshot.state.velocity,
-            angular_velocity: snapshot.state.angular_velocity,
-            centre: snapshot.state.position,
-            braking: brakings[j],
-            strained: peers[j].strained,
-            advancing: peers[j].advancing,
-            escaping: peers[j].escaping,
-        };
+    if let Some(peer) = guided.and_then(|j| peers[j]) {
+        return peer;
     }
     colliders
         .get(pair.collider2)
