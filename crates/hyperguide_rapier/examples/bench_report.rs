@@ -50,8 +50,11 @@ fn main() {
             .filter(|pair| pair.has_any_active_contact())
             .count();
         println!(
-            "{n} bodies: {moving} moving, {escaping} escaping, {stalled} stalled; {} pairs within d0, closest {:.3} m; {contacts} rapier contact pairs",
-            report.pairs_evaluated, report.min_separation
+            "{n} bodies: {moving} moving, {escaping} escaping, {stalled} stalled; {} candidate pairs, {} within d0, {} kept apart by their motion bound, closest {:.3} m; {contacts} rapier contact pairs",
+            report.candidate_pairs,
+            report.pairs_evaluated,
+            report.pairs_kept_apart,
+            report.min_separation
         );
         return;
     }

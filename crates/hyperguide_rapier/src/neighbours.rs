@@ -101,6 +101,9 @@ struct Tracked {
     local_centre: Vec3,
     centre: Vec3,
     radius: f32,
+    /// How far any point of it can have moved since the list was built, m (see
+    /// [`displacement`]).
+    moved: f32,
 }
 
 /// The world and the guided bodies, as the candidate search sees them.
@@ -269,9 +272,10 @@ impl Neighbours {
             };
             let pose = collider.position();
             tracked.centre = pose * tracked.local_centre;
+            tracked.moved = displacement(&tracked.built_at, pose, tracked.reach);
             valid = valid
-                && tracked.signature == Signature::of(handle, collider)
-                && displacement(&tracked.built_at, pose, tracked.reach) <= 0.5 * skin;
+                && tracked.moved <= 0.5 * skin
+                && tracked.signature == Signature::of(handle, collider);
         }
         valid
     }
@@ -458,6 +462,20 @@ impl Neighbours {
         a.centre.distance_squared(b.centre) > reach * reach
     }
 
+    /// How far the two colliders of a listed pair can have moved since the list was built,
+    /// together, m: a pair at least `L` apart at some step since is at least `L` less this
+    /// and less its value at that step apart now (each collider's motion between the two
+    /// steps is at most its motion since the build, then, plus now).
+    pub fn moved(&self, pair: &CandidatePair) -> f32 {
+        match (
+            self.tracked.get(index(pair.collider1)),
+            self.tracked.get(index(pair.collider2)),
+        ) {
+            (Some(Some(a)), Some(Some(b))) => a.moved + b.moved,
+            _ => f32::INFINITY,
+        }
+    }
+
     /// The gap between the bounding spheres of a listed pair (a lower bound of its
     /// distance) and the unit normal between their centres, from the second toward the
     /// first: a cheap estimate for pairs that only the deflection sees.
@@ -495,6 +513,7 @@ impl Neighbours {
                 local_centre: sphere.center,
                 centre: pose * sphere.center,
                 radius: sphere.radius,
+                moved: 0.0,
             });
         }
         self.tracked_count = colliders.len();

@@ -166,6 +166,9 @@ pub struct StepReport {
     pub candidates_rebuilt: bool,
     /// How many candidate pairs there are; `pairs_evaluated` of them were within `d0`.
     pub candidate_pairs: usize,
+    /// Candidate pairs left unmeasured this step because how far their colliders can have
+    /// moved since a query put them beyond the exact reach proves that they still are.
+    pub pairs_kept_apart: usize,
 }
 
 impl Default for StepReport {
@@ -195,6 +198,7 @@ impl Default for StepReport {
             rebuilt_search_tree: false,
             candidates_rebuilt: false,
             candidate_pairs: 0,
+            pairs_kept_apart: 0,
         }
     }
 }

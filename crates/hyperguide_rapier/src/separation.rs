@@ -89,30 +89,71 @@ impl ObstacleModel {
         axis: &mut Vec3,
         test_axis: bool,
     ) -> Result<Option<Separation>, Unsupported> {
+        Ok(
+            match self.measure_from(dispatcher, first, second, max_distance, axis, test_axis)? {
+                Measured::Within(separation) => Some(separation),
+                Measured::Beyond(_) => None,
+            },
+        )
+    }
+
+    /// [`ObstacleModel::separation_from`], with a lower bound of the distance of a pair
+    /// found beyond `max_distance` (at least `max_distance`; exactly it where the query
+    /// proves no more).
+    pub(crate) fn measure_from(
+        &self,
+        dispatcher: &dyn QueryDispatcher,
+        first: &Collider,
+        second: &Collider,
+        max_distance: f32,
+        axis: &mut Vec3,
+        test_axis: bool,
+    ) -> Result<Measured, Unsupported> {
+        // A query's distance beyond `max_distance` is not a lower bound (GJK's and
+        // parry's read long), so it proves only `max_distance`.
+        let beyond = |separation: Option<Separation>| match separation {
+            Some(separation) if separation.distance <= max_distance => Measured::Within(separation),
+            _ => Measured::Beyond(max_distance),
+        };
         if *self != Self::Exact {
-            return self.separation(dispatcher, first, second, max_distance);
+            return Ok(beyond(self.separation(
+                dispatcher,
+                first,
+                second,
+                max_distance,
+            )?));
         }
         let (pos1, pos2) = (first.position(), second.position());
         let (core1, core2) = (Core::of(first.shape()), Core::of(second.shape()));
         if let Some(separation) = closed_form(pos1, core1, pos2, core2) {
             // Cores that meet have no normal of their own: the dispatcher's penetration.
             let separation = match separation {
-                Some(separation) => Some(separation).filter(|s| s.distance <= max_distance),
+                // Exact up to f32 rounding, which the tests bound by 1e-6 m.
+                Some(separation) if separation.distance > max_distance => {
+                    *axis = separation.normal;
+                    return Ok(Measured::Beyond(
+                        (separation.distance - 1e-5).max(max_distance),
+                    ));
+                }
+                Some(separation) => Some(separation),
                 None => exact(dispatcher, first, second, max_distance)?,
             };
             if let Some(separation) = separation {
                 *axis = separation.normal;
             }
-            return Ok(separation);
+            return Ok(beyond(separation));
         }
         let probe = if *axis == Vec3::ZERO {
             (pos1.translation - pos2.translation).normalize_or_zero()
         } else {
             *axis
         };
-        if test_axis && probe != Vec3::ZERO && gap_along(probe, first, second) > max_distance {
-            *axis = probe;
-            return Ok(None);
+        if test_axis && probe != Vec3::ZERO {
+            let gap = gap_along(probe, first, second);
+            if gap > max_distance {
+                *axis = probe;
+                return Ok(Measured::Beyond(gap));
+            }
         }
         let (margin1, margin2) = (core1.margin(), core2.margin());
         // GJK starts from the line between the origins, as parry's own query does, not
@@ -130,7 +171,12 @@ impl ObstacleModel {
             }),
             GJKResult::NoIntersection(direction1) => {
                 *axis = -(pos1.rotation * direction1).normalize_or_zero();
-                return Ok(None);
+                let gap = if *axis == Vec3::ZERO {
+                    max_distance
+                } else {
+                    gap_along(*axis, first, second)
+                };
+                return Ok(Measured::Beyond(gap.max(max_distance)));
             }
             // Not two support maps (or GJK gave up): parry's dispatcher.
             GJKResult::Intersection | GJKResult::Proximity(_) => {
@@ -140,8 +186,17 @@ impl ObstacleModel {
         if let Some(separation) = separation {
             *axis = separation.normal;
         }
-        Ok(separation)
+        Ok(beyond(separation))
     }
+}
+
+/// What [`ObstacleModel::measure_from`] found.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Measured {
+    /// Within the distance asked about.
+    Within(Separation),
+    /// Beyond it: a lower bound of the distance.
+    Beyond(f32),
 }
 
 /// What the exact query sees of a shape.

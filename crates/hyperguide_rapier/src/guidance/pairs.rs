@@ -9,7 +9,7 @@ use rapier3d::parry::query::QueryDispatcher;
 use crate::neighbours::{CandidatePair, Neighbours};
 use crate::parallel::update;
 use crate::report::{ColliderPair, StepReport};
-use crate::separation::{ObstacleModel, Separation};
+use crate::separation::{Measured, ObstacleModel, Separation};
 
 /// One measured candidate pair.
 #[derive(Clone, Copy, Debug)]
@@ -38,6 +38,11 @@ pub(super) struct PairSlot {
     pub energy: f32,
     /// The last separating direction found (see [`ObstacleModel::separation_from`]).
     pub axis: Vec3,
+    /// A lower bound of the pair's distance from a query since the list was built, less
+    /// how far its colliders had moved then ([`Neighbours::moved`]); `-∞` if none.
+    pub clear: f32,
+    /// This step, `clear` proved the pair beyond the exact reach without a query.
+    pub kept_apart: bool,
 }
 
 impl PairSlot {
@@ -46,6 +51,8 @@ impl PairSlot {
         force: Vec3::ZERO,
         energy: 0.0,
         axis: Vec3::ZERO,
+        clear: f32::NEG_INFINITY,
+        kept_apart: false,
     };
 }
 
@@ -104,18 +111,25 @@ pub(super) fn measure_pairs(
         };
         let exact = context.barrier.influence().max(safety_reach);
         let reach = context.reach.max(exact);
+        slot.kept_apart = false;
         if context.naive {
             let mut fresh = Vec3::ZERO;
-            slot.outcome = measure(context, pair, exact, &mut fresh, false);
+            (slot.outcome, _) = measure(context, pair, exact, &mut fresh, false);
         } else if neighbours.clearly_apart(pair, reach) {
             slot.outcome = PairOutcome::Apart;
         } else if neighbours.clearly_apart(pair, exact) {
             slot.outcome = near(context, neighbours, pair, exact, reach, motion);
+        } else if slot.clear - neighbours.moved(pair) > exact + ROUNDING {
+            // Temporal coherence without history: what a query would find, proven.
+            slot.kept_apart = true;
+            slot.outcome = near(context, neighbours, pair, exact, reach, motion);
         } else {
             // A pair within reach last step very likely still is: skip the axis test.
             let test_axis = !matches!(slot.outcome, PairOutcome::Within(_) | PairOutcome::Docking);
-            slot.outcome = measure(context, pair, exact, &mut slot.axis, test_axis);
-            if matches!(slot.outcome, PairOutcome::Apart) {
+            let beyond;
+            (slot.outcome, beyond) = measure(context, pair, exact, &mut slot.axis, test_axis);
+            if let Some(bound) = beyond {
+                slot.clear = bound - neighbours.moved(pair);
                 slot.outcome = near(context, neighbours, pair, exact, reach, motion);
             }
         }
@@ -163,30 +177,38 @@ fn near(
     }
 }
 
+/// How far a lower bound must clear the exact reach for a pair to stay unmeasured, m: the
+/// f32 rounding of the bounds, with room to spare.
+const ROUNDING: f32 = 1e-4;
+
 /// The separation of one candidate pair, starting from last step's separating `axis`,
-/// which it updates (see [`ObstacleModel::separation_from`]).
+/// which it updates (see [`ObstacleModel::separation_from`]); for a pair beyond `d0`, a
+/// lower bound of its distance.
 fn measure(
     context: PairContext<'_>,
     pair: &CandidatePair,
     d0: f32,
     axis: &mut Vec3,
     test_axis: bool,
-) -> PairOutcome {
+) -> (PairOutcome, Option<f32>) {
     let colliders = context.colliders;
     let (Some(first), Some(second)) =
         (colliders.get(pair.collider1), colliders.get(pair.collider2))
     else {
-        return PairOutcome::Apart;
+        return (PairOutcome::Apart, None);
     };
     // GJK's distance is an upper bound that can end just beyond `d0` (it stops within
     // about 1e-3 of the distance): a pair is within `d0` only if its measure is.
     match context
         .model
-        .separation_from(context.dispatcher, first, second, d0, axis, test_axis)
+        .measure_from(context.dispatcher, first, second, d0, axis, test_axis)
     {
-        Ok(Some(separation)) if separation.distance <= d0 => PairOutcome::Within(separation),
-        Ok(_) => PairOutcome::Apart,
-        Err(_) => PairOutcome::Unsupported,
+        Ok(Measured::Within(separation)) if separation.distance <= d0 => {
+            (PairOutcome::Within(separation), None)
+        }
+        Ok(Measured::Within(_)) => (PairOutcome::Apart, Some(d0)),
+        Ok(Measured::Beyond(bound)) => (PairOutcome::Apart, Some(bound)),
+        Err(_) => (PairOutcome::Unsupported, None),
     }
 }
 
@@ -206,8 +228,10 @@ pub(super) fn pair_totals(
     report.overlapping_pairs = 0;
     report.unsupported_pairs = 0;
     report.docking_pairs = 0;
+    report.pairs_kept_apart = 0;
     let mut pair_energy = 0.0f64;
     for (pair, slot) in neighbours.pairs.iter().zip(slots) {
+        report.pairs_kept_apart += usize::from(slot.kept_apart);
         let separation = match slot.outcome {
             PairOutcome::Apart | PairOutcome::Near { .. } => continue,
             PairOutcome::Unsupported => {

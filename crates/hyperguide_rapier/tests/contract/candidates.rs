@@ -41,7 +41,9 @@ fn on_a_copy(world: &PhysicsWorld, guidance: &mut Guidance) -> StepReport {
 
 /// Each step, a BVH query every step (skin 0) and the naive all-pairs search measure the
 /// state of the moving lattice that the default neighbour list drives, each on a copy. The commands must
-/// agree up to the order of summation.
+/// agree up to the order of summation. The default list keeps pairs apart by their motion
+/// bound from step to step, where all pairs queries every pair afresh: this checks the
+/// coherent path against fresh queries on every step.
 #[test]
 fn every_search_gives_the_same_forces() {
     let mut scene = lattice(64, LatticeShapes::Mixed, 11).build().unwrap();
@@ -53,11 +55,12 @@ fn every_search_gives_the_same_forces() {
             variant(&scene, CandidateSearch::AllPairs, false),
         ),
     ];
-    let (mut rebuilds, mut pairs, mut worst) = (0, 0, 0.0f32);
+    let (mut rebuilds, mut pairs, mut kept_apart, mut worst) = (0, 0, 0, 0.0f32);
     for step in 0..240 {
         let reference = scene.guidance.step_world(&mut scene.world).clone();
         rebuilds += usize::from(reference.candidates_rebuilt);
         pairs += reference.pairs_evaluated;
+        kept_apart += reference.pairs_kept_apart;
         for (name, guidance) in &mut variants {
             let report = on_a_copy(&scene.world, guidance);
             let context = format!("{name}, step {step}");
@@ -81,7 +84,10 @@ fn every_search_gives_the_same_forces() {
         "{rebuilds} rebuilds: the list was reused"
     );
     assert!(pairs > 240, "pairs were within d0 ({pairs})");
-    println!("{rebuilds} rebuilds, {pairs} pairs within d0, worst relative difference {worst:e}");
+    assert!(kept_apart > 240, "pairs were kept apart unmeasured ({kept_apart})");
+    println!(
+        "{rebuilds} rebuilds, {pairs} pairs within d0, {kept_apart} kept apart unmeasured, worst relative difference {worst:e}"
+    );
 }
 
 /// The parallel path sums in the serial order, so it gives the serial bits. 4,096 bodies:
