@@ -6,8 +6,8 @@
 //! ```
 //!
 //! `--quick` stops at N = 1,000 and times fewer steps. The full run goes to N = 100,000.
-//! `--profile N [--floor]` only steps the mixed lattice of N bodies (60 steps, then 100;
-//! on the floor if asked), for `valgrind --tool=callgrind`.
+//! `--profile N [--floor | --balls]` only steps the mixed lattice of N bodies (60 steps,
+//! then 100; on the floor, or balls only, if asked), for `valgrind --tool=callgrind`.
 
 #[path = "../benches/support/mod.rs"]
 mod support;
@@ -27,6 +27,8 @@ fn main() {
             .unwrap_or(1000);
         let shapes = if args.iter().any(|a| a == "--floor") {
             LatticeShapes::MixedOnFloor
+        } else if args.iter().any(|a| a == "--balls") {
+            LatticeShapes::Balls
         } else {
             LatticeShapes::Mixed
         };

@@ -97,13 +97,25 @@ struct Tracked {
     built_at: Pose,
     /// The farthest any point of its shape is from its origin, m.
     reach: f32,
-    /// Its bounding sphere: the centre in its own frame, and this step in the world.
+    /// Its bounding sphere's centre, in its own frame.
     local_centre: Vec3,
+}
+
+/// A tracked collider's bounding sphere and motion: what the tests of each listed pair
+/// (every step) and of each candidate leaf (every rebuild) read, kept apart from the rest
+/// of what is tracked so that they stay in cache.
+#[derive(Clone, Copy, Debug)]
+struct Sphere {
+    /// This step, in the world.
     centre: Vec3,
     radius: f32,
-    /// How far any point of it can have moved since the list was built, m (see
+    /// How far any point of the collider can have moved since the list was built, m (see
     /// [`displacement`]).
     moved: f32,
+    /// Its body's linear velocity when the list was built, m/s (zero without a body).
+    velocity: Vec3,
+    /// Its body's guided number, if it is guided.
+    guided: Option<usize>,
 }
 
 /// The world and the guided bodies, as the candidate search sees them.
@@ -175,6 +187,7 @@ pub(crate) struct Neighbours {
     listed: Vec<Vec<CandidatePair>>,
     /// By collider index; `None` for an index with no collider.
     tracked: Vec<Option<Tracked>>,
+    spheres: Vec<Option<Sphere>>,
     tracked_count: usize,
     /// Cleared when the guided bodies change.
     valid: bool,
@@ -266,15 +279,18 @@ impl Neighbours {
     fn refresh(&mut self, colliders: &ColliderSet, skin: f32) -> bool {
         let mut valid = self.valid && colliders.len() == self.tracked_count;
         for (handle, collider) in colliders.iter() {
-            let Some(Some(tracked)) = self.tracked.get_mut(index(handle)) else {
+            let i = index(handle);
+            let (Some(Some(tracked)), Some(Some(sphere))) =
+                (self.tracked.get(i), self.spheres.get_mut(i))
+            else {
                 valid = false;
                 continue;
             };
             let pose = collider.position();
-            tracked.centre = pose * tracked.local_centre;
-            tracked.moved = displacement(&tracked.built_at, pose, tracked.reach);
+            sphere.centre = pose * tracked.local_centre;
+            sphere.moved = displacement(&tracked.built_at, pose, tracked.reach);
             valid = valid
-                && tracked.moved <= 0.5 * skin
+                && sphere.moved <= 0.5 * skin
                 && tracked.signature == Signature::of(handle, collider);
         }
         valid
@@ -301,16 +317,10 @@ impl Neighbours {
         parallel: bool,
     ) {
         let colliders = world.colliders;
-        self.track(world.bodies, colliders);
-        let tracked = &self.tracked;
+        self.track(world.bodies, colliders, world.guided);
+        let spheres = &self.spheres;
         let accept = |handle: ColliderHandle, collider: &Collider| {
             world.filter.is_none_or(|accept| accept(handle, collider))
-        };
-        let velocity = |collider: &Collider| {
-            collider
-                .parent()
-                .and_then(|h| world.bodies.get(h))
-                .map_or(Vec3::ZERO, |b| b.linvel())
         };
         // Every pair's reach is at most the reach at the fastest it can close (this body's
         // speed and the fastest other body's) with its own braking, alone or with the
@@ -358,24 +368,39 @@ impl Neighbours {
                     if c1.is_sensor() || !c1.is_enabled() {
                         continue;
                     }
+                    let Some(Some(sphere1)) = spheres.get(index(collider1)) else {
+                        continue;
+                    };
+                    // The tests that read only the packed spheres go first.
                     let mut consider = |collider2: ColliderHandle, c2: &Collider| {
-                        if !is_obstacle(handle, c1, c2) || !accept(collider2, c2) {
+                        let Some(Some(sphere2)) = spheres.get(index(collider2)) else {
+                            return;
+                        };
+                        let body2 = sphere2.guided;
+                        if body2.is_some() && index(collider2) < index(collider1) {
                             return;
                         }
-                        let body2 = c2.parent().and_then(|h| world.guided.get(h.0).copied());
-                        if body2.is_some()
-                            && (index(collider2) < index(collider1) || !accept(collider1, c1))
+                        let within = keep_within.map(|(reach, skin)| {
+                            let braking = braking_of(body1) + body2.map_or(0.0, braking_of);
+                            let speed = velocity1.distance(sphere2.velocity);
+                            reach.for_speed(speed, braking) + skin
+                        });
+                        let between = sphere1.centre - sphere2.centre;
+                        let length = between.length();
+                        if within.is_some_and(|w| length - sphere1.radius - sphere2.radius > w) {
+                            return;
+                        }
+                        if !is_obstacle(handle, c1, c2)
+                            || !accept(collider2, c2)
+                            || (body2.is_some() && !accept(collider1, c1))
                         {
                             return;
                         }
-                        let braking = braking_of(body1) + body2.map_or(0.0, braking_of);
-                        if let Some((reach, skin)) = keep_within
-                            && farther_than(
-                                tracked,
-                                (collider1, c1),
-                                (collider2, c2),
-                                reach.for_speed(velocity1.distance(velocity(c2)), braking) + skin,
-                            )
+                        // Then the gap along the line between the centres, a lower bound
+                        // of the distance too, from two support points.
+                        if let Some(within) = within
+                            && length > 0.0
+                            && gap_along(between / length, c1, c2) > within
                         {
                             return;
                         }
@@ -452,10 +477,7 @@ impl Neighbours {
     /// Whether the bounding spheres of a listed pair are farther apart than `d0`, so that
     /// the exact query can be skipped.
     pub fn clearly_apart(&self, pair: &CandidatePair, d0: f32) -> bool {
-        let (Some(Some(a)), Some(Some(b))) = (
-            self.tracked.get(index(pair.collider1)),
-            self.tracked.get(index(pair.collider2)),
-        ) else {
+        let Some((a, b)) = self.spheres_of(pair) else {
             return false;
         };
         let reach = d0 + a.radius + b.radius;
@@ -467,12 +489,17 @@ impl Neighbours {
     /// and less its value at that step apart now (each collider's motion between the two
     /// steps is at most its motion since the build, then, plus now).
     pub fn moved(&self, pair: &CandidatePair) -> f32 {
+        self.spheres_of(pair)
+            .map_or(f32::INFINITY, |(a, b)| a.moved + b.moved)
+    }
+
+    fn spheres_of(&self, pair: &CandidatePair) -> Option<(&Sphere, &Sphere)> {
         match (
-            self.tracked.get(index(pair.collider1)),
-            self.tracked.get(index(pair.collider2)),
+            self.spheres.get(index(pair.collider1)),
+            self.spheres.get(index(pair.collider2)),
         ) {
-            (Some(Some(a)), Some(Some(b))) => a.moved + b.moved,
-            _ => f32::INFINITY,
+            (Some(Some(a)), Some(Some(b))) => Some((a, b)),
+            _ => None,
         }
     }
 
@@ -480,29 +507,26 @@ impl Neighbours {
     /// distance) and the unit normal between their centres, from the second toward the
     /// first: a cheap estimate for pairs that only the deflection sees.
     pub fn sphere_gap(&self, pair: &CandidatePair) -> Option<(f32, Vec3)> {
-        let (Some(Some(a)), Some(Some(b))) = (
-            self.tracked.get(index(pair.collider1)),
-            self.tracked.get(index(pair.collider2)),
-        ) else {
-            return None;
-        };
+        let (a, b) = self.spheres_of(pair)?;
         let between = a.centre - b.centre;
         let length = between.length();
         (length > 0.0).then(|| (length - a.radius - b.radius, between / length))
     }
 
-    /// Records every collider's signature, pose and bounding sphere. Reuses the storage.
-    fn track(&mut self, bodies: &RigidBodySet, colliders: &ColliderSet) {
+    /// Records every collider's signature, pose, bounding sphere and body. Reuses the
+    /// storage.
+    fn track(&mut self, bodies: &RigidBodySet, colliders: &ColliderSet, guided: &Coarena<usize>) {
         self.tracked.iter_mut().for_each(|t| *t = None);
+        self.spheres.iter_mut().for_each(|s| *s = None);
         self.static_colliders = 0;
         for (handle, collider) in colliders.iter() {
-            let fixed = collider
-                .parent()
-                .is_none_or(|parent| bodies.get(parent).is_none_or(|b| b.is_fixed()));
+            let body = collider.parent().and_then(|parent| bodies.get(parent));
+            let fixed = body.is_none_or(|b| b.is_fixed());
             self.static_colliders += usize::from(fixed && !collider.is_sensor());
             let i = index(handle);
             if i >= self.tracked.len() {
                 self.tracked.resize(i + 1, None);
+                self.spheres.resize(i + 1, None);
             }
             let sphere = collider.shape().compute_local_bounding_sphere();
             let pose = collider.position();
@@ -511,34 +535,20 @@ impl Neighbours {
                 built_at: *pose,
                 reach: sphere.center.length() + sphere.radius,
                 local_centre: sphere.center,
+            });
+            self.spheres[i] = Some(Sphere {
                 centre: pose * sphere.center,
                 radius: sphere.radius,
                 moved: 0.0,
+                velocity: body.map_or(Vec3::ZERO, |b| b.linvel()),
+                guided: collider
+                    .parent()
+                    .and_then(|parent| guided.get(parent.0))
+                    .copied(),
             });
         }
         self.tracked_count = colliders.len();
     }
-}
-
-/// Whether a lower bound of the distance of two tracked colliders exceeds `distance`: their
-/// bounding spheres' gap, or else (two support points more) the gap along the line between
-/// the spheres' centres.
-fn farther_than(
-    tracked: &[Option<Tracked>],
-    (handle1, first): (ColliderHandle, &Collider),
-    (handle2, second): (ColliderHandle, &Collider),
-    distance: f32,
-) -> bool {
-    let (Some(Some(a)), Some(Some(b))) = (tracked.get(index(handle1)), tracked.get(index(handle2)))
-    else {
-        return false;
-    };
-    let between = a.centre - b.centre;
-    let length = between.length();
-    if length - a.radius - b.radius > distance {
-        return true;
-    }
-    length > 0.0 && gap_along(between / length, first, second) > distance
 }
 
 /// Whether `other` is an obstacle for collider `own` of guided body `body`: enabled, not a
