@@ -84,7 +84,10 @@ fn every_search_gives_the_same_forces() {
         "{rebuilds} rebuilds: the list was reused"
     );
     assert!(pairs > 240, "pairs were within d0 ({pairs})");
-    assert!(kept_apart > 240, "pairs were kept apart unmeasured ({kept_apart})");
+    assert!(
+        kept_apart > 240,
+        "pairs were kept apart unmeasured ({kept_apart})"
+    );
     println!(
         "{rebuilds} rebuilds, {pairs} pairs within d0, {kept_apart} kept apart unmeasured, worst relative difference {worst:e}"
     );

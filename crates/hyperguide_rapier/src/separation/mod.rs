@@ -1,6 +1,8 @@
 //! Separation of two colliders: exact (parry), or the paper's superquadric model.
 
-use glam::Vec3;
+mod cuboid;
+
+use glam::{Mat3, Vec3};
 use hyperguide_field::Superquadric;
 use rapier3d::geometry::Collider;
 use rapier3d::math::Pose;
@@ -155,6 +157,12 @@ impl ObstacleModel {
                 return Ok(Measured::Beyond(gap));
             }
         }
+        if let Some(measured) = cuboid_pair(pos1, core1, pos2, core2, max_distance) {
+            if let Measured::Within(separation) = measured {
+                *axis = separation.normal;
+            }
+            return Ok(measured);
+        }
         let (margin1, margin2) = (core1.margin(), core2.margin());
         // GJK starts from the line between the origins, as parry's own query does, not
         // from `axis`: its f32 tolerance (about 1e-3 of the distance) would otherwise make
@@ -252,6 +260,63 @@ fn closed_form(pos1: &Pose, core1: Core, pos2: &Pose, core2: Core) -> Option<Opt
         }
         _ => return None,
     })
+}
+
+/// A cuboid and a cuboid or a capsule, by the separating-axis test and its certificate
+/// (see [`cuboid`]); `None` for other pairs, and where the certificate fails (GJK then).
+fn cuboid_pair(
+    pos1: &Pose,
+    core1: Core,
+    pos2: &Pose,
+    core2: Core,
+    max_distance: f32,
+) -> Option<Measured> {
+    // The cuboid's frame is the frame of the test; `swap` when it is the second's.
+    let (frame, cuboid, other_pose, other, swap) = match (core1, core2) {
+        (Core::Cuboid(cuboid), other) => (pos1, cuboid, pos2, other, false),
+        (other, Core::Cuboid(cuboid)) => (pos2, cuboid, pos1, other, true),
+        _ => return None,
+    };
+    let relative = frame.inv_mul(other_pose);
+    let (oriented, margin) = match other {
+        Core::Cuboid(box2) => (
+            cuboid::Oriented {
+                centre: relative.translation,
+                axes: Mat3::from_quat(relative.rotation),
+                half: box2.half_extents,
+            },
+            0.0,
+        ),
+        Core::Rounded(Rounded::Capsule { segment, radius }) => (
+            cuboid::Oriented::segment(relative * segment.a, relative * segment.b),
+            radius,
+        ),
+        _ => return None,
+    };
+    match cuboid::cuboid_and_box(cuboid.half_extents, &oriented, max_distance + margin) {
+        cuboid::Sat::Beyond(gap) => Some(Measured::Beyond(
+            (gap - margin - cuboid::CERTIFIED).max(max_distance),
+        )),
+        cuboid::Sat::Undecided => None,
+        cuboid::Sat::Certified(found) => {
+            let separation = Separation {
+                distance: found.distance - margin,
+                normal: -(frame.rotation * found.normal),
+                witness1: frame * found.point1,
+                witness2: frame * (found.point2 - margin * found.normal),
+            };
+            let separation = if swap {
+                separation.swapped()
+            } else {
+                separation
+            };
+            Some(if separation.distance <= max_distance {
+                Measured::Within(separation)
+            } else {
+                Measured::Beyond((separation.distance - cuboid::CERTIFIED).max(max_distance))
+            })
+        }
+    }
 }
 
 /// Parry's GJK on the pair's cores, with the cuboids and segments by type rather than
