@@ -18,16 +18,23 @@ use rapier3d::parry::query::DefaultQueryDispatcher;
 use support::LatticeShapes;
 use support::{Moving, Part};
 
-/// One guidance step, and one rapier step, of a moving lattice.
+/// One guidance step, and one rapier step, of a moving lattice, and of the lattice on a
+/// floor under gravity.
 fn steps(c: &mut Criterion) {
     let mut group = c.benchmark_group("step");
     group
         .sample_size(20)
         .measurement_time(Duration::from_secs(5));
-    for n in [100, 1000] {
-        let mut lattice = Moving::new(n, LatticeShapes::Mixed);
+    let scenes = [
+        ("", LatticeShapes::Mixed, 100),
+        ("", LatticeShapes::Mixed, 1000),
+        ("floor/", LatticeShapes::MixedOnFloor, 1000),
+    ];
+    for (scene, shapes, n) in scenes {
+        let mut lattice = Moving::new(n, shapes);
         for part in [Part::Guidance, Part::Rapier] {
-            group.bench_function(BenchmarkId::new(part.name(), n), |b| {
+            let name = format!("{scene}{}", part.name());
+            group.bench_function(BenchmarkId::new(name, n), |b| {
                 b.iter_custom(|iters| (0..iters).map(|_| lattice.step(part)).sum());
             });
         }

@@ -6,7 +6,8 @@
 //! ```
 //!
 //! `--quick` stops at N = 1,000 and times fewer steps. The full run goes to N = 100,000.
-//! `--profile N [--floor | --balls]` only steps the mixed lattice of N bodies (60 steps,
+//! `--parallel N` repeats the parallel table's row for N bodies five times, for a median
+//! on a noisy machine. `--profile N [--floor | --balls]` only steps the mixed lattice of N bodies (60 steps,
 //! then 100; on the floor, or balls only, if asked), for `valgrind --tool=callgrind`.
 
 #[path = "../benches/support/mod.rs"]
@@ -62,6 +63,14 @@ fn main() {
     }
     let quick = std::env::args().any(|a| a == "--quick");
     let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    if let Some(at) = args.iter().position(|a| a == "--parallel") {
+        let n = args
+            .get(at + 1)
+            .and_then(|n| n.parse().ok())
+            .unwrap_or(10_000);
+        parallel_table(cores, [n; 5].iter(), |n| if n > 10_000 { 20 } else { 40 });
+        return;
+    }
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|info| {
@@ -186,18 +195,7 @@ fn main() {
         );
     }
 
-    // Separate runs: rayon's idle workers spin for a while after each parallel section,
-    // which would slow whatever ran next in a lockstep run.
-    println!("\n## Parallel feature (rayon, {cores} threads), separate runs of the same scene\n");
-    println!("| N | serial (ms) | parallel (ms) | speed-up |");
-    println!("|---|---|---|---|");
-    for &n in sizes.iter().filter(|&&n| n >= 1000) {
-        let steps = steps_at(n);
-        let serial = lockstep(n, LatticeShapes::Mixed, &[Variant::Serial], 60, steps);
-        let parallel = lockstep(n, LatticeShapes::Mixed, &[Variant::Parallel], 60, steps);
-        let (s, p) = (median(&serial.guidance[0]), median(&parallel.guidance[0]));
-        println!("| {n} | {} | {} | {:.2}× |", ms(s), ms(p), s / p);
-    }
+    parallel_table(cores, sizes.iter().filter(|&&n| n >= 1000), steps_at);
 
     println!("\n## Peer: dodgy_3d (ORCA), sphere agents, the same neighbour sets\n");
     println!(
@@ -244,6 +242,25 @@ fn main() {
             black_box(support::parry_contact(&dispatcher, &pair));
         });
         println!("| separation, {} | {ns:.1} | {parry:.1} |", pair.name);
+    }
+}
+
+/// Serial against parallel, in separate runs: rayon's idle workers spin for a while after
+/// each parallel section, which would slow whatever ran next in a lockstep run.
+fn parallel_table<'a>(
+    cores: usize,
+    sizes: impl Iterator<Item = &'a usize>,
+    steps_at: impl Fn(usize) -> usize,
+) {
+    println!("\n## Parallel feature (rayon, {cores} threads), separate runs of the same scene\n");
+    println!("| N | serial (ms) | parallel (ms) | speed-up |");
+    println!("|---|---|---|---|");
+    for &n in sizes {
+        let steps = steps_at(n);
+        let serial = lockstep(n, LatticeShapes::Mixed, &[Variant::Serial], 60, steps);
+        let parallel = lockstep(n, LatticeShapes::Mixed, &[Variant::Parallel], 60, steps);
+        let (s, p) = (median(&serial.guidance[0]), median(&parallel.guidance[0]));
+        println!("| {n} | {} | {} | {:.2}× |", ms(s), ms(p), s / p);
     }
 }
 

@@ -371,6 +371,21 @@ pub fn shape_pairs() -> Vec<ShapePair> {
             first: make(SharedShape::capsule_y(0.2, 0.1), at(0.0, 0.0)),
             second: make(SharedShape::cuboid(0.3, 0.1, 0.1), at(0.6, 0.3)),
         },
+        ShapePair {
+            name: "capsule–capsule",
+            first: make(SharedShape::capsule_y(0.2, 0.1), at(0.0, 0.0)),
+            second: make(SharedShape::capsule_y(0.2, 0.1), at(0.5, 0.3)),
+        },
+        ShapePair {
+            name: "ball–cuboid",
+            first: make(SharedShape::ball(0.15), at(0.0, 0.0)),
+            second: make(SharedShape::cuboid(0.3, 0.1, 0.1), at(0.6, 0.3)),
+        },
+        ShapePair {
+            name: "cuboid–cuboid, parallel faces (a tie: GJK)",
+            first: make(SharedShape::cuboid(0.3, 0.1, 0.1), at(0.0, 0.0)),
+            second: make(SharedShape::cuboid(0.3, 0.1, 0.1), at(0.8, 0.0)),
+        },
     ]
 }
 

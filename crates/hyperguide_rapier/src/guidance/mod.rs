@@ -97,10 +97,11 @@ struct Progress {
 /// # Cost
 ///
 /// The pairs come from a neighbour list built from rapier's broad-phase BVH and reused
-/// until something has moved half its skin ([`CandidateSearch`]); a bounding-sphere test
-/// and the pair's last separating axis skip listed pairs beyond `d0` without the exact
-/// query. Steady-state steps do not allocate. With the `parallel`
-/// feature and [`GuidanceConfig::parallel`], pairs and bodies are evaluated on rayon's pool,
+/// until something has moved half its skin ([`CandidateSearch`]); a bounding-sphere test,
+/// the lower bound a query found earlier less how far the pair can have moved since, and
+/// the pair's last separating axis skip listed pairs beyond `d0` without the exact query
+/// (SPEC §5). Steady-state steps do not allocate. With the `parallel`
+/// feature and [`GuidanceConfig::parallel`], list rebuilds, pairs and bodies run on rayon's pool,
 /// with the serial results. `BENCHMARKS.md` has the measurements.
 ///
 /// # Interaction with rapier

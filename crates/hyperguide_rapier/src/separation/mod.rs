@@ -1,4 +1,9 @@
-//! Separation of two colliders: exact (parry), or the paper's superquadric model.
+//! Separation of two colliders: exact, or the paper's superquadric model.
+//!
+//! The exact model measures each pair the cheapest exact way (SPEC §5 *Exactness*): balls
+//! and capsules with each other and a ball with a cuboid in closed form, cuboids with
+//! cuboids and capsules by the separating-axis test and its certificate ([`cuboid`]), and
+//! the rest, or the ties, with parry's GJK or its query dispatcher.
 
 mod cuboid;
 
@@ -73,12 +78,13 @@ impl ObstacleModel {
     /// separating direction the last call found (world frame, from `second` toward
     /// `first`), or zero; it is updated.
     ///
-    /// With the exact model and `test_axis`, a pair farther apart than `max_distance` along
-    /// `axis` (or, without one, along the line between their centres) is rejected from two
-    /// support points, without the distance query: the gap along any axis is a lower bound
-    /// of the distance. Otherwise, two support-map shapes run parry's GJK, with a capsule
-    /// reduced to its segment and radius (GJK converges far faster on the sharp segment);
-    /// other pairs use parry's dispatcher.
+    /// With the exact model, balls and capsules with each other and a ball with a cuboid
+    /// are measured in closed form. Otherwise, with `test_axis`, a pair farther apart than
+    /// `max_distance` along `axis` (or, without one, along the line between their centres)
+    /// is rejected from two support points, without the distance query: the gap along any
+    /// axis is a lower bound of the distance. Then a cuboid with a cuboid or a capsule goes
+    /// to the separating-axis test; GJK (on a capsule's segment and radius, where it
+    /// converges far faster) takes what that leaves, and parry's dispatcher the rest.
     ///
     /// # Errors
     /// [`Unsupported`] when parry cannot measure this pair of shapes.
