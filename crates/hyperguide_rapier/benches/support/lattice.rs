@@ -56,34 +56,15 @@ pub fn lattice(count: usize, shapes: LatticeShapes, seed: u64) -> Scenario {
                 LatticeShapes::Mixed | LatticeShapes::MixedOnFloor => (i + j + k) % 3,
                 LatticeShapes::Balls => 1,
             };
-            let shape = match kind {
-                0 => ShapeSpec::Cuboid {
-                    half_extents: Vec3::new(0.3, 0.1, 0.1),
-                },
-                1 => ShapeSpec::Ball { radius: 0.15 },
-                _ => ShapeSpec::Capsule {
-                    half_height: 0.2,
-                    radius: 0.1,
-                },
+            let start = PoseSpec {
+                position: cell + jitter,
+                rotation: tilt,
             };
-            BodySpec {
-                name: format!("b{n}"),
-                shape,
-                mass: MassSpec::Total(1.0),
-                start: PoseSpec {
-                    position: cell + jitter,
-                    rotation: tilt,
-                },
-                velocity: Vec3::ZERO,
-                angular_velocity: Vec3::ZERO,
-                goal: PoseSpec {
-                    position: cell + 0.5 * a * Vec3::new(shear, 1.0, 1.0),
-                    rotation: Quat::IDENTITY,
-                },
-                gains: None,
-                limits: None,
-                gravity_compensation: false,
-            }
+            let goal = PoseSpec {
+                position: cell + 0.5 * a * Vec3::new(shear, 1.0, 1.0),
+                rotation: Quat::IDENTITY,
+            };
+            body(n, mixed_shape(kind), start, goal, false)
         })
         .collect();
     Scenario {
@@ -123,9 +104,9 @@ pub const FLOOR: &str = "floor";
 
 /// [`lattice`]'s mixed bodies in one square layer lying on a floor under gravity, so that
 /// rapier's narrow phase and solver have a contact per body. Each body's weight is
-/// compensated and its goal is half a cell away (along `+x` or `-x` in alternate rows,
-/// and `+z`): the bodies slide along the floor in contact with it, next to their
-/// neighbours. Beams and capsules lie along `x`.
+/// compensated (actuators of 12 N) and its goal is half a cell away (along `+x` or `-x`
+/// in alternate rows, and `+z`): the bodies slide along the floor in contact with it,
+/// next to their neighbours. Beams and capsules lie along `x`.
 #[must_use]
 pub fn floor_lattice(count: usize, seed: u64) -> Scenario {
     let side = (1..).find(|s| s * s >= count).unwrap_or(1);
@@ -135,23 +116,12 @@ pub fn floor_lattice(count: usize, seed: u64) -> Scenario {
     let bodies = (0..count)
         .map(|n| {
             let (i, j) = (n % side, n / side);
-            let (shape, height, rotation) = match (i + j) % 3 {
-                0 => (
-                    ShapeSpec::Cuboid {
-                        half_extents: Vec3::new(0.3, 0.1, 0.1),
-                    },
-                    0.1,
-                    Quat::IDENTITY,
-                ),
-                1 => (ShapeSpec::Ball { radius: 0.15 }, 0.15, Quat::IDENTITY),
-                _ => (
-                    ShapeSpec::Capsule {
-                        half_height: 0.2,
-                        radius: 0.1,
-                    },
-                    0.1,
-                    lying,
-                ),
+            let kind = (i + j) % 3;
+            // Resting on the floor: beams and capsules lie along `x`.
+            let (height, rotation) = match kind {
+                0 => (0.1, Quat::IDENTITY),
+                1 => (0.15, Quat::IDENTITY),
+                _ => (0.1, lying),
             };
             let jitter = Vec3::new(
                 rng.random_range(-0.05..0.05),
@@ -160,24 +130,15 @@ pub fn floor_lattice(count: usize, seed: u64) -> Scenario {
             );
             let cell = Vec3::new(a * i as f32, height, a * j as f32);
             let shear = if j % 2 == 0 { 1.0 } else { -1.0 };
-            BodySpec {
-                name: format!("b{n}"),
-                shape,
-                mass: MassSpec::Total(1.0),
-                start: PoseSpec {
-                    position: cell + jitter,
-                    rotation,
-                },
-                velocity: Vec3::ZERO,
-                angular_velocity: Vec3::ZERO,
-                goal: PoseSpec {
-                    position: cell + 0.5 * a * Vec3::new(shear, 0.0, 1.0),
-                    rotation,
-                },
-                gains: None,
-                limits: None,
-                gravity_compensation: true,
-            }
+            let start = PoseSpec {
+                position: cell + jitter,
+                rotation,
+            };
+            let goal = PoseSpec {
+                position: cell + 0.5 * a * Vec3::new(shear, 0.0, 1.0),
+                rotation,
+            };
+            body(n, mixed_shape(kind), start, goal, true)
         })
         .collect();
     let half = 0.5 * a * side as f32 + 2.0;
@@ -186,6 +147,9 @@ pub fn floor_lattice(count: usize, seed: u64) -> Scenario {
     scenario.description =
         format!("{count} bodies on a floor under gravity slide half a cell (benchmark scene).");
     scenario.gravity = Vec3::new(0.0, -9.81, 0.0);
+    // Enough force to carry the weight (9.81 N) and steer: with the lattice's 2 N, the
+    // beams would rest on the floor, held by friction.
+    scenario.limits.max_force = Some(12.0);
     scenario.bodies = bodies;
     scenario.obstacles = vec![ObstacleSpec {
         name: FLOOR.into(),
@@ -198,4 +162,41 @@ pub fn floor_lattice(count: usize, seed: u64) -> Scenario {
         },
     }];
     scenario
+}
+
+/// Shape `kind` of the mixed lattice: a beam (0.6 × 0.2 × 0.2 m), a ball (radius 0.15 m) or
+/// a capsule (radius 0.1 m, 0.6 m long, along its `y`).
+fn mixed_shape(kind: usize) -> ShapeSpec {
+    match kind {
+        0 => ShapeSpec::Cuboid {
+            half_extents: Vec3::new(0.3, 0.1, 0.1),
+        },
+        1 => ShapeSpec::Ball { radius: 0.15 },
+        _ => ShapeSpec::Capsule {
+            half_height: 0.2,
+            radius: 0.1,
+        },
+    }
+}
+
+/// Lattice body `n`: 1 kg, at rest, with the scene's gains and limits.
+fn body(
+    n: usize,
+    shape: ShapeSpec,
+    start: PoseSpec,
+    goal: PoseSpec,
+    gravity_compensation: bool,
+) -> BodySpec {
+    BodySpec {
+        name: format!("b{n}"),
+        shape,
+        mass: MassSpec::Total(1.0),
+        start,
+        velocity: Vec3::ZERO,
+        angular_velocity: Vec3::ZERO,
+        goal,
+        gains: None,
+        limits: None,
+        gravity_compensation,
+    }
 }
