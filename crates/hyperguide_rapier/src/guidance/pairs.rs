@@ -128,8 +128,10 @@ pub(super) fn measure_pairs(
             let test_axis = !matches!(slot.outcome, PairOutcome::Within(_) | PairOutcome::Docking);
             let beyond;
             (slot.outcome, beyond) = measure(context, pair, exact, &mut slot.axis, test_axis);
-            if let Some(bound) = beyond {
-                slot.clear = bound - neighbours.moved(pair);
+            if matches!(slot.outcome, PairOutcome::Apart) {
+                if let Some(bound) = beyond {
+                    slot.clear = bound - neighbours.moved(pair);
+                }
                 slot.outcome = near(context, neighbours, pair, exact, reach, motion);
             }
         }
@@ -182,8 +184,8 @@ fn near(
 const ROUNDING: f32 = 1e-4;
 
 /// The separation of one candidate pair, starting from last step's separating `axis`,
-/// which it updates (see [`ObstacleModel::separation_from`]); for a pair beyond `d0`, a
-/// lower bound of its distance.
+/// which it updates (see [`ObstacleModel::separation_from`]); for a pair the exact model
+/// finds beyond `d0`, a lower bound of its distance.
 fn measure(
     context: PairContext<'_>,
     pair: &CandidatePair,
@@ -206,8 +208,13 @@ fn measure(
         Ok(Measured::Within(separation)) if separation.distance <= d0 => {
             (PairOutcome::Within(separation), None)
         }
-        Ok(Measured::Within(_)) => (PairOutcome::Apart, Some(d0)),
-        Ok(Measured::Beyond(bound)) => (PairOutcome::Apart, Some(bound)),
+        Ok(Measured::Within(_)) => (PairOutcome::Apart, None),
+        // Only a distance moves no faster than the shapes: the superquadric model's radial
+        // measure proves nothing about the steps to come.
+        Ok(Measured::Beyond(bound)) => (
+            PairOutcome::Apart,
+            (context.model == ObstacleModel::Exact).then_some(bound),
+        ),
         Err(_) => (PairOutcome::Unsupported, None),
     }
 }
