@@ -61,16 +61,8 @@ fn main() {
         );
         return;
     }
-    let quick = std::env::args().any(|a| a == "--quick");
+    let quick = args.iter().any(|a| a == "--quick");
     let cores = std::thread::available_parallelism().map_or(1, usize::from);
-    if let Some(at) = args.iter().position(|a| a == "--parallel") {
-        let n = args
-            .get(at + 1)
-            .and_then(|n| n.parse().ok())
-            .unwrap_or(10_000);
-        parallel_table(cores, [n; 5].iter(), |n| if n > 10_000 { 20 } else { 40 });
-        return;
-    }
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|info| {
@@ -94,6 +86,14 @@ fn main() {
         (_, false) => 20,
         (_, true) => 20,
     };
+    if let Some(at) = args.iter().position(|a| a == "--parallel") {
+        let n = args
+            .get(at + 1)
+            .and_then(|n| n.parse().ok())
+            .unwrap_or(10_000);
+        parallel_table(cores, [n; 5].iter(), steps_at);
+        return;
+    }
     println!(
         "## Guidance step against a rapier step (lattice of mixed shapes; N = 7 is the truss)\n"
     );

@@ -6,7 +6,7 @@
 
 mod lattice;
 
-pub use lattice::{LatticeShapes, floor_lattice, lattice};
+pub use lattice::{FLOOR, LatticeShapes, floor_lattice, lattice};
 
 use std::borrow::Cow;
 use std::collections::HashMap;
@@ -44,7 +44,12 @@ pub fn scene(count: usize, shapes: LatticeShapes) -> ScenarioWorld {
         _ => lattice(count, shapes, 7),
     };
     let mut world = scenario.build().expect("the benchmark scenes build");
-    if let Some(&floor) = world.obstacle_colliders.first() {
+    let floor = world
+        .scenario
+        .obstacles
+        .iter()
+        .position(|o| o.name == FLOOR);
+    if let Some(&floor) = floor.map(|k| &world.obstacle_colliders[k]) {
         let placeholder = Guidance::new(GuidanceConfig::default()).expect("the default is valid");
         let guidance = std::mem::replace(&mut world.guidance, placeholder);
         world.guidance = guidance.with_filter(move |handle, _| handle != floor);

@@ -18,7 +18,7 @@
 use glam::{Mat3, Vec3};
 
 /// How close the upper and lower bounds must be for the distance to stand, m.
-pub(super) const CERTIFIED: f32 = 1e-5;
+const CERTIFIED: f32 = 1e-5;
 
 /// Features whose points lie within this of each other along the normal, m, tie for the
 /// closest (see [`tied`]).
@@ -65,6 +65,11 @@ impl Oriented {
     fn support(&self, direction: Vec3) -> Vec3 {
         let local = self.axes.transpose() * direction;
         self.centre + self.axes * Vec3::select(local.cmplt(Vec3::ZERO), -self.half, self.half)
+    }
+
+    /// Half the box's extent along the unit `direction`.
+    fn radius(&self, direction: Vec3) -> f32 {
+        (self.axes.transpose() * direction).abs().dot(self.half)
     }
 
     /// Vertex `k` (of 8; a segment repeats its two ends).
@@ -175,13 +180,6 @@ pub(super) fn cuboid_and_box(half1: Vec3, other: &Oriented, max_distance: f32) -
     })
 }
 
-impl Oriented {
-    /// Half the box's extent along the unit `direction`.
-    fn radius(&self, direction: Vec3) -> f32 {
-        (self.axes.transpose() * direction).abs().dot(self.half)
-    }
-}
-
 /// A separating-axis candidate.
 #[derive(Clone, Copy, Debug)]
 enum Axis {
@@ -240,8 +238,8 @@ impl Axis {
 /// or two parallel edges). The exact witnesses would then sit at a corner of the patch
 /// where the shapes nearly touch, and jump to the opposite corner as the faces pass
 /// through parallel, so that the barrier's torque flips sign; GJK's witnesses, within its
-/// tolerance, sit inside the patch. (With the exact ones, a quarter of trapbench's `tight`
-/// scenes touched.)
+/// tolerance, sit inside the patch. (With the exact ones, 3 of trapbench's first 20
+/// `tight` scenes touched.)
 fn tied(cuboid: &Oriented, other: &Oriented, normal: Vec3) -> bool {
     let spread = |shape: &Oriented| {
         [0, 1, 2].map(|k| {

@@ -135,21 +135,19 @@ impl ObstacleModel {
         let (core1, core2) = (Core::of(first.shape()), Core::of(second.shape()));
         if let Some(separation) = closed_form(pos1, core1, pos2, core2) {
             // Cores that meet have no normal of their own: the dispatcher's penetration.
-            let separation = match separation {
-                // Exact up to f32 rounding, which the tests bound by 1e-6 m.
-                Some(separation) if separation.distance > max_distance => {
+            return Ok(match separation {
+                Some(separation) => {
                     *axis = separation.normal;
-                    return Ok(Measured::Beyond(
-                        (separation.distance - 1e-5).max(max_distance),
-                    ));
+                    Measured::exact(separation, max_distance)
                 }
-                Some(separation) => Some(separation),
-                None => exact(dispatcher, first, second, max_distance)?,
-            };
-            if let Some(separation) = separation {
-                *axis = separation.normal;
-            }
-            return Ok(beyond(separation));
+                None => {
+                    let separation = exact(dispatcher, first, second, max_distance)?;
+                    if let Some(separation) = separation {
+                        *axis = separation.normal;
+                    }
+                    beyond(separation)
+                }
+            });
         }
         let probe = if *axis == Vec3::ZERO {
             (pos1.translation - pos2.translation).normalize_or_zero()
@@ -211,6 +209,22 @@ pub(crate) enum Measured {
     Within(Separation),
     /// Beyond it: a lower bound of the distance.
     Beyond(f32),
+}
+
+/// How much longer than the truth an exact path's distance may read, m: the closed forms'
+/// f32 rounding (the tests bound it by 1e-6 m), and the cuboids' certificate.
+const EXACT_TO: f32 = 1e-5;
+
+impl Measured {
+    /// A separation exact to [`EXACT_TO`], against `max_distance`: within it, or beyond
+    /// it by at least the distance less that.
+    fn exact(separation: Separation, max_distance: f32) -> Self {
+        if separation.distance <= max_distance {
+            Self::Within(separation)
+        } else {
+            Self::Beyond((separation.distance - EXACT_TO).max(max_distance))
+        }
+    }
 }
 
 /// What the exact query sees of a shape.
@@ -301,7 +315,7 @@ fn cuboid_pair(
     };
     match cuboid::cuboid_and_box(cuboid.half_extents, &oriented, max_distance + margin) {
         cuboid::Sat::Beyond(gap) => Some(Measured::Beyond(
-            (gap - margin - cuboid::CERTIFIED).max(max_distance),
+            (gap - margin - EXACT_TO).max(max_distance),
         )),
         cuboid::Sat::Undecided => None,
         cuboid::Sat::Certified(found) => {
@@ -316,11 +330,7 @@ fn cuboid_pair(
             } else {
                 separation
             };
-            Some(if separation.distance <= max_distance {
-                Measured::Within(separation)
-            } else {
-                Measured::Beyond((separation.distance - cuboid::CERTIFIED).max(max_distance))
-            })
+            Some(Measured::exact(separation, max_distance))
         }
     }
 }
