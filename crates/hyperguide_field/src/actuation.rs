@@ -109,7 +109,12 @@ impl ActuatorLimits {
 
 fn scale_to(v: Vec3, limit: f32) -> (Vec3, bool) {
     let length = v.length();
-    if length > limit {
+    if length.is_infinite() && limit.is_finite() && !v.is_nan() {
+        // `v · (limit / ∞)` would be `∞ · 0 = NaN`: an infinite request is one at the
+        // limit along its infinite components.
+        let direction = Vec3::select(v.abs().cmpeq(Vec3::INFINITY), v.signum(), Vec3::ZERO);
+        (direction.normalize() * limit, true)
+    } else if length > limit {
         (v * (limit / length), true)
     } else {
         (v, false)
@@ -139,5 +144,31 @@ impl AccelerationCommand {
             force: mass.mass * self.linear,
             torque: Vec3::select(free, torque, Vec3::ZERO),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An infinite request is scaled to the limit along its infinite part; it used to
+    /// become NaN (`∞ · 0`).
+    #[test]
+    fn an_infinite_request_is_one_at_the_limit() {
+        let limits = ActuatorLimits {
+            max_force: 2.0,
+            max_torque: 1.0,
+        };
+        let out = limits.apply(Wrench {
+            force: Vec3::new(f32::INFINITY, 3.0, 0.0),
+            torque: Vec3::new(0.0, f32::NEG_INFINITY, f32::NEG_INFINITY),
+        });
+        assert_eq!(out.wrench.force, Vec3::new(2.0, 0.0, 0.0));
+        let t = out.wrench.torque;
+        assert!(
+            (t - Vec3::new(0.0, -1.0, -1.0) / 2f32.sqrt()).length() < 1e-6,
+            "{t}"
+        );
+        assert!(out.force_saturated && out.torque_saturated);
     }
 }

@@ -184,7 +184,8 @@ pub enum DockingPhase {
     Closing,
     /// Docked, within the arrival criteria.
     Docked,
-    /// The station is gone: the body holds its last goal, at rest.
+    /// The station is gone, or its state is not finite: the body holds its last goal, at
+    /// rest.
     StationLost,
 }
 

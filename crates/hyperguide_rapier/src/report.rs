@@ -89,11 +89,17 @@ pub struct BodyReport {
     /// The safety filter changed this body's command this step, to keep a pair able to
     /// stop before its margin.
     pub safety_active: bool,
-    /// The safety filter could not meet every pair's constraint: the body brakes as hard
-    /// as it can along the worst pair's normal.
+    /// The safety filter could not meet every pair's constraint: the body gives what the
+    /// most violated combination of them asks for, force and torque each at its limit.
     pub infeasible: bool,
-    /// Its gains ask for more acceleration (`a_max`) than its actuators can give
-    /// (`max_force / m`): the field saturates, and braking relies on the safety filter.
+    /// Pairs that needed the safety filter this step but were left out because more
+    /// urgent ones filled its slots (it keeps the 8 with the least `h`). The body then
+    /// counts as strained: its partners take the whole of their pairs' requirement.
+    pub unguarded_pairs: u32,
+    /// Its gains ask for more acceleration (`a_max`) than its actuators can give beyond
+    /// holding it up (`max_force / m`, less gravity when it compensates it), or they give
+    /// nothing beyond that: the field saturates, and braking relies on the safety filter,
+    /// which brakes with what there is. Judged every step, with this step's gravity.
     pub under_actuated: bool,
     /// Its docking's figures, when it is docking (see [`Guidance::dock`](crate::Guidance::dock)).
     pub docking: Option<crate::DockingReport>,
@@ -150,6 +156,9 @@ pub struct StepReport {
     pub safety_active: usize,
     /// Bodies whose safety constraints could not all be met this step.
     pub infeasible: usize,
+    /// Pairs the safety filter had to leave out this step, over all bodies (see
+    /// [`BodyReport::unguarded_pairs`]).
+    pub unguarded_pairs: usize,
     /// Pairs between docking faces allowed to touch this step (see
     /// [`Guidance::dock`](crate::Guidance::dock)): left out of `min_separation` and
     /// `overlapping_pairs`, which stay the contacts nobody planned.
@@ -192,6 +201,7 @@ impl Default for StepReport {
             escape_switches: 0,
             safety_active: 0,
             infeasible: 0,
+            unguarded_pairs: 0,
             docking_pairs: 0,
             bodies: Vec::new(),
             dropped: Vec::new(),

@@ -725,6 +725,59 @@ pub fn crossing_beams(directions: &[Vec3], half: f32, max_force: f32) -> Scene {
     finish(scenario)
 }
 
+/// Two 10 kg beams with the truss's gains crossing each other's path broadside, their
+/// long axes `angle` apart (radians, about the vertical) and their planes `height` apart,
+/// each with `max_force` N and `max_torque` N·m: the scene for the filter on the
+/// whole wrench (at a right angle, 5 cm apart, 0.05 N and 0.05 N·m, the ends of one turn
+/// into the side of the other unless the turn is braked too).
+#[must_use]
+pub fn crossing_pair(angle: f32, height: f32, max_force: f32, max_torque: f32) -> Scene {
+    let truss = truss();
+    let limits = LimitsSpec {
+        max_force: Some(max_force),
+        max_torque: Some(max_torque),
+    };
+    let half = 10.0;
+    let turned = Quat::from_rotation_y(angle);
+    // The first beam is long along z and flies along x; the second is turned by `angle`
+    // and flies along its own broadside.
+    let across = turned * Vec3::X;
+    let lift = height * Vec3::Y;
+    let mut second = body(
+        "beam 1".to_owned(),
+        Kind::Beam,
+        lift - half * across,
+        lift + half * across,
+        turned,
+    );
+    second.start.rotation = turned;
+    let bodies = vec![
+        BodySpec {
+            limits: Some(limits),
+            ..body(
+                "beam 0".to_owned(),
+                Kind::Beam,
+                -half * Vec3::X,
+                half * Vec3::X,
+                Quat::IDENTITY,
+            )
+        },
+        BodySpec {
+            limits: Some(limits),
+            ..second
+        },
+    ];
+    let scenario = Scenario {
+        name: format!(
+            "beams crossing at {:.0}°, {height} m apart",
+            angle.to_degrees()
+        ),
+        bodies,
+        ..truss
+    };
+    finish(scenario)
+}
+
 /// The truss (SPEC §7), its beams starting in a random order along the start line.
 fn truss_order(rng: &mut StdRng, seed: u64) -> Scene {
     let mut scenario = truss();

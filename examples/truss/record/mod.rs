@@ -13,6 +13,7 @@ use bevy_rapier3d::plugin::context::{
     DefaultRapierContext, RapierContextColliders, RapierRigidBodySet,
 };
 use bevy_rapier3d::rapier::parry::query;
+use bevy_rapier3d::rapier::prelude::{Collider, RigidBody, RigidBodySet};
 use hyperguide::bevy::{GuidanceState, GuidanceTelemetry, ScenarioResource};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -142,6 +143,7 @@ fn record(
         r,
         report,
         colliders,
+        &set.bodies,
         &names,
         scenario.scenario.safety.margin,
     );
@@ -204,14 +206,22 @@ fn record(
 
 /// Every pair of colliders measured exactly, this step: the closest of all, and the
 /// pairs that touch or are closer than the safety margin `d_s` (a contact, whether or not
-/// the guidance saw it). Up to 64 colliders; beyond, the guidance's own measure.
+/// the guidance saw it). Pairs of two fixed colliders (a cup built of boxes that touch)
+/// are the scene, not a contact, and are left out. Up to 64 colliders; beyond, the
+/// guidance's own measure, which only holds pairs with a guided body.
 fn record_contacts(
     r: &mut Recording,
     report: &hyperguide::rapier::StepReport,
     colliders: &RapierContextColliders,
+    bodies: &RigidBodySet,
     names: &Query<&Name>,
     margin: f32,
 ) {
+    let fixed = |c: &Collider| {
+        c.parent()
+            .and_then(|h| bodies.get(h))
+            .is_none_or(RigidBody::is_fixed)
+    };
     let set = &colliders.colliders;
     let name = |handle| name_of(names, colliders.collider_entity(handle));
     let mut closest: Option<(f32, _, _)> = None;
@@ -220,7 +230,8 @@ fn record_contacts(
         let all: Vec<_> = set.iter().collect();
         for (i, (h1, c1)) in all.iter().enumerate() {
             for (h2, c2) in &all[i + 1..] {
-                if c1.parent().is_some() && c1.parent() == c2.parent() {
+                if (c1.parent().is_some() && c1.parent() == c2.parent()) || (fixed(c1) && fixed(c2))
+                {
                     continue;
                 }
                 let Ok(d) = query::distance(c1.position(), c1.shape(), c2.position(), c2.shape())

@@ -2,7 +2,7 @@
 //! (the kernel shared by the serial and the parallel path), then applying the commands,
 //! the progress and stall bookkeeping, and the bodies' totals, in registration order.
 
-use glam::Vec3;
+use glam::{Mat3, Vec3};
 use hyperguide_field::safety::{HalfSpace, PairState};
 use hyperguide_field::{
     Deflection, Goal, ObstacleWrench, Safety, Wrench, error_angle, error_quaternion,
@@ -17,7 +17,8 @@ use super::{GuidedBody, Progress};
 use crate::escape::pushes_back;
 use crate::report::{BodyReport, StallEvent, StepReport};
 
-/// The safety filter keeps at most this many pairs per body, the closest.
+/// The safety filter keeps at most this many pairs per body, the most urgent (the least
+/// `h`); the rest are counted in [`BodyReport::unguarded_pairs`].
 const MAX_SAFETY_PAIRS: usize = 8;
 
 /// A body may fall asleep once its errors are below this fraction of its tolerances, or
@@ -71,6 +72,7 @@ impl BodyStep {
                 deflecting: false,
                 safety_active: false,
                 infeasible: false,
+                unguarded_pairs: 0,
                 under_actuated: false,
                 docking: None,
             },
@@ -99,23 +101,42 @@ pub(super) struct Push {
     pub waiting: bool,
     /// Some pushing pair's other body is guided and escaping: it makes way for this one.
     pub given_way: bool,
-    /// The closest pairs, each with this body's witness point relative to its centre.
-    safety: [(PairState, Vec3); MAX_SAFETY_PAIRS],
+    /// The most urgent pairs' constraints, before this body's own bias.
+    safety: [Guarded; MAX_SAFETY_PAIRS],
     safety_count: usize,
+    /// Pairs that asked for something but were left out for more urgent ones.
+    pub unguarded: u32,
+}
+
+/// One pair the safety filter guards, as the body stage finishes it.
+#[derive(Clone, Copy, Debug, Default)]
+struct Guarded {
+    /// Its constraint without the body's own bias.
+    constraint: HalfSpace,
+    /// This body's witness point, from its centre of mass.
+    arm: Vec3,
+    /// An unguided other body's acceleration toward this one, which the bias counts
+    /// against.
+    other_accel: Vec3,
 }
 
 impl Push {
-    fn keep(&mut self, pair: PairState, arm: Vec3) {
+    /// Keeps a pair's constraint if it is among the most urgent (least slack); a pair
+    /// that is not, or that one pushes out, is counted as unguarded.
+    fn keep(&mut self, guarded: Guarded) {
         if self.safety_count < MAX_SAFETY_PAIRS {
-            self.safety[self.safety_count] = (pair, arm);
+            self.safety[self.safety_count] = guarded;
             self.safety_count += 1;
-        } else if let Some(farthest) = self
+            return;
+        }
+        self.unguarded += 1;
+        if let Some(least_urgent) = self
             .safety
             .iter_mut()
-            .max_by(|a, b| a.0.distance.total_cmp(&b.0.distance))
-            .filter(|f| f.0.distance > pair.distance)
+            .max_by(|a, b| a.constraint.slack.total_cmp(&b.constraint.slack))
+            .filter(|g| g.constraint.slack > guarded.constraint.slack)
         {
-            *farthest = (pair, arm);
+            *least_urgent = guarded;
         }
     }
 }
@@ -126,8 +147,15 @@ pub(super) struct Other {
     pub velocity: Vec3,
     pub angular_velocity: Vec3,
     pub centre: Vec3,
-    /// Its braking, m/s²: 0 unless it is guided.
+    /// Its acceleration as estimated for an unguided body (gravity and the user's force
+    /// for a dynamic one, the change of its velocity for a kinematic one), m/s²; zero for
+    /// a guided body, whose filter decides its own.
+    pub accel: Vec3,
+    /// Its braking by force, m/s² (see [`BodySettings::braking`](super::BodySettings::braking)):
+    /// 0 unless it is guided.
     pub braking: f32,
+    /// Its inverse inertia, world frame.
+    pub inverse_inertia: Mat3,
     /// It is guided, and could not meet its safety constraints last step: this body takes
     /// the whole of their pair's requirement.
     pub strained: bool,
@@ -143,7 +171,9 @@ impl Other {
         velocity: Vec3::ZERO,
         angular_velocity: Vec3::ZERO,
         centre: Vec3::ZERO,
+        accel: Vec3::ZERO,
         braking: 0.0,
+        inverse_inertia: Mat3::ZERO,
         strained: false,
         advancing: false,
         escaping: false,
@@ -158,24 +188,26 @@ impl Other {
 /// What every body of a step shares.
 pub(super) struct BodyWorld {
     pub gravity: Vec3,
-    pub dt: f32,
     pub substep_dt: f32,
 }
 
 /// The pushes of a body's pairs within `d0`, added up in list order, each at its witness
 /// point; the turn rates of its closing pairs within the deflection's range (exact within
 /// `d0`, from the bounding spheres beyond); and its pairs for the safety filter, with their
-/// closing speeds at the witness points. `other_of(k, second)` is pair `k`'s other body.
+/// closing speeds at the witness points, ranked by urgency. `me` is this body as the others
+/// see it; `other_of(k, second)` is pair `k`'s other body.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn obstacle_push(
     pairs: &[(usize, bool)],
     slots: &[PairSlot],
     snap: &Snapshot,
+    me: &Other,
     deflection: &Deflection,
     safety: &Safety,
-    braking: f32,
+    dt: f32,
     other_of: impl Fn(usize, bool) -> Other,
 ) -> Push {
-    let guarded = safety.enabled && braking.is_finite();
+    let guarded = safety.enabled && me.braking.is_finite();
     let state = &snap.state;
     let centre = state.position;
     let mut push = Push::default();
@@ -223,20 +255,41 @@ pub(super) fn obstacle_push(
             if closing <= 0.0 && distance > 2.0 * safety.margin {
                 continue;
             }
-            let total = braking + other.braking;
+            let (arm, their_arm) = (mine - centre, theirs - other.centre);
+            // The braking counted on is the force's alone: a turn moves a witness point
+            // only as far as the body's size allows, so it cannot be counted on over a
+            // stopping distance. The filter brakes with the torque only a turn that
+            // carries the witness point in (`HalfSpace::turn_cap`).
+            let lever = me.inverse_inertia * arm.cross(normal);
+            let (mine_braking, their_braking) = (me.braking, other.braking);
+            let total = mine_braking + their_braking;
+            // An unguided body accelerating toward this one eats into the braking.
+            let toward = other.accel.dot(normal).max(0.0);
             let pair = PairState {
                 distance,
                 normal,
                 closing_speed: closing,
-                braking: total,
+                braking: total - toward,
                 share: if total > 0.0 && !other.strained {
-                    braking / total
+                    mine_braking / total
                 } else {
                     1.0
                 },
                 bias: Vec3::ZERO,
+                lever,
+                turn_in: (-state.angular_velocity.cross(arm).dot(normal)).max(0.0),
+                spin: state.angular_velocity.length_squared() * arm.length()
+                    + other.angular_velocity.length_squared() * their_arm.length(),
             };
-            push.keep(pair, mine - centre);
+            if let Some(constraint) = safety.constraint(&pair, dt) {
+                // Only what brings it closer counts: an estimate is not trusted to open
+                // a gap (a dynamic body resting on something does not fall).
+                push.keep(Guarded {
+                    constraint,
+                    arm,
+                    other_accel: toward * normal,
+                });
+            }
         }
     }
     push
@@ -251,7 +304,6 @@ pub(super) fn evaluate(
     push: &Push,
     world: &BodyWorld,
     tolerances: &Tolerances,
-    safety: &Safety,
 ) -> BodyStep {
     let (gravity, substep_dt) = (world.gravity, world.substep_dt);
     let (state, mass, goal) = (&snap.state, &snap.mass, &guided.goal);
@@ -282,42 +334,46 @@ pub(super) fn evaluate(
         actuation.wrench.force += (mass.mass * deflection).clamp_length_max(budget);
     }
 
-    // What the body will do under the (possibly scaled) wrench: gravity acts on it whether
-    // or not it is compensated, and rapier adds the gyroscopic term itself.
-    let mut net_torque = actuation.wrench.torque;
-    if snap.gyroscopic {
-        net_torque -= state
-            .angular_velocity
-            .cross(mass.world_inertia * state.angular_velocity);
-    }
-    let angular_accel = mass.world_inverse_inertia * net_torque;
-
-    // The safety filter, last: it may override everything above to keep every pair able
-    // to stop (SPEC §11).
+    // The safety filter, last: it may override everything above, force and torque, to
+    // keep every pair able to stop (SPEC §11). Each constraint's bias is what its witness
+    // point does with no command: the spin, the gyroscopic term (rapier adds `-ω × Iω`
+    // when the body integrates it), gravity, less an unguided other body's acceleration.
+    let w = state.angular_velocity;
+    let gyroscopic = if snap.gyroscopic {
+        w.cross(mass.world_inertia * w)
+    } else {
+        Vec3::ZERO
+    };
+    let coasting = -(mass.world_inverse_inertia * gyroscopic);
+    let fall = snap.gravity_scale * gravity;
     let mut constraints = [HalfSpace::default(); MAX_SAFETY_PAIRS];
-    let mut count = 0;
-    if safety.enabled {
-        let w = state.angular_velocity;
-        let fall = snap.gravity_scale * gravity;
-        for &(pair, arm) in &push.safety[..push.safety_count] {
-            // The witness point's acceleration without a linear command: its turn, and
-            // gravity (which the command, compensated or not, acts against).
-            let bias = angular_accel.cross(arm) + w.cross(w.cross(arm)) + fall;
-            if let Some(c) = safety.constraint(&PairState { bias, ..pair }, world.dt) {
-                constraints[count] = c;
-                count += 1;
-            }
-        }
+    let kept = &push.safety[..push.safety_count];
+    for (c, g) in constraints.iter_mut().zip(kept) {
+        let bias = coasting.cross(g.arm) + w.cross(w.cross(g.arm)) + fall - g.other_accel;
+        *c = HalfSpace {
+            bound: g.constraint.bound - g.constraint.normal.dot(bias),
+            ..g.constraint
+        };
     }
     let filtered = Safety::filter(
         actuation.wrench.force / mass.mass,
-        &constraints[..count],
+        actuation.wrench.torque,
+        &constraints[..kept.len()],
         settings.limits.max_force / mass.mass,
+        settings.limits.max_torque,
     );
     if filtered.active {
         actuation.wrench.force = mass.mass * filtered.accel;
+        actuation.wrench.torque = filtered.torque;
     }
+    // What the body will do under the final wrench: gravity acts on it whether or not it
+    // is compensated, and rapier adds the gyroscopic term itself.
+    let net_torque = actuation.wrench.torque - gyroscopic;
     let net_force = actuation.wrench.force + weight;
+    // Its gains ask for more than its actuators give beyond holding it up, or they give
+    // nothing at all to brake with.
+    let braking = settings.braking(mass.mass, fall.length());
+    let under_actuated = braking <= 0.0 || settings.gains.max_accel() > braking;
 
     let position_error = state.position.distance(goal.position);
     let q_e = error_quaternion(state.rotation, goal.rotation);
@@ -360,7 +416,8 @@ pub(super) fn evaluate(
             deflecting,
             safety_active: filtered.active,
             infeasible: filtered.infeasible,
-            under_actuated: guided.under_actuated,
+            unguarded_pairs: push.unguarded,
+            under_actuated,
             docking: guided.docking.as_ref().map(|d| d.report),
         },
         settled,
@@ -395,6 +452,7 @@ pub(super) fn apply_and_total(
     report.escape_switches = 0;
     report.safety_active = 0;
     report.infeasible = 0;
+    report.unguarded_pairs = 0;
     let mut energy = 0.0f64;
     for (guided, step) in guided.iter_mut().zip(steps) {
         let mut body_report = step.report;
@@ -418,7 +476,18 @@ pub(super) fn apply_and_total(
             !step.settled || step.pressed,
         );
         guided.applied = step.applied;
-        guided.strained = step.report.infeasible;
+        // A body that could not meet its constraints, or had to leave some out, leaves
+        // its partners the whole of their pairs' requirement next step.
+        guided.strained = step.report.infeasible || step.report.unguarded_pairs > 0;
+        if step.report.under_actuated && !guided.under_actuated {
+            log::warn!(
+                "hyperguide: body {:?} is under-actuated: its actuators give less braking than \
+                 its gains ask for (or none beyond holding it up); the safety filter brakes \
+                 with what it has",
+                guided.handle
+            );
+        }
+        guided.under_actuated = step.report.under_actuated;
         guided.held = step.held;
 
         energy += f64::from(body_report.energy);
@@ -432,6 +501,7 @@ pub(super) fn apply_and_total(
         report.escape_switches += u64::from(body_report.escape_switches);
         report.safety_active += usize::from(body_report.safety_active);
         report.infeasible += usize::from(body_report.infeasible);
+        report.unguarded_pairs += body_report.unguarded_pairs as usize;
         report.bodies.push(body_report);
     }
     energy
@@ -589,17 +659,9 @@ mod tests {
         assert_eq!(couple.wrench.force, Vec3::ZERO);
         let world = BodyWorld {
             gravity: Vec3::ZERO,
-            dt: 1.0 / 60.0,
             substep_dt: 1.0 / 240.0,
         };
-        let step = evaluate(
-            &guided,
-            &snap,
-            &couple,
-            &world,
-            &Tolerances::default(),
-            &Safety::default(),
-        );
+        let step = evaluate(&guided, &snap, &couple, &world, &Tolerances::default());
         assert!(step.settled, "at its goal and at rest");
         assert!(step.pressed, "a pure couple presses on the body");
     }

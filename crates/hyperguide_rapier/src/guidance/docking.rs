@@ -6,6 +6,7 @@ use rapier3d::dynamics::{RigidBodyHandle, RigidBodySet};
 use rapier3d::geometry::{Collider, ColliderSet};
 
 use super::pairs::{PairOutcome, PairSlot};
+use super::settings::validate_goal;
 use super::{Guidance, GuidedBody};
 use crate::docking::{Docking, DockingPhase, DockingReport, DockingState};
 use crate::error::{GuidanceError, ParameterScope};
@@ -75,22 +76,32 @@ impl Guidance {
             if state.report.phase == DockingPhase::StationLost {
                 continue;
             }
-            let (Some(body), Some(station)) =
-                (bodies.get(guided.handle), bodies.get(state.docking.station))
-            else {
-                log::warn!(
-                    "hyperguide: the station of docking body {:?} is gone; it holds its last goal",
-                    guided.handle
-                );
-                state.report.phase = DockingPhase::StationLost;
-                state.report.contact_allowed = false;
-                let goal = &mut guided.goal;
-                (goal.velocity, goal.acceleration) = (Vec3::ZERO, Vec3::ZERO);
-                (goal.angular_velocity, goal.angular_acceleration) = (Vec3::ZERO, Vec3::ZERO);
-                continue;
-            };
             let was = state.report.phase;
-            guided.goal = state.plan(body, station, time, dt);
+            // A station that is gone, or whose state gives no finite goal, is lost: the
+            // body holds its last goal rather than chase a NaN.
+            let planned = match (bodies.get(guided.handle), bodies.get(state.docking.station)) {
+                (Some(body), Some(station)) => {
+                    let goal = state.plan(body, station, time, dt);
+                    validate_goal(guided.handle, &goal).map_err(|_| "is not finite")
+                }
+                _ => Err("is gone"),
+            };
+            let goal = match planned {
+                Ok(goal) => goal,
+                Err(why) => {
+                    log::warn!(
+                        "hyperguide: the station of docking body {:?} {why}; it holds its last goal",
+                        guided.handle
+                    );
+                    state.report.phase = DockingPhase::StationLost;
+                    state.report.contact_allowed = false;
+                    let goal = &mut guided.goal;
+                    (goal.velocity, goal.acceleration) = (Vec3::ZERO, Vec3::ZERO);
+                    (goal.angular_velocity, goal.angular_acceleration) = (Vec3::ZERO, Vec3::ZERO);
+                    continue;
+                }
+            };
+            guided.goal = goal;
             if was == DockingPhase::Approach && state.report.phase != DockingPhase::Approach {
                 // In the corridor, the route is the corridor.
                 guided.escape.reset();

@@ -18,6 +18,7 @@
 
 mod bodies;
 mod docking;
+mod movers;
 mod pairs;
 mod rigid_body;
 mod settings;
@@ -38,6 +39,7 @@ use crate::parallel::fill;
 use crate::report::{DroppedBody, StallEvent, StepReport};
 use bodies::{BodyStep, BodyWorld, Other, apply_and_total, evaluate, obstacle_push, record_stall};
 use docking::exempt_docking_pairs;
+use movers::Movers;
 use pairs::{PairContext, PairMotion, PairSlot, measure_pairs, pair_totals};
 use rigid_body::{Reading, bounding_radius, has_usable_mass, read, replace_applied};
 use settings::{
@@ -133,6 +135,8 @@ pub struct Guidance {
     /// as the bodies near it see it (`None` if it could not be read).
     brakings: Vec<f32>,
     peers: Vec<Option<Other>>,
+    /// The kinematic bodies near guided ones, from one step to the next.
+    movers: Movers,
     pair_slots: Vec<PairSlot>,
     body_steps: Vec<BodyStep>,
     report: StepReport,
@@ -160,6 +164,7 @@ impl Guidance {
             readings: Vec::new(),
             brakings: Vec::new(),
             peers: Vec::new(),
+            movers: Movers::default(),
             pair_slots: Vec::new(),
             body_steps: Vec::new(),
             report: StepReport::default(),
@@ -567,17 +572,29 @@ impl Guidance {
                         velocity: snapshot.state.velocity,
                         angular_velocity: snapshot.state.angular_velocity,
                         centre: snapshot.state.position,
+                        accel: Vec3::ZERO,
                         braking,
+                        inverse_inertia: snapshot.mass.world_inverse_inertia,
                         strained: guided.strained,
                         advancing: guided.progress.advancing,
                         escaping: guided.escape.sub_goal().is_some(),
                     })
                 }),
         );
+        self.movers
+            .refresh(&self.neighbours.pairs, colliders, &*bodies, dt);
         let (readings, brakings, peers) = (&self.readings, &self.brakings, &self.peers);
-        let world_bodies = &*bodies;
+        let (world_bodies, movers) = (&*bodies, &self.movers);
         let other_of = |pair: &CandidatePair, second: bool| {
-            other_body(pair, second, peers, colliders, world_bodies)
+            other_body(
+                pair,
+                second,
+                peers,
+                movers,
+                colliders,
+                world_bodies,
+                gravity,
+            )
         };
         measure_pairs(context, &self.neighbours, &mut self.pair_slots, |pair| {
             let first = peers[pair.body1]?;
@@ -604,7 +621,6 @@ impl Guidance {
         let (neighbours, pair_slots) = (&self.neighbours, &self.pair_slots);
         let world = BodyWorld {
             gravity,
-            dt,
             substep_dt,
         };
         self.body_steps.resize(guided.len(), BodyStep::scratch());
@@ -613,16 +629,20 @@ impl Guidance {
             let Ok(snapshot) = &readings[i] else {
                 return BodyStep::scratch();
             };
+            let Some(me) = &peers[i] else {
+                return BodyStep::scratch();
+            };
             let push = obstacle_push(
                 neighbours.pairs_of(i),
                 pair_slots,
                 snapshot,
+                me,
                 &deflection,
                 &safety,
-                brakings[i],
+                dt,
                 |k, second| other_of(&neighbours.pairs[k], second),
             );
-            evaluate(&guided[i], snapshot, &push, &world, &tolerances, &safety)
+            evaluate(&guided[i], snapshot, &push, &world, &tolerances)
         });
 
         // 4. Totals, in a fixed order: apply the commands, add up W and the report.
@@ -813,13 +833,16 @@ impl Guidance {
 
 /// The other body of a pair, seen from one of its ends (`second`: from the pair's second
 /// collider, whose other body is the first): a guided body's snapshot, an unguided
-/// body's rapier state, or a static obstacle at rest. Only a guided body brakes.
+/// body as [`Movers::other`] sees it, or a static obstacle at rest. Only a guided body
+/// brakes.
 fn other_body(
     pair: &CandidatePair,
     second: bool,
     peers: &[Option<Other>],
+    movers: &Movers,
     colliders: &ColliderSet,
     bodies: &RigidBodySet,
+    gravity: Vec3,
 ) -> Other {
     let guided = if second { Some(pair.body1) } else { pair.body2 };
     if let Some(peer) = guided.and_then(|j| peers[j]) {
@@ -828,15 +851,6 @@ fn other_body(
     colliders
         .get(pair.collider2)
         .and_then(Collider::parent)
-        .and_then(|h| bodies.get(h))
-        .filter(|b| b.linvel().is_finite() && b.angvel().is_finite())
-        .map_or(Other::STILL, |b| Other {
-            velocity: b.linvel(),
-            angular_velocity: b.angvel(),
-            centre: b.center_of_mass(),
-            braking: 0.0,
-            strained: false,
-            advancing: false,
-            escaping: false,
-        })
+        .and_then(|h| bodies.get(h).map(|b| movers.other(h, b, gravity)))
+        .unwrap_or(Other::STILL)
 }

@@ -279,3 +279,77 @@ fn a_converged_body_far_from_the_origin_sleeps() {
     assert!(converged_at.is_some(), "never converged");
     assert!(slept_at.is_some(), "converged at {error} m but never slept");
 }
+
+/// Issue 21, hole 1: a body that compensates gravity with less force than its weight has
+/// no braking at all. It used to get no safety constraint and no report (the flag was
+/// judged at registration, without gravity); it is under-actuated every step, and its
+/// filter, still on, says it cannot stop a pair that closes.
+#[test]
+fn a_body_without_braking_is_reported_and_still_filtered() {
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vec3::new(0.0, -9.81, 0.0);
+    let (body, _) = world.insert(
+        RigidBodyBuilder::dynamic().linvel(Vec3::new(0.3, 0.0, 0.0)),
+        ColliderBuilder::ball(0.25).mass(1.0),
+    );
+    world.insert(
+        RigidBodyBuilder::fixed().translation(Vec3::new(1.0, 0.0, 0.0)),
+        ColliderBuilder::cuboid(0.1, 1.0, 1.0),
+    );
+    let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
+    let settings = hyperguide_rapier::BodySettings {
+        limits: hyperguide_field::ActuatorLimits {
+            max_force: 5.0,
+            max_torque: 1.0,
+        },
+        gravity_compensation: true,
+        ..guidance.config().default_settings
+    };
+    guidance
+        .register_with(&world.bodies, body, goal(0.0, 0.0, 0.0), settings)
+        .unwrap();
+    let report = guidance.step_world(&mut world);
+    let body_report = report.bodies[0];
+    assert!(body_report.under_actuated, "{body_report:?}");
+    assert!(
+        body_report.safety_active && body_report.infeasible,
+        "{body_report:?}"
+    );
+    assert!(body_report.commanded_accel.is_finite());
+}
+
+/// Issue 21, hole 2: a body among more pairs than the filter keeps (8) used to drop the
+/// farthest, silently. The least urgent are left out now, counted, and the body counts
+/// as strained.
+#[test]
+fn pairs_the_filter_leaves_out_are_counted() {
+    let mut world = free_space();
+    let (body, _) = world.insert(RigidBodyBuilder::dynamic(), ColliderBuilder::ball(0.25));
+    // Twelve fixed balls round it, 4 cm off: each pair is inside twice the margin.
+    for k in 0..12 {
+        let angle = k as f32 * std::f32::consts::TAU / 12.0;
+        let at = Vec3::new(angle.cos(), angle.sin(), 0.0) * (0.25 + 0.04 + 0.05);
+        world.insert(
+            RigidBodyBuilder::fixed().translation(at),
+            ColliderBuilder::ball(0.05),
+        );
+    }
+    let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
+    let settings = hyperguide_rapier::BodySettings {
+        limits: hyperguide_field::ActuatorLimits {
+            max_force: 0.5,
+            max_torque: 1.0,
+        },
+        ..guidance.config().default_settings
+    };
+    guidance
+        .register_with(&world.bodies, body, goal(0.0, 0.0, 1.0), settings)
+        .unwrap();
+    let report = guidance.step_world(&mut world);
+    assert_eq!(
+        report.bodies[0].unguarded_pairs, 4,
+        "{:?}",
+        report.bodies[0]
+    );
+    assert_eq!(report.unguarded_pairs, 4);
+}
