@@ -74,8 +74,8 @@ pub struct HalfSpace {
     /// `h`, m/s: how far the pair is from its braking limit (negative: past it).
     pub slack: f32,
     /// The most the torque may carry the witness point outward, m/s² (`lever · τ`):
-    /// enough to stop its turn inward within a step, or what the nominal torque already
-    /// does. A turn moves a witness point only as far as the body's size allows, so it is
+    /// `γ` times the speed at which its turn carries it in (the turn slowed as `h` may
+    /// fall), or what the nominal torque already does. A turn moves a witness point only as far as the body's size allows, so it is
     /// not braking to count on; without this cap the filter would meet one corner's
     /// constraint by turning the body and bring the other corner in.
     pub turn_cap: f32,
@@ -218,7 +218,7 @@ impl Safety {
             lever: pair.lever,
             bound: pair.share * required - pair.normal.dot(pair.bias),
             slack,
-            turn_cap: pair.turn_in.max(0.0) / dt,
+            turn_cap: self.decay * pair.turn_in.max(0.0),
         })
     }
 
@@ -227,7 +227,8 @@ impl Safety {
     /// acceleration within `max_accel` (m/s²) and its torque within `max_torque` (N·m),
     /// each in units of its limit (see [`solver`]); or, when there is none, the most the
     /// worst combination of them asks for. A part without a finite, positive limit is not
-    /// changed.
+    /// changed. It meets at most [`MAX_CONSTRAINTS`] half-spaces; beyond them the command
+    /// is reported `infeasible`, as it is not known to meet the rest.
     #[must_use]
     pub fn filter(
         accel: Vec3,
@@ -248,7 +249,8 @@ impl Safety {
             }
         };
         let mut problem = Problem::new(part(accel, a_max), part(torque, t_max));
-        for c in constraints {
+        let overflow = constraints.len() > MAX_CONSTRAINTS;
+        for c in constraints.iter().take(MAX_CONSTRAINTS) {
             let (n, l) = (c.normal.as_dvec3(), c.lever.as_dvec3());
             // The fixed parts' contribution moves to the bound.
             let mut bound = f64::from(c.bound);
@@ -258,13 +260,12 @@ impl Safety {
             if !free_torque {
                 bound -= l.dot(torque.as_dvec3());
             }
-            let pushed = problem.push(n * a_max, l * t_max, bound);
-            debug_assert!(pushed, "at most {MAX_ROWS} safety rows");
+            // Two rows per constraint fit: `MAX_CONSTRAINTS` is half the solver's rows.
+            problem.push(n * a_max, l * t_max, bound);
             // The torque's turn is capped outward (see `HalfSpace::turn_cap`).
             if free_torque && l != DVec3::ZERO {
                 let cap = f64::from(c.turn_cap).max(l.dot(torque.as_dvec3()));
-                let pushed = problem.push_hard(DVec3::ZERO, -l * t_max, -cap);
-                debug_assert!(pushed, "at most {MAX_ROWS} safety rows");
+                problem.push_hard(DVec3::ZERO, -l * t_max, -cap);
             }
         }
         let (u, w, outcome) = problem.solve();
@@ -276,17 +277,21 @@ impl Safety {
                 accel: accel.clamp_length_max(max_accel),
                 torque: torque.clamp_length_max(max_torque),
                 active: false,
-                infeasible: false,
+                infeasible: overflow,
             },
             Outcome::Optimal | Outcome::Infeasible => Filtered {
                 accel: pick(u, accel, free_accel, a_max),
                 torque: pick(w, torque, free_torque, t_max),
                 active: true,
-                infeasible: outcome == Outcome::Infeasible,
+                infeasible: overflow || outcome == Outcome::Infeasible,
             },
         }
     }
 }
+
+/// The most half-spaces [`Safety::filter`] meets at once (each takes two of the
+/// solver's rows: the pair, and its cap on the turn).
+pub const MAX_CONSTRAINTS: usize = MAX_ROWS / 2;
 
 /// The braking [`Safety::reach`] assumes for a pair that has none, m/s².
 pub const REACH_FLOOR: f32 = 1e-3;
@@ -375,6 +380,21 @@ mod tests {
         assert!(out.active && out.accel.x.abs() < 1e-6, "{}", out.accel);
     }
 
+    /// More half-spaces than the filter meets at once are not dropped silently: the
+    /// command is reported infeasible.
+    #[test]
+    fn too_many_constraints_are_reported() {
+        let slack = HalfSpace {
+            normal: Vec3::X,
+            bound: -1.0,
+            ..HalfSpace::default()
+        };
+        let few = [slack; MAX_CONSTRAINTS];
+        assert!(!linear(Vec3::ZERO, &few, 1.0).infeasible);
+        let many = [slack; MAX_CONSTRAINTS + 1];
+        assert!(linear(Vec3::ZERO, &many, 1.0).infeasible);
+    }
+
     /// A pair with no braking at all (the actuators only hold the body up) is not left
     /// out: it asks to stop closing, cannot, says so, and brakes with what there is.
     #[test]
@@ -402,7 +422,7 @@ mod tests {
             lever: Vec3::new(0.0, 1.5 / 7.5, 0.0),
             bound: 0.012,
             slack: 0.0,
-            turn_cap: 0.01 / DT,
+            turn_cap: Safety::default().decay * 0.01,
         };
         let (max_accel, max_torque) = (0.005, 0.05);
         assert!(max_accel < c.bound, "the force alone cannot");

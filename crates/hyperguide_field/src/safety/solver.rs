@@ -294,8 +294,9 @@ fn newton_direction(
     rhs
 }
 
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+/// `start - Σ aₖ bₖ`, subtracting in order.
+fn less_products(start: f64, a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).fold(start, |s, (x, y)| s - x * y)
 }
 
 /// Solves `h x = rhs` in place for a symmetric positive definite `m × m` block of `h`, by
@@ -303,10 +304,12 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 fn solve_symmetric(h: &mut [[f64; MAX_ROWS]; MAX_ROWS], rhs: &mut [f64; MAX_ROWS], m: usize) {
     for j in 0..m {
         let row = h[j];
-        let d = (row[j] - dot(&row[..j], &row[..j])).max(1e-12).sqrt();
+        let d = less_products(row[j], &row[..j], &row[..j])
+            .max(1e-12)
+            .sqrt();
         h[j][j] = d;
         for below in &mut h[j + 1..m] {
-            below[j] = (below[j] - dot(&below[..j], &row[..j])) / d;
+            below[j] = less_products(below[j], &below[..j], &row[..j]) / d;
         }
     }
     for i in 0..m {

@@ -2,7 +2,7 @@
 //! (the kernel shared by the serial and the parallel path), then applying the commands,
 //! the progress and stall bookkeeping, and the bodies' totals, in registration order.
 
-use glam::{Mat3, Vec3};
+use glam::Vec3;
 use hyperguide_field::safety::{HalfSpace, PairState};
 use hyperguide_field::{
     Deflection, Goal, ObstacleWrench, Safety, Wrench, error_angle, error_quaternion,
@@ -19,7 +19,7 @@ use crate::report::{BodyReport, StallEvent, StepReport};
 
 /// The safety filter keeps at most this many pairs per body, the most urgent (the least
 /// `h`); the rest are counted in [`BodyReport::unguarded_pairs`].
-const MAX_SAFETY_PAIRS: usize = 8;
+const MAX_SAFETY_PAIRS: usize = hyperguide_field::safety::MAX_CONSTRAINTS;
 
 /// A body may fall asleep once its errors are below this fraction of its tolerances, or
 /// once f32 can no longer resolve its motion toward the goal (see [`evaluate`]).
@@ -154,8 +154,6 @@ pub(super) struct Other {
     /// Its braking by force, m/s² (see [`BodySettings::braking`](super::BodySettings::braking)):
     /// 0 unless it is guided.
     pub braking: f32,
-    /// Its inverse inertia, world frame.
-    pub inverse_inertia: Mat3,
     /// It is guided, and could not meet its safety constraints last step: this body takes
     /// the whole of their pair's requirement.
     pub strained: bool,
@@ -173,7 +171,6 @@ impl Other {
         centre: Vec3::ZERO,
         accel: Vec3::ZERO,
         braking: 0.0,
-        inverse_inertia: Mat3::ZERO,
         strained: false,
         advancing: false,
         escaping: false,
@@ -194,20 +191,20 @@ pub(super) struct BodyWorld {
 /// The pushes of a body's pairs within `d0`, added up in list order, each at its witness
 /// point; the turn rates of its closing pairs within the deflection's range (exact within
 /// `d0`, from the bounding spheres beyond); and its pairs for the safety filter, with their
-/// closing speeds at the witness points, ranked by urgency. `me` is this body as the others
-/// see it; `other_of(k, second)` is pair `k`'s other body.
+/// closing speeds at the witness points, ranked by urgency. `other_of(k, second)` is pair
+/// `k`'s other body.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn obstacle_push(
     pairs: &[(usize, bool)],
     slots: &[PairSlot],
     snap: &Snapshot,
-    me: &Other,
     deflection: &Deflection,
     safety: &Safety,
+    braking: f32,
     dt: f32,
     other_of: impl Fn(usize, bool) -> Other,
 ) -> Push {
-    let guarded = safety.enabled && me.braking.is_finite();
+    let guarded = safety.enabled && braking.is_finite();
     let state = &snap.state;
     let centre = state.position;
     let mut push = Push::default();
@@ -260,9 +257,8 @@ pub(super) fn obstacle_push(
             // only as far as the body's size allows, so it cannot be counted on over a
             // stopping distance. The filter brakes with the torque only a turn that
             // carries the witness point in (`HalfSpace::turn_cap`).
-            let lever = me.inverse_inertia * arm.cross(normal);
-            let (mine_braking, their_braking) = (me.braking, other.braking);
-            let total = mine_braking + their_braking;
+            let lever = snap.mass.world_inverse_inertia * arm.cross(normal);
+            let total = braking + other.braking;
             // An unguided body accelerating toward this one eats into the braking.
             let toward = other.accel.dot(normal).max(0.0);
             let pair = PairState {
@@ -271,7 +267,7 @@ pub(super) fn obstacle_push(
                 closing_speed: closing,
                 braking: total - toward,
                 share: if total > 0.0 && !other.strained {
-                    mine_braking / total
+                    braking / total
                 } else {
                     1.0
                 },

@@ -574,7 +574,6 @@ impl Guidance {
                         centre: snapshot.state.position,
                         accel: Vec3::ZERO,
                         braking,
-                        inverse_inertia: snapshot.mass.world_inverse_inertia,
                         strained: guided.strained,
                         advancing: guided.progress.advancing,
                         escaping: guided.escape.sub_goal().is_some(),
@@ -629,16 +628,13 @@ impl Guidance {
             let Ok(snapshot) = &readings[i] else {
                 return BodyStep::scratch();
             };
-            let Some(me) = &peers[i] else {
-                return BodyStep::scratch();
-            };
             let push = obstacle_push(
                 neighbours.pairs_of(i),
                 pair_slots,
                 snapshot,
-                me,
                 &deflection,
                 &safety,
+                brakings[i],
                 dt,
                 |k, second| other_of(&neighbours.pairs[k], second),
             );

@@ -2,7 +2,7 @@
 //! velocity and what gravity and the user's force do to it, a kinematic body's velocity
 //! for the coming step and how fast it changes (SPEC §11, "Moving obstacles").
 
-use glam::{Mat3, Vec3};
+use glam::Vec3;
 use rapier3d::data::Coarena;
 use rapier3d::dynamics::{RigidBody, RigidBodyHandle, RigidBodySet, RigidBodyType};
 use rapier3d::geometry::{Collider, ColliderSet};
@@ -95,7 +95,6 @@ impl Movers {
             centre: body.center_of_mass(),
             accel,
             braking: 0.0,
-            inverse_inertia: Mat3::ZERO,
             strained: false,
             advancing: false,
             escaping: false,
