@@ -353,3 +353,53 @@ fn pairs_the_filter_leaves_out_are_counted() {
     );
     assert_eq!(report.unguarded_pairs, 4);
 }
+
+/// Issue 21, hole 4: a kinematic platform, moved by position, speeding up toward a body
+/// holding its goal. The filter used to take it at its velocity; with its acceleration
+/// estimated (from its next pose and the last step's velocity), the body gives way in
+/// time and no pair comes within the margin.
+#[test]
+fn an_accelerating_kinematic_body_is_braked_for() {
+    let mut world = free_space();
+    let dt = world.integration_parameters.dt;
+    let (body, body_collider) = world.insert(
+        RigidBodyBuilder::dynamic(),
+        ColliderBuilder::ball(0.25).mass(1.0),
+    );
+    let start = Vec3::new(4.0, 0.0, 0.0);
+    let (platform, platform_collider) = world.insert(
+        RigidBodyBuilder::kinematic_position_based().translation(start),
+        ColliderBuilder::cuboid(0.25, 1.0, 1.0),
+    );
+    let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
+    let settings = hyperguide_rapier::BodySettings {
+        limits: hyperguide_field::ActuatorLimits {
+            max_force: 1.0,
+            max_torque: 1.0,
+        },
+        ..guidance.config().default_settings
+    };
+    guidance
+        .register_with(&world.bodies, body, goal(0.0, 0.0, 0.0), settings)
+        .unwrap();
+    let margin = guidance.config().safety.margin;
+    let accel = 0.3;
+    let mut closest = f32::INFINITY;
+    for k in 0..(12.0 / dt) as usize {
+        let t = (k + 1) as f32 * dt;
+        let at = start - Vec3::X * (0.5 * accel * t * t);
+        world.bodies[platform].set_next_kinematic_translation(at);
+        guidance.step_world(&mut world);
+        world.step();
+        let (a, b) = (
+            &world.colliders[body_collider],
+            &world.colliders[platform_collider],
+        );
+        closest =
+            closest.min(query::distance(a.position(), a.shape(), b.position(), b.shape()).unwrap());
+    }
+    assert!(
+        closest >= margin - 2e-3,
+        "closest pass {closest} m, margin {margin} m"
+    );
+}

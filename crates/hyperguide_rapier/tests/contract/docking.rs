@@ -285,3 +285,25 @@ fn a_lost_station_is_reported_and_the_goal_held() {
     assert_eq!(goal.velocity, Vec3::ZERO);
     assert!(report.position_error < 0.01, "{report:?}");
 }
+
+/// Issue 21, hole 5: a station whose velocity is not finite gave the docking body a NaN
+/// goal, and a NaN command. The station is lost instead: the body holds its last goal, and
+/// its command stays finite.
+#[test]
+fn a_station_that_is_not_finite_is_lost() {
+    let mut world = free_space();
+    let station = station(&mut world, 0.05);
+    let (ship, _) = ship(&mut world, Vec3::new(4.0, 0.0, 0.0), Quat::IDENTITY);
+    let docking = Docking::new(station.body, station.port, face());
+    let mut guidance = docking_guidance(&world, ship, docking, None);
+    guidance.step_world(&mut world);
+    world.bodies[station.body].set_angvel(Vec3::new(0.0, f32::NAN, 0.0), true);
+    let report = guidance.step_world(&mut world);
+    let body = report.bodies[0];
+    assert!(body.commanded_accel.is_finite(), "{body:?}");
+    assert_eq!(
+        guidance.docking(ship).map(|d| d.phase),
+        Some(DockingPhase::StationLost)
+    );
+    assert!(guidance.goal(ship).unwrap().position.is_finite());
+}
