@@ -88,7 +88,8 @@ pub struct PairState {
     pub distance: f32,
     /// Unit normal from the obstacle toward this body.
     pub normal: Vec3,
-    /// `-ḋ` at the witness points, m/s (positive: closing).
+    /// `-ḋ` at the witness points, m/s (positive: closing); the rapier adapter counts the
+    /// witness points' turning speeds as closing whatever their direction (SPEC §11).
     pub closing_speed: f32,
     /// The braking the pair has along its normal, m/s² (before
     /// [`Safety::braking_share`]): what this body's force and torque can give its witness

@@ -246,13 +246,21 @@ pub(super) fn obstacle_push(
         if guarded {
             let (mine, theirs) = witnesses.unwrap_or((centre, other.centre));
             let mine_velocity = state.velocity + state.angular_velocity.cross(mine - centre);
-            let closing = -(mine_velocity - other.velocity_at(theirs)).dot(normal);
+            let (arm, their_arm) = (mine - centre, theirs - other.centre);
+            // A turning body's closest point can jump to a neighbouring corner that turns
+            // in as fast as this one turns (a rolling box against a face): the pair is
+            // taken to close by its witness points' turning speeds whatever their
+            // direction now.
+            let sliding = -(state.velocity - other.velocity).dot(normal);
+            let turning = state.angular_velocity.cross(arm).length()
+                + other.angular_velocity.cross(their_arm).length();
+            let closing =
+                (-(mine_velocity - other.velocity_at(theirs)).dot(normal)).max(sliding + turning);
             // A pair whose witness points separate, outside the margin, asks for nothing
             // this step (its bound is below -γ h < 0): leave it out.
             if closing <= 0.0 && distance > 2.0 * safety.margin {
                 continue;
             }
-            let (arm, their_arm) = (mine - centre, theirs - other.centre);
             // The braking counted on is the force's alone: a turn moves a witness point
             // only as far as the body's size allows, so it cannot be counted on over a
             // stopping distance. The filter brakes with the torque only a turn that

@@ -5,7 +5,9 @@
 use glam::{Quat, Vec3};
 use hyperguide_field::{ActuatorLimits, Barrier, Deflection, Goal, Safety, Tuning};
 use hyperguide_rapier::{BodySettings, Escape, Guidance, GuidanceConfig};
-use hyperguide_testing::traps::{CONTACT, Variant, crossing_beams, run_guided, scene};
+use hyperguide_testing::traps::{
+    CONTACT, Variant, crossing_beams, crossing_pair, run_guided, scene,
+};
 use proptest::prelude::*;
 use rapier3d::parry::query;
 use rapier3d::prelude::*;
@@ -253,5 +255,33 @@ fn the_tight_family_never_touches() {
             !full.contact && full.min_separation > margin.max(CONTACT),
             "tight {seed}: {full:?}"
         );
+    }
+}
+
+/// The scene: two 3 m beams crossing at a right angle, 5 cm apart in height, with
+/// 0.05 N and 0.05 N·m, and its neighbours (other angles, in one plane, a tenth of the
+/// gains). The beams roll about their long axes, and a rolling box's closest corner jumps
+/// to the next one, which turns in: before the pair was taken to close by its witness
+/// points' turning speeds whatever their direction, the end of one slid into the side of
+/// the other at t ≈ 119 s. No pair comes within `d_s` (less 2 mm); the scene
+/// arrives.
+#[test]
+fn beams_crossing_nearly_in_one_plane_never_touch() {
+    let margin = Safety::default().margin;
+    for degrees in [45.0f32, 90.0, 135.0] {
+        for height in [0.0, 0.05] {
+            for limit in [0.05, 0.02] {
+                let trap = crossing_pair(degrees.to_radians(), height, limit, limit);
+                let full = run_guided(&trap, Variant::Full, None);
+                let scene = format!("{degrees}°, {height} m apart, {limit} N and N·m");
+                assert!(
+                    !full.contact && full.min_separation >= margin - 2e-3,
+                    "{scene}: {full:?}"
+                );
+                if degrees == 90.0 && height == 0.05 && limit == 0.05 {
+                    assert!(full.arrived, "{scene}: did not arrive: {full:?}");
+                }
+            }
+        }
     }
 }
