@@ -169,7 +169,9 @@ fn min_separation_of_all(world: &ScenarioWorld) -> f32 {
 }
 
 /// The families, in the order of the table.
-pub const FAMILIES: [&str; 6] = ["wall", "cup", "clutter", "swap", "tight", "truss"];
+pub const FAMILIES: [&str; 7] = [
+    "wall", "cup", "clutter", "swap", "tight", "crossing", "truss",
+];
 
 /// One generated scene, and what the time ratio is measured against.
 pub struct Scene {
@@ -224,6 +226,7 @@ pub fn scene(family: &str, seed: u64) -> Scene {
         "clutter" => clutter(&mut rng, seed),
         "swap" => swap(&mut rng, seed),
         "tight" => tight(&mut rng, seed),
+        "crossing" => crossing(&mut rng, seed),
         "truss" => truss_order(&mut rng, seed),
         other => panic!("unknown family `{other}`"),
     }
@@ -728,32 +731,82 @@ pub fn crossing_beams(directions: &[Vec3], half: f32, max_force: f32) -> Scene {
 /// Two 10 kg beams with the truss's gains crossing each other's path broadside, their
 /// long axes `angle` apart (radians, about the vertical) and their planes `height` apart,
 /// each with `max_force` N and `max_torque` N·m: the scene for the filter on the
-/// whole wrench (at a right angle, 5 cm apart, 0.05 N and 0.05 N·m, the ends of one turn
-/// into the side of the other unless the turn is braked too).
+/// whole wrench (at a right angle, 5 cm apart, 0.05 N and 0.05 N·m, the beams roll and
+/// the end of one came into the side of the other).
 #[must_use]
 pub fn crossing_pair(angle: f32, height: f32, max_force: f32, max_torque: f32) -> Scene {
-    let truss = truss();
     let limits = LimitsSpec {
         max_force: Some(max_force),
         max_torque: Some(max_torque),
     };
+    finish(crossing_scenario(angle, height, Kind::Beam, |_| limits))
+}
+
+/// The truss's `a_max` (its gains' largest acceleration), m/s².
+const TRUSS_MAX_ACCEL: f32 = 0.02;
+
+/// A beam and a beam or a capsule crossing at a random angle from 30° to 180° (below, the
+/// two share most of a path and start overlapping), 0–0.2 m apart in height,
+/// each with force and torque limits at a tenth to a quarter of the truss's `a_max` for
+/// its mass (the same figure in N·m as in N, as in the scene).
+fn crossing(rng: &mut StdRng, seed: u64) -> Scene {
+    let angle = rng.random_range(PI / 6.0..PI);
+    let height = rng.random_range(0.0..0.2f32);
+    let share = rng.random_range(0.1..0.25f32);
+    let second = if seed.is_multiple_of(2) {
+        Kind::Beam
+    } else {
+        Kind::Capsule
+    };
+    let mut scenario = crossing_scenario(angle, height, second, |kind| {
+        let MassSpec::Total(mass) = kind.mass() else {
+            unreachable!("every kind has a total mass")
+        };
+        let limit = mass * TRUSS_MAX_ACCEL * share;
+        LimitsSpec {
+            max_force: Some(limit),
+            max_torque: Some(limit),
+        }
+    });
+    scenario.name = format!("crossing {seed}");
+    scenario.description = format!(
+        "a beam and a {second:?} at {:.0}°, {height:.2} m apart, actuators at {:.0} % of a_max",
+        angle.to_degrees(),
+        100.0 * share
+    );
+    finish(scenario)
+}
+
+/// The truss's scenario with a beam flying along x (long along z) and a `second` body,
+/// turned by `angle` about the vertical and lifted by `height`, flying along its own
+/// broadside through the same point; `limits` for each kind.
+fn crossing_scenario(
+    angle: f32,
+    height: f32,
+    second: Kind,
+    limits: impl Fn(Kind) -> LimitsSpec,
+) -> Scenario {
     let half = 10.0;
     let turned = Quat::from_rotation_y(angle);
-    // The first beam is long along z and flies along x; the second is turned by `angle`
-    // and flies along its own broadside.
+    // A capsule is long along its local y: lay it down along the turned z, as the beam.
+    let lying = if second == Kind::Capsule {
+        turned * Quat::from_rotation_x(std::f32::consts::FRAC_PI_2)
+    } else {
+        turned
+    };
     let across = turned * Vec3::X;
     let lift = height * Vec3::Y;
-    let mut second = body(
-        "beam 1".to_owned(),
-        Kind::Beam,
+    let mut other = body(
+        "body 1".to_owned(),
+        second,
         lift - half * across,
         lift + half * across,
-        turned,
+        lying,
     );
-    second.start.rotation = turned;
+    other.start.rotation = lying;
     let bodies = vec![
         BodySpec {
-            limits: Some(limits),
+            limits: Some(limits(Kind::Beam)),
             ..body(
                 "beam 0".to_owned(),
                 Kind::Beam,
@@ -763,19 +816,18 @@ pub fn crossing_pair(angle: f32, height: f32, max_force: f32, max_torque: f32) -
             )
         },
         BodySpec {
-            limits: Some(limits),
-            ..second
+            limits: Some(limits(second)),
+            ..other
         },
     ];
-    let scenario = Scenario {
+    Scenario {
         name: format!(
-            "beams crossing at {:.0}°, {height} m apart",
+            "beam and {second:?} crossing at {:.0}°, {height} m apart",
             angle.to_degrees()
         ),
         bodies,
-        ..truss
-    };
-    finish(scenario)
+        ..truss()
+    }
 }
 
 /// The truss (SPEC §7), its beams starting in a random order along the start line.

@@ -121,7 +121,7 @@ fn parse() -> Result<Args, String> {
             "--verbose" => args.verbose = true,
             "--help" | "-h" => {
                 return Err(
-                    "usage: trapbench [--seeds N] [--family wall|cup|clutter|swap|tight|truss] [--json FILE] [--verbose]"
+                    "usage: trapbench [--seeds N] [--family wall|cup|clutter|swap|tight|crossing|truss] [--json FILE] [--verbose]"
                         .into(),
                 );
             }
