@@ -86,7 +86,7 @@ impl Deflection {
 
     /// How far the guidance must look for pairs: the range when on, else 0.
     #[must_use]
-    pub fn reach(&self) -> f32 {
+    pub fn watch_distance(&self) -> f32 {
         if self.enabled { self.range } else { 0.0 }
     }
 

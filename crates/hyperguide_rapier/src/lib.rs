@@ -67,10 +67,8 @@ mod separation;
 pub use docking::{Corridor, Docking, DockingPhase, DockingReport};
 pub use error::{GuidanceError, ParameterScope};
 pub use escape::Escape;
-pub use guidance::{
-    BodySettings, Guidance, GuidanceConfig, ObstacleFilter, Tolerances, centre_of_mass_goal,
-};
+pub use guidance::{BodySettings, Guidance, GuidanceConfig, Tolerances, centre_of_mass_goal};
 pub use hyperguide_field::{Deflection, Safety};
-pub use neighbours::CandidateSearch;
+pub use neighbours::{CandidateSearch, ObstacleFilter};
 pub use report::{BodyReport, ColliderPair, DropReason, DroppedBody, StallEvent, StepReport};
 pub use separation::{ObstacleModel, Separation};

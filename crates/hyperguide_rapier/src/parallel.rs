@@ -15,25 +15,25 @@ const MIN_SLOTS_PER_TASK: usize = 256;
 #[cfg(feature = "parallel")]
 const MIN_SLOTS_IN_PARALLEL: usize = 4096;
 
-/// Sets `outputs[i] = slot(i)` for every `i`, as [`update`] does.
+/// Sets `outputs[i] = slot(i)` for every `i`, as [`for_each_slot`] does.
 pub(crate) fn fill<T: Send>(parallel: bool, outputs: &mut [T], slot: impl Fn(usize) -> T + Sync) {
-    update(parallel, outputs, |i, output| *output = slot(i));
+    for_each_slot(parallel, outputs, |i, output| *output = slot(i));
 }
 
 /// Calls `slot(i, &mut slots[i])` for every `i`, on rayon's pool when `parallel` is set,
 /// the `parallel` feature is on and there are enough slots. A slot may carry state from one
 /// step to the next.
-pub(crate) fn update<T: Send>(
+pub(crate) fn for_each_slot<T: Send>(
     parallel: bool,
     slots: &mut [T],
     slot: impl Fn(usize, &mut T) + Sync,
 ) {
-    update_chunks(parallel, slots, 1, slot);
+    for_each_chunk(parallel, slots, 1, slot);
 }
 
-/// [`update`] for slots that each stand for `per_slot` items: as parallel as that many
+/// [`for_each_slot`] for slots that each stand for `per_slot` items: as parallel as that many
 /// items would be.
-pub(crate) fn update_chunks<T: Send>(
+pub(crate) fn for_each_chunk<T: Send>(
     parallel: bool,
     slots: &mut [T],
     per_slot: usize,

@@ -214,6 +214,23 @@ impl Default for StepReport {
 }
 
 impl StepReport {
+    /// Starts the report of the step at `time`: every figure as before the first step,
+    /// with the lists emptied but their storage kept.
+    pub(crate) fn start(&mut self, time: f64) {
+        let (mut bodies, mut dropped) = (
+            std::mem::take(&mut self.bodies),
+            std::mem::take(&mut self.dropped),
+        );
+        bodies.clear();
+        dropped.clear();
+        *self = Self {
+            time,
+            bodies,
+            dropped,
+            ..Self::default()
+        };
+    }
+
     /// The report of a guided body, if it is guided (a linear search over the bodies).
     #[must_use]
     pub fn body(&self, handle: RigidBodyHandle) -> Option<&BodyReport> {

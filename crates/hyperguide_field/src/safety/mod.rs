@@ -172,15 +172,15 @@ impl Safety {
     /// How far apart a pair closing at `closing_speed` with `braking` (the bodies' whole
     /// braking, before the share) must be watched, m: the margin, the stopping distance
     /// and a step's travel, with room to spare. A pair with no braking at all is watched
-    /// as if it had [`REACH_FLOOR`]: it cannot stop, but its filter still brakes with what
+    /// as if it had [`WATCH_FLOOR`]: it cannot stop, but its filter still brakes with what
     /// it has and reports it.
     #[must_use]
-    pub fn reach(&self, closing_speed: f32, braking: f32, dt: f32) -> f32 {
+    pub fn watch_distance(&self, closing_speed: f32, braking: f32, dt: f32) -> f32 {
         let braking = self.braking_share * braking;
         if !(self.enabled && braking.is_finite()) {
             return 0.0;
         }
-        let braking = braking.max(REACH_FLOOR);
+        let braking = braking.max(WATCH_FLOOR);
         let v = closing_speed.max(0.0);
         self.margin + 1.5 * (v * v / (2.0 * braking) + v * dt + braking * dt * dt)
     }
@@ -294,8 +294,8 @@ impl Safety {
 /// solver's rows: the pair, and its cap on the turn).
 pub const MAX_CONSTRAINTS: usize = MAX_ROWS / 2;
 
-/// The braking [`Safety::reach`] assumes for a pair that has none, m/s².
-pub const REACH_FLOOR: f32 = 1e-3;
+/// The braking [`Safety::watch_distance`] assumes for a pair that has none, m/s².
+pub const WATCH_FLOOR: f32 = 1e-3;
 
 #[cfg(test)]
 mod tests {

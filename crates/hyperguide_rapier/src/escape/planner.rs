@@ -30,11 +30,11 @@ const ATTEMPTS: usize = 3;
 /// at `start` and ends at `goal`, or `None` if none was found.
 pub(crate) fn plan(sight: &Sight<'_>, start: Vec3, goal: Vec3, seed: u64) -> Option<Vec<Vec3>> {
     let inflated = sight.inflated();
-    let mut reach = (0.5 * start.distance(goal)).max(4.0 * inflated);
+    let mut spread = (0.5 * start.distance(goal)).max(4.0 * inflated);
     let mut nodes = vec![start, goal];
     let mut random = SplitMix(seed);
     for attempt in 0..ATTEMPTS {
-        let region = Aabb::from_points([start, goal]).loosened(reach);
+        let region = Aabb::from_points([start, goal]).loosened(spread);
         if attempt == 0 {
             add_box_nodes(sight, region, &mut nodes);
         } else {
@@ -43,7 +43,7 @@ pub(crate) fn plan(sight: &Sight<'_>, start: Vec3, goal: Vec3, seed: u64) -> Opt
         if let Some(route) = search(sight, &nodes) {
             return Some(route);
         }
-        reach *= 2.0;
+        spread *= 2.0;
     }
     None
 }

@@ -19,8 +19,9 @@ pub(crate) struct SidestepStep {
     pub held: Vec3,
     /// How far to step at most: the body's bounding radius plus `d0`, m.
     pub length: f32,
-    /// The barrier's reach `d0`, m.
-    pub reach: f32,
+    /// How far the body must get from where it started, and clear of what held it: the
+    /// barrier's `d0`, m.
+    pub clear_by: f32,
     /// How long the step should take at most, s.
     pub duration: f32,
     /// The body was stalled last step.
@@ -50,8 +51,9 @@ pub(crate) struct Sidestep {
     pub to: Vec3,
     from: Vec3,
     length: f32,
-    /// The barrier's reach `d0`, m.
-    reach: f32,
+    /// How far the body must get from where it started, and clear of what held it: the
+    /// barrier's `d0`, m.
+    clear_by: f32,
     until: f64,
 }
 
@@ -89,18 +91,18 @@ impl Sidestep {
                 let direction = sense * (Quat::from_axis_angle(axis, angle) * first);
                 (
                     direction,
-                    free(step.length * direction) * step.length - step.reach,
+                    free(step.length * direction) * step.length - step.clear_by,
                 )
             })
             .fold((Vec3::ZERO, f32::NEG_INFINITY), |best, next| {
                 if next.1 > best.1 { next } else { best }
             });
         let length = room.min(step.length);
-        (length >= step.reach).then(|| Self {
+        (length >= step.clear_by).then(|| Self {
             to: step.position + 2.0 * length * direction,
             from: step.position,
             length,
-            reach: step.reach,
+            clear_by: step.clear_by,
             until: step.time + f64::from(step.duration),
         })
     }
@@ -110,7 +112,7 @@ impl Sidestep {
     /// up.
     pub fn done(&self, step: &SidestepStep) -> bool {
         let (position, time) = (step.position, step.time);
-        (step.held == Vec3::ZERO && position.distance(self.from) >= self.reach)
+        (step.held == Vec3::ZERO && position.distance(self.from) >= self.clear_by)
             || position.distance(self.from) >= 0.75 * self.length
             || time >= self.until
     }
@@ -127,7 +129,7 @@ mod tests {
             goal: Vec3::new(5.0, 0.0, 0.0),
             held: Vec3::new(-1.0, 0.2, 0.0),
             length: 2.0,
-            reach: 0.3,
+            clear_by: 0.3,
             duration: 8.0,
             stalled: true,
             seed: 3,

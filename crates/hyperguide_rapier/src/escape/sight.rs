@@ -33,9 +33,9 @@ impl Sight<'_> {
     /// How far the ball at `point` is from the nearest static collider, up to the margin,
     /// m; 0 when it touches one.
     pub fn clearance(&self, point: Vec3) -> f32 {
-        let reach = self.inflated();
+        let inflated = self.inflated();
         self.query
-            .project_point(point, reach, true)
+            .project_point(point, inflated, true)
             .map_or(self.margin, |(_, projection)| {
                 if projection.is_inside {
                     0.0

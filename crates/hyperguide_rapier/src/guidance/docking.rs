@@ -5,12 +5,11 @@ use glam::Vec3;
 use rapier3d::dynamics::{RigidBodyHandle, RigidBodySet};
 use rapier3d::geometry::{Collider, ColliderSet};
 
-use super::pairs::{PairOutcome, PairSlot};
+use super::Guidance;
+use super::pairs::PairOutcome;
 use super::settings::validate_goal;
-use super::{Guidance, GuidedBody};
 use crate::docking::{Docking, DockingPhase, DockingReport, DockingState};
 use crate::error::{GuidanceError, ParameterScope};
-use crate::neighbours::Neighbours;
 
 impl Guidance {
     /// Docks a guided body: its goal becomes `docking`'s port on the station, approached
@@ -108,52 +107,48 @@ impl Guidance {
             }
         }
     }
-}
 
-/// Marks the measured pairs between a docking body and its station whose witness points
-/// lie on the two docking faces, while the docking allows contact: nothing pushes,
-/// guards or turns them, and the report counts them apart.
-pub(super) fn exempt_docking_pairs(
-    guided_bodies: &[GuidedBody],
-    neighbours: &Neighbours,
-    slots: &mut [PairSlot],
-    bodies: &RigidBodySet,
-    colliders: &ColliderSet,
-) {
-    for (i, guided) in guided_bodies.iter().enumerate() {
-        let Some(state) = &guided.docking else {
-            continue;
-        };
-        if !state.report.contact_allowed {
-            continue;
-        }
-        let docking = &state.docking;
-        let (Some(body), Some(station)) = (bodies.get(guided.handle), bodies.get(docking.station))
-        else {
-            continue;
-        };
-        for &(k, second) in neighbours.pairs_of(i) {
-            let pair = &neighbours.pairs[k];
-            let other = if second {
-                pair.collider1
-            } else {
-                pair.collider2
-            };
-            let slot = &mut slots[k];
-            let PairOutcome::Within(separation) = slot.outcome else {
+    /// Marks the measured pairs between a docking body and its station whose witness points
+    /// lie on the two docking faces, while the docking allows contact: nothing pushes,
+    /// guards or turns them, and the report counts them apart.
+    pub(super) fn exempt_docking_pairs(&mut self, bodies: &RigidBodySet, colliders: &ColliderSet) {
+        let (neighbours, slots) = (&self.neighbours, &mut self.pair_slots);
+        for (i, guided) in self.bodies.iter().enumerate() {
+            let Some(state) = &guided.docking else {
                 continue;
             };
-            if colliders.get(other).and_then(Collider::parent) != Some(docking.station) {
+            if !state.report.contact_allowed {
                 continue;
             }
-            let (mine, theirs) = if second {
-                (separation.witness2, separation.witness1)
-            } else {
-                (separation.witness1, separation.witness2)
+            let docking = &state.docking;
+            let (Some(body), Some(station)) =
+                (bodies.get(guided.handle), bodies.get(docking.station))
+            else {
+                continue;
             };
-            if docking.faces_meet(body, station, mine, theirs) {
-                slot.outcome = PairOutcome::Docking;
-                (slot.force, slot.energy) = (Vec3::ZERO, 0.0);
+            for &(k, second) in neighbours.pairs_of(i) {
+                let pair = &neighbours.pairs[k];
+                let other = if second {
+                    pair.collider1
+                } else {
+                    pair.collider2
+                };
+                let slot = &mut slots[k];
+                let PairOutcome::Within(separation) = slot.outcome else {
+                    continue;
+                };
+                if colliders.get(other).and_then(Collider::parent) != Some(docking.station) {
+                    continue;
+                }
+                let (mine, theirs) = if second {
+                    (separation.witness2, separation.witness1)
+                } else {
+                    (separation.witness1, separation.witness2)
+                };
+                if docking.faces_meet(body, station, mine, theirs) {
+                    slot.outcome = PairOutcome::Docking;
+                    (slot.force, slot.energy) = (Vec3::ZERO, 0.0);
+                }
             }
         }
     }

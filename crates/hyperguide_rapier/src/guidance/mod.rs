@@ -1,53 +1,84 @@
 //! The guidance object: guided bodies, and one call per physics step that turns the field
 //! into rapier forces and torques.
 //!
-//! A step runs in four stages, each in its own file:
+//! [`Guidance::step`] runs these stages in order, each a method in its own file:
 //!
 //! | stage | file | what |
 //! |---|---|---|
-//! | snapshot | [`rigid_body`] | read every guided body (in parallel if asked); drop the ones that can no longer be guided; each one's braking |
-//! | list | [`crate::neighbours`] | update the neighbour list |
-//! | escape | [`crate::escape`] | for bodies whose way a static collider blocks, a route and a sub-goal on it |
-//! | docking | [`docking`] | each docking body's goal from its station; then, after the pairs, the faces allowed to touch |
-//! | pairs | [`pairs`] | measure every candidate pair into its slot |
-//! | bodies | [`bodies`] | each body's command from its snapshot and its pairs: the law, the deflection, the limits, the safety filter |
-//! | totals | [`pairs`], [`bodies`] | apply the commands and add up `W` and the report, in a fixed order |
+//! | snapshot | `snapshot.rs` | read every guided body (in parallel if asked); drop the ones that can no longer be guided; each one's braking |
+//! | docking | `docking.rs` | each docking body's goal from its station |
+//! | candidates | `candidates.rs` | bring the neighbour list up to date |
+//! | escape | `escape.rs` | routes around static colliders that block the way, and sidesteps |
+//! | pairs | `pairs.rs` | each pair's partner (`partners.rs`, `movers.rs`), every candidate pair measured into its slot, the docking faces allowed to touch |
+//! | bodies | `bodies/` | each body's command from its snapshot and its pairs: the law, the deflection, the limits, the safety filter |
+//! | totals | `totals.rs` | apply the commands, judge progress (`progress.rs`), add up `W` and the report, in a fixed order |
 //!
-//! The per-slot kernels of the pair and body stages are shared by the serial and the
-//! parallel path (see `parallel.rs`), so both give the same bits.
+//! `settings.rs` holds the configuration and its checks. The per-slot kernels of the pair
+//! and body stages are shared by the serial and the parallel path (see `parallel.rs`), so
+//! both give the same bits.
 
 mod bodies;
+mod candidates;
 mod docking;
+mod escape;
 mod movers;
 mod pairs;
-mod rigid_body;
+mod partners;
+mod progress;
 mod settings;
+mod snapshot;
+mod totals;
 
 use glam::Vec3;
 use hyperguide_field::{Deflection, Goal, Safety, Wrench};
 use rapier3d::data::Coarena;
 use rapier3d::dynamics::{IntegrationParameters, RigidBodyHandle, RigidBodySet};
 use rapier3d::geometry::{BroadPhaseBvh, Collider, ColliderHandle, ColliderSet, NarrowPhase};
-use rapier3d::parry::query::{QueryDispatcher, ShapeCastOptions};
-use rapier3d::pipeline::{PhysicsWorld, QueryFilter};
+use rapier3d::parry::query::QueryDispatcher;
+use rapier3d::pipeline::PhysicsWorld;
 
-use crate::docking::DockingPhase;
 use crate::error::{GuidanceError, ParameterScope};
-use crate::escape::{Escape, EscapeState, EscapeStep, SidestepStep, Sight};
-use crate::neighbours::{CandidatePair, CandidateSearch, GuidedColliders, Neighbours, Reach};
-use crate::parallel::fill;
-use crate::report::{DroppedBody, StallEvent, StepReport};
-use bodies::{BodyStep, BodyWorld, Other, apply_and_total, evaluate, obstacle_push, record_stall};
-use docking::exempt_docking_pairs;
+use crate::escape::{Escape, EscapeState};
+use crate::neighbours::{CandidateSearch, Neighbours, ObstacleFilter};
+use crate::report::{StallEvent, StepReport};
+use bodies::BodyStep;
 use movers::Movers;
-use pairs::{PairContext, PairMotion, PairSlot, measure_pairs, pair_totals};
-use rigid_body::{Reading, bounding_radius, has_usable_mass, read, replace_applied};
+use pairs::PairSlot;
+use partners::Partner;
+use progress::Progress;
 use settings::{
     guidance_wide, validate_goal, validate_parallel, validate_search, validate_settings,
 };
+use snapshot::{Reading, has_usable_mass, replace_applied};
+use totals::record_stall;
 
-pub use rigid_body::centre_of_mass_goal;
-pub use settings::{BodySettings, GuidanceConfig, ObstacleFilter, Tolerances};
+pub use settings::{BodySettings, GuidanceConfig, Tolerances};
+
+pub use snapshot::centre_of_mass_goal;
+
+/// What every stage of one step reads of the world.
+struct StepWorld<'a> {
+    dt: f32,
+    /// The solver's substep, s (for when f32 can no longer resolve a body's motion).
+    substep_dt: f32,
+    gravity: Vec3,
+    colliders: &'a ColliderSet,
+    broad_phase: &'a BroadPhaseBvh,
+    dispatcher: &'a dyn QueryDispatcher,
+}
+
+/// Per-step scratch, reused so that steady-state steps do not allocate.
+#[derive(Default)]
+struct StepScratch {
+    readings: Vec<Reading>,
+    /// Each body's braking this step, m/s² (see [`BodySettings::braking`]).
+    brakings: Vec<f32>,
+    /// Each body as its partners see it (`None` if it could not be read).
+    partners: Vec<Option<Partner>>,
+    body_steps: Vec<BodyStep>,
+    /// The bounding spheres of the bodies sidestepping, for the escape stage.
+    sidestepping: Vec<(Vec3, f32)>,
+}
 
 /// One guided body.
 struct GuidedBody {
@@ -69,21 +100,6 @@ struct GuidedBody {
     strained: bool,
     /// Its docking, if it is docking.
     docking: Option<crate::docking::DockingState>,
-}
-
-/// Tracks whether a body is still getting closer to its goal: its error, in tolerances,
-/// at the last two checkpoints, a stall time apart.
-#[derive(Clone, Copy, Debug)]
-struct Progress {
-    checkpoint: f32,
-    previous: f32,
-    /// Time since the last checkpoint, s.
-    age: f32,
-    stalled: bool,
-    /// Away from its goal and getting closer: a body it holds waits for it.
-    advancing: bool,
-    /// How long it has been stuck, s (see [`Progress::judge`]).
-    stuck_for: f32,
 }
 
 /// Guides dynamic rapier bodies to goal poses, without collisions.
@@ -129,20 +145,13 @@ pub struct Guidance {
     index: Coarena<usize>,
     handles: Vec<RigidBodyHandle>,
     neighbours: Neighbours,
-    // Per-step scratch, reused so that steady-state steps do not allocate.
-    readings: Vec<Reading>,
-    /// Each body's braking this step, m/s² (see [`BodySettings::braking`]), and the body
-    /// as the bodies near it see it (`None` if it could not be read).
-    brakings: Vec<f32>,
-    peers: Vec<Option<Other>>,
     /// The kinematic bodies near guided ones, from one step to the next.
     movers: Movers,
+    /// Each candidate pair's measurement, and what the next step starts from.
     pair_slots: Vec<PairSlot>,
-    body_steps: Vec<BodyStep>,
+    scratch: StepScratch,
     report: StepReport,
     stall_history: Vec<StallEvent>,
-    /// The bounding spheres of the bodies sidestepping, for the escape stage.
-    sidestepping: Vec<(Vec3, f32)>,
     /// Simulated time of the next step's state, s.
     elapsed: f64,
 }
@@ -161,15 +170,11 @@ impl Guidance {
             index: Coarena::new(),
             handles: Vec::new(),
             neighbours: Neighbours::default(),
-            readings: Vec::new(),
-            brakings: Vec::new(),
-            peers: Vec::new(),
             movers: Movers::default(),
             pair_slots: Vec::new(),
-            body_steps: Vec::new(),
+            scratch: StepScratch::default(),
             report: StepReport::default(),
             stall_history: Vec::new(),
-            sidestepping: Vec::new(),
             elapsed: 0.0,
         })
     }
@@ -475,345 +480,24 @@ impl Guidance {
         broad_phase: &BroadPhaseBvh,
         narrow_phase: &NarrowPhase,
     ) -> &StepReport {
-        let dt = params.dt;
-        let parallel = self.config.parallel;
-        self.report.bodies.clear();
-        self.report.dropped.clear();
-
-        // 1. Snapshot: read every body; drop the ones that can no longer be guided.
-        let guided = &self.bodies;
-        self.readings
-            .resize(guided.len(), Err(crate::DropReason::Removed));
-        fill(parallel, &mut self.readings, |i| {
-            read(bodies.get(guided[i].handle))
-        });
-        if self.readings.iter().any(Result::is_err) {
-            self.drop_unguidable(bodies);
-        }
-        // What each body's actuators can brake with, for the safety filter.
-        self.brakings.clear();
-        self.brakings.extend(
-            self.bodies
-                .iter()
-                .zip(&self.readings)
-                .map(|(guided, reading)| {
-                    reading.as_ref().map_or(0.0, |snap| {
-                        let g = (snap.gravity_scale * gravity).length();
-                        guided.settings.braking(snap.mass.mass, g)
-                    })
-                }),
-        );
-        let safety = self.config.safety;
-        self.update_docking(&*bodies, dt);
-
-        // 2. Pairs: the candidate list, then every candidate measured.
-        let dispatcher = narrow_phase.query_dispatcher();
-        let reach = Reach {
-            d0: self.config.barrier.influence(),
-            range: self.config.deflection.reach(),
-            horizon: self.config.deflection.horizon,
-            safety,
-            dt,
-        };
-        let update = self.neighbours.update(
-            self.config.candidate_search,
-            reach,
-            dt,
-            GuidedColliders {
-                bodies: &*bodies,
-                colliders,
-                broad_phase,
-                dispatcher,
-                guided: &self.index,
-                handles: &self.handles,
-                brakings: &self.brakings,
-                filter: self.filter.as_deref(),
-            },
-            parallel,
-        );
-        self.report.candidates_rebuilt = update.rebuilt;
-        self.report.rebuilt_search_tree = update.rebuilt_search_tree;
-        if update.rebuilt {
-            self.pair_slots.clear();
-        }
-        // Escape: routes for the bodies whose way a static collider blocks, sidesteps for
-        // the ones other bodies hold.
-        let escape = self.config.escape;
-        let stuck_or_stepping = |g: &GuidedBody| g.progress.stalled || g.escape.sidestepping();
-        if escape.enabled
-            && (self.neighbours.has_static_colliders()
-                || (escape.sidestep && self.bodies.iter().any(stuck_or_stepping)))
-        {
-            self.update_escapes(&*bodies, colliders, broad_phase, dispatcher);
-        }
-
-        let context = PairContext {
-            dispatcher,
-            colliders,
-            model: self.config.obstacle_model,
-            barrier: self.config.barrier,
-            deflection: self.config.deflection,
-            safety,
-            dt,
-            reach: reach.max(),
-            naive: self.config.candidate_search == CandidateSearch::AllPairs,
-            parallel,
-        };
-        // Each guided body as the bodies near it see it, packed, so that the pair and body
-        // stages read one small record per other body rather than its whole snapshot.
-        self.peers.clear();
-        self.peers.extend(
-            self.bodies
-                .iter()
-                .zip(&self.readings)
-                .zip(&self.brakings)
-                .map(|((guided, reading), &braking)| {
-                    reading.as_ref().ok().map(|snapshot| Other {
-                        velocity: snapshot.state.velocity,
-                        angular_velocity: snapshot.state.angular_velocity,
-                        centre: snapshot.state.position,
-                        accel: Vec3::ZERO,
-                        braking,
-                        strained: guided.strained,
-                        advancing: guided.progress.advancing,
-                        escaping: guided.escape.sub_goal().is_some(),
-                    })
-                }),
-        );
-        self.movers
-            .refresh(&self.neighbours.pairs, colliders, &*bodies, dt);
-        let (readings, brakings, peers) = (&self.readings, &self.brakings, &self.peers);
-        let (world_bodies, movers) = (&*bodies, &self.movers);
-        let other_of = |pair: &CandidatePair, second: bool| {
-            other_body(
-                pair,
-                second,
-                peers,
-                movers,
-                colliders,
-                world_bodies,
-                gravity,
-            )
-        };
-        measure_pairs(context, &self.neighbours, &mut self.pair_slots, |pair| {
-            let first = peers[pair.body1]?;
-            let other = other_of(pair, false);
-            let braking = brakings[pair.body1];
-            Some(PairMotion {
-                relative_velocity: first.velocity - other.velocity,
-                braking: braking.is_finite().then_some(braking + other.braking),
-            })
-        });
-        exempt_docking_pairs(
-            &self.bodies,
-            &self.neighbours,
-            &mut self.pair_slots,
-            &*bodies,
-            colliders,
-        );
-
-        // 3. Bodies: each one's command from its snapshot and its pairs' pushes.
-        let tolerances = self.config.tolerances;
-        let deflection = self.config.deflection;
-        let substep_dt = dt / params.num_solver_iterations.max(1) as f32;
-        let guided = &self.bodies;
-        let (neighbours, pair_slots) = (&self.neighbours, &self.pair_slots);
-        let world = BodyWorld {
+        let world = StepWorld {
+            dt: params.dt,
+            substep_dt: params.dt / params.num_solver_iterations.max(1) as f32,
             gravity,
-            substep_dt,
-        };
-        self.body_steps.resize(guided.len(), BodyStep::scratch());
-        fill(parallel, &mut self.body_steps, |i| {
-            // Every reading is a snapshot once the unguidable bodies are dropped.
-            let Ok(snapshot) = &readings[i] else {
-                return BodyStep::scratch();
-            };
-            let push = obstacle_push(
-                neighbours.pairs_of(i),
-                pair_slots,
-                snapshot,
-                &deflection,
-                &safety,
-                brakings[i],
-                dt,
-                |k, second| other_of(&neighbours.pairs[k], second),
-            );
-            evaluate(&guided[i], snapshot, &push, &world, &tolerances)
-        });
-
-        // 4. Totals, in a fixed order: apply the commands, add up W and the report.
-        let handles = &self.handles;
-        let pair_energy = pair_totals(
-            &mut self.report,
-            &self.neighbours,
-            &self.pair_slots,
             colliders,
-            |i| handles[i],
-        );
-        self.report.time = self.elapsed;
-        let body_energy = apply_and_total(
-            &mut self.report,
-            &mut self.bodies,
-            &self.body_steps,
-            bodies,
-            &tolerances,
-            dt,
-            &mut self.stall_history,
-        );
-        let report = &mut self.report;
-        self.elapsed += f64::from(dt);
-        report.w = body_energy + pair_energy;
-        report.converged = !report.bodies.is_empty() && report.bodies.iter().all(|b| b.converged);
-        report.stalled = report.bodies.iter().any(|b| b.stalled);
+            broad_phase,
+            dispatcher: narrow_phase.query_dispatcher(),
+        };
+        self.report.start(self.elapsed);
+        self.snapshot(bodies, gravity);
+        self.update_docking(bodies, world.dt);
+        self.list_candidates(&world, bodies);
+        self.update_escapes(&world, bodies);
+        self.measure_pairs(&world, bodies);
+        self.evaluate_bodies(&world, bodies);
+        self.total(bodies, colliders, world.dt);
+        self.elapsed += f64::from(world.dt);
         &self.report
-    }
-
-    /// The escape stage: each guided body checks its line of sight among the static
-    /// colliders when due, and plans, follows or ends its route; a stalled one with no
-    /// route sidesteps, unless a body near it already does (SPEC §10).
-    fn update_escapes(
-        &mut self,
-        bodies: &RigidBodySet,
-        colliders: &ColliderSet,
-        broad_phase: &BroadPhaseBvh,
-        dispatcher: &dyn QueryDispatcher,
-    ) {
-        let filter = self.filter.as_deref();
-        let accept = |handle: ColliderHandle, collider: &Collider| {
-            filter.is_none_or(|accept| accept(handle, collider))
-        };
-        let query = broad_phase.as_query_pipeline(
-            dispatcher,
-            bodies,
-            colliders,
-            QueryFilter::only_fixed()
-                .exclude_sensors()
-                .predicate(&accept),
-        );
-        let has_static = self.neighbours.has_static_colliders();
-        let escape = self.config.escape;
-        let d0 = self.config.barrier.influence();
-        let margin = d0 + escape.clearance;
-        // The bodies sidestepping, as bounding spheres: the ones near them wait.
-        let sidestepping = &mut self.sidestepping;
-        sidestepping.clear();
-        for (guided, reading) in self.bodies.iter().zip(&self.readings) {
-            if let (true, Ok(snapshot)) = (guided.escape.sidestepping(), reading) {
-                let centre = snapshot.state.position;
-                sidestepping.push((
-                    centre,
-                    bounding_radius(&bodies[guided.handle], colliders, centre),
-                ));
-            }
-        }
-        for (i, guided) in self.bodies.iter_mut().enumerate() {
-            let Ok(snapshot) = &self.readings[i] else {
-                continue;
-            };
-            let docking = guided.docking.as_ref().map(|d| d.report.phase);
-            if docking.is_some_and(|phase| phase != DockingPhase::Approach) {
-                continue;
-            }
-            let position = snapshot.state.position;
-            let radius = || bounding_radius(&bodies[guided.handle], colliders, position);
-            if has_static && guided.escape.due(self.elapsed) {
-                let sight = Sight {
-                    query: &query,
-                    radius: radius(),
-                    margin,
-                };
-                let step = EscapeStep {
-                    time: self.elapsed,
-                    check_interval: escape.check_interval,
-                    lookahead: escape.lookahead_for(&guided.settings.gains),
-                    stalled: guided.progress.stalled,
-                    seed: i as u64,
-                };
-                guided
-                    .escape
-                    .update(&sight, &step, position, guided.goal.position);
-            }
-            if !escape.sidestep || !(guided.progress.stalled || guided.escape.sidestepping()) {
-                continue;
-            }
-            let radius = radius();
-            let gains = &guided.settings.gains;
-            let length = radius + d0;
-            let step = SidestepStep {
-                time: self.elapsed,
-                position,
-                goal: guided.goal.position,
-                held: guided.held,
-                length,
-                reach: d0,
-                duration: 2.0
-                    * (length / gains.coast_speed() + gains.coast_speed() / gains.max_accel()),
-                stalled: guided.progress.stalled,
-                seed: i as u64,
-            };
-            let clear = sidestepping
-                .iter()
-                .all(|&(centre, r)| centre.distance(position) > r + radius + margin);
-            let was_sidestepping = guided.escape.sidestepping();
-            // The fraction of a motion the body's colliders can make before touching any
-            // collider not their own.
-            let handle = guided.handle;
-            let others = broad_phase.as_query_pipeline(
-                dispatcher,
-                bodies,
-                colliders,
-                QueryFilter::new()
-                    .exclude_sensors()
-                    .exclude_rigid_body(handle)
-                    .predicate(&accept),
-            );
-            let free = |motion: Vec3| {
-                let options = ShapeCastOptions {
-                    max_time_of_impact: 1.0,
-                    target_distance: 0.0,
-                    stop_at_penetration: false,
-                    compute_impact_geometry_on_penetration: false,
-                };
-                bodies[handle]
-                    .colliders()
-                    .iter()
-                    .filter_map(|&c| colliders.get(c))
-                    .filter_map(|c| others.cast_shape(c.position(), motion, c.shape(), options))
-                    .map(|(_, hit)| hit.time_of_impact)
-                    .fold(1.0, f32::min)
-            };
-            if guided.escape.update_sidestep(&step, clear, free) {
-                // Its progress is judged afresh, from where the sidestep starts or ends.
-                guided.progress.restart();
-                if !was_sidestepping {
-                    sidestepping.push((position, radius));
-                }
-            }
-        }
-    }
-
-    /// Drops the bodies whose reading this step says they can no longer be guided (removed,
-    /// non-finite, or no longer dynamic), with their readings, and lists them in the report.
-    fn drop_unguidable(&mut self, bodies: &mut RigidBodySet) {
-        let dropped = &mut self.report.dropped;
-        let (history, time) = (&mut self.stall_history, self.elapsed);
-        let mut readings = self.readings.iter();
-        self.bodies.retain(|guided| {
-            let Some(&Err(reason)) = readings.next() else {
-                return true;
-            };
-            if let Some(body) = bodies.get_mut(guided.handle) {
-                replace_applied(body, guided.applied, Wrench::default(), false);
-            }
-            record_stall(history, guided.handle, false, time);
-            dropped.push(DroppedBody {
-                handle: guided.handle,
-                reason,
-            });
-            false
-        });
-        self.readings.retain(Result::is_ok);
-        self.reindex();
     }
 
     fn reindex(&mut self) {
@@ -825,28 +509,4 @@ impl Guidance {
             self.handles.push(guided.handle);
         }
     }
-}
-
-/// The other body of a pair, seen from one of its ends (`second`: from the pair's second
-/// collider, whose other body is the first): a guided body's snapshot, an unguided
-/// body as [`Movers::other`] sees it, or a static obstacle at rest. Only a guided body
-/// brakes.
-fn other_body(
-    pair: &CandidatePair,
-    second: bool,
-    peers: &[Option<Other>],
-    movers: &Movers,
-    colliders: &ColliderSet,
-    bodies: &RigidBodySet,
-    gravity: Vec3,
-) -> Other {
-    let guided = if second { Some(pair.body1) } else { pair.body2 };
-    if let Some(peer) = guided.and_then(|j| peers[j]) {
-        return peer;
-    }
-    colliders
-        .get(pair.collider2)
-        .and_then(Collider::parent)
-        .and_then(|h| bodies.get(h).map(|b| movers.other(h, b, gravity)))
-        .unwrap_or(Other::STILL)
 }

@@ -8,7 +8,7 @@ use rapier3d::dynamics::{RigidBody, RigidBodyHandle, RigidBodySet, RigidBodyType
 use rapier3d::geometry::{Collider, ColliderSet};
 use rapier3d::math::Pose;
 
-use super::bodies::Other;
+use super::partners::Partner;
 use crate::neighbours::CandidatePair;
 
 /// A kinematic body near a guided one, as a step read it.
@@ -41,7 +41,7 @@ impl Movers {
         dt: f32,
     ) {
         self.step += 1;
-        for pair in pairs.iter().filter(|p| p.body2.is_none()) {
+        for pair in pairs.iter().filter(|p| p.guided2.is_none()) {
             let Some(handle) = colliders.get(pair.collider2).and_then(Collider::parent) else {
                 continue;
             };
@@ -74,7 +74,7 @@ impl Movers {
     /// An unguided body as the filter sees it: a dynamic one with gravity (unless it
     /// sleeps) and the user's force, a kinematic one as [`Movers::refresh`] read it, a
     /// fixed one (or one that is not finite) at rest. None of them brakes.
-    pub fn other(&self, handle: RigidBodyHandle, body: &RigidBody, gravity: Vec3) -> Other {
+    pub fn partner(&self, handle: RigidBodyHandle, body: &RigidBody, gravity: Vec3) -> Partner {
         let (velocity, angular_velocity, accel) = if body.is_kinematic() {
             match self.seen.get(handle.0).filter(|m| m.step == self.step) {
                 Some(m) => (m.velocity, m.angular_velocity, m.accel),
@@ -87,9 +87,9 @@ impl Movers {
             (body.linvel(), body.angvel(), Vec3::ZERO)
         };
         if !(velocity.is_finite() && angular_velocity.is_finite() && accel.is_finite()) {
-            return Other::STILL;
+            return Partner::STILL;
         }
-        Other {
+        Partner {
             velocity,
             angular_velocity,
             centre: body.center_of_mass(),

@@ -1,25 +1,90 @@
-//! The pair stage: each candidate pair measured into its own slot (the kernel shared by
-//! the serial and the parallel path), then the pairs' totals added up in list order.
+//! The pair stage: each pair's partner, then each candidate pair measured into its own
+//! slot (the kernel shared by the serial and the parallel path); docking faces allowed
+//! to touch are marked last.
 
 use glam::Vec3;
 use hyperguide_field::{Barrier, Deflection, Safety};
-use rapier3d::geometry::{Collider, ColliderSet};
+use rapier3d::geometry::ColliderSet;
 use rapier3d::parry::query::QueryDispatcher;
 
-use crate::neighbours::{CandidatePair, Neighbours};
-use crate::parallel::update;
-use crate::report::{ColliderPair, StepReport};
+use rapier3d::dynamics::RigidBodySet;
+
+use super::partners::{Partner, Partners};
+use super::{Guidance, StepWorld};
+use crate::neighbours::{CandidatePair, CandidateSearch, Neighbours};
+use crate::parallel::for_each_slot;
 use crate::separation::{Measured, ObstacleModel, Separation};
+
+impl Guidance {
+    /// The pair stage: each guided body as its partners see it, the kinematic bodies near
+    /// guided ones, then every candidate pair measured; last, the docking faces allowed to
+    /// touch.
+    pub(super) fn measure_pairs(&mut self, world: &StepWorld<'_>, bodies: &RigidBodySet) {
+        let widest = self.ranges(world.dt).widest();
+        let scratch = &mut self.scratch;
+        scratch.partners.clear();
+        scratch.partners.extend(
+            self.bodies
+                .iter()
+                .zip(&scratch.readings)
+                .zip(&scratch.brakings)
+                .map(|((guided, reading), &braking)| {
+                    reading.as_ref().ok().map(|snapshot| Partner {
+                        velocity: snapshot.state.velocity,
+                        angular_velocity: snapshot.state.angular_velocity,
+                        centre: snapshot.state.position,
+                        accel: Vec3::ZERO,
+                        braking,
+                        strained: guided.strained,
+                        advancing: guided.progress.advancing,
+                        escaping: guided.escape.sub_goal().is_some(),
+                    })
+                }),
+        );
+        self.movers
+            .refresh(&self.neighbours.pairs, world.colliders, bodies, world.dt);
+        let context = PairContext {
+            dispatcher: world.dispatcher,
+            colliders: world.colliders,
+            model: self.config.obstacle_model,
+            barrier: self.config.barrier,
+            deflection: self.config.deflection,
+            safety: self.config.safety,
+            dt: world.dt,
+            widest,
+            naive: self.config.candidate_search == CandidateSearch::AllPairs,
+            parallel: self.config.parallel,
+        };
+        let partners = Partners {
+            guided: &scratch.partners,
+            movers: &self.movers,
+            colliders: world.colliders,
+            bodies,
+            gravity: world.gravity,
+        };
+        let brakings = &scratch.brakings;
+        measure_slots(context, &self.neighbours, &mut self.pair_slots, |pair| {
+            let first = scratch.partners[pair.guided1]?;
+            let other = partners.of(pair, false);
+            let braking = brakings[pair.guided1];
+            Some(PairMotion {
+                relative_velocity: first.velocity - other.velocity,
+                braking: braking.is_finite().then_some(braking + other.braking),
+            })
+        });
+        self.exempt_docking_pairs(bodies, world.colliders);
+    }
+}
 
 /// One measured candidate pair.
 #[derive(Clone, Copy, Debug)]
 pub(super) enum PairOutcome {
-    /// Out of every reach.
+    /// Out of every range.
     Apart,
     /// Measured exactly: within `d0`, or within the distance the safety filter needs.
     Within(Separation),
-    /// Beyond what is measured exactly, but within the deflection's reach: the gap of the
-    /// bounding spheres (at least the exact reach) and the normal between their centres,
+    /// Beyond what is measured exactly, but within the deflection's range: the gap of the
+    /// bounding spheres (at least the exact range) and the normal between their centres,
     /// which is all the deflection needs.
     Near { gap: f32, normal: Vec3 },
     /// parry cannot measure this pair of shapes.
@@ -41,7 +106,7 @@ pub(super) struct PairSlot {
     /// A lower bound of the pair's distance from a query since the list was built, less
     /// how far its colliders had moved then ([`Neighbours::moved`]); `-∞` if none.
     pub clear: f32,
-    /// This step, `clear` proved the pair beyond the exact reach without a query.
+    /// This step, `clear` proved the pair beyond the exact range without a query.
     pub kept_apart: bool,
 }
 
@@ -66,16 +131,16 @@ pub(super) struct PairContext<'a> {
     pub deflection: Deflection,
     pub safety: Safety,
     pub dt: f32,
-    /// The deflection's reach (at least `d0`): pairs up to this far apart matter; beyond
-    /// the exact reach they are estimated, not measured.
-    pub reach: f32,
+    /// The deflection's range (at least `d0`): pairs up to this far apart matter; beyond
+    /// the exact range they are estimated, not measured.
+    pub widest: f32,
     /// The naive baseline: every pair goes to the exact query, from scratch, with none of
     /// the shortcuts.
     pub naive: bool,
     pub parallel: bool,
 }
 
-/// How the bodies of a pair move, for the reaches that depend on it.
+/// How the bodies of a pair move, for the ranges that depend on it.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct PairMotion {
     /// The first body's velocity less the other's, m/s.
@@ -88,51 +153,73 @@ pub(super) struct PairMotion {
 /// `d0`, and beyond it as far as the pair needs to stop (from its `motion`, if the first
 /// body was read); from the bounding spheres beyond that, for the pairs that the
 /// deflection turns or the safety filter guards.
-pub(super) fn measure_pairs(
+fn measure_slots(
     context: PairContext<'_>,
     neighbours: &Neighbours,
     slots: &mut Vec<PairSlot>,
     motion: impl Fn(&CandidatePair) -> Option<PairMotion> + Sync,
 ) {
     slots.resize(neighbours.pairs.len(), PairSlot::NEW);
-    update(context.parallel, slots, |k, slot| {
+    for_each_slot(context.parallel, slots, |k, slot| {
         let pair = &neighbours.pairs[k];
         let motion = motion(pair);
-        let safety_reach = match motion {
+        let safety_distance = match motion {
             Some(PairMotion {
                 relative_velocity,
                 braking: Some(braking),
             }) if context.safety.enabled => {
                 context
                     .safety
-                    .reach(relative_velocity.length(), braking, context.dt)
+                    .watch_distance(relative_velocity.length(), braking, context.dt)
             }
             _ => 0.0,
         };
-        let exact = context.barrier.influence().max(safety_reach);
-        let reach = context.reach.max(exact);
+        let exact_within = context.barrier.influence().max(safety_distance);
+        let estimated_within = context.widest.max(exact_within);
         slot.kept_apart = false;
         if context.naive {
             let mut fresh = Vec3::ZERO;
-            (slot.outcome, _) = measure(context, pair, exact, &mut fresh, false);
-        } else if neighbours.clearly_apart(pair, reach) {
+            (slot.outcome, _) = measure(context, pair, exact_within, &mut fresh, false);
+        } else if neighbours.clearly_apart(pair, estimated_within) {
             slot.outcome = PairOutcome::Apart;
-        } else if neighbours.clearly_apart(pair, exact) {
-            slot.outcome = near(context, neighbours, pair, exact, reach, motion);
-        } else if slot.clear - neighbours.moved(pair) > exact + ROUNDING {
+        } else if neighbours.clearly_apart(pair, exact_within) {
+            slot.outcome = near(
+                context,
+                neighbours,
+                pair,
+                exact_within,
+                estimated_within,
+                motion,
+            );
+        } else if slot.clear - neighbours.moved(pair) > exact_within + ROUNDING {
             // Temporal coherence without history: what a query would find, proven.
             slot.kept_apart = true;
-            slot.outcome = near(context, neighbours, pair, exact, reach, motion);
+            slot.outcome = near(
+                context,
+                neighbours,
+                pair,
+                exact_within,
+                estimated_within,
+                motion,
+            );
         } else {
-            // A pair within reach last step very likely still is: skip the axis test.
+            // A pair within estimated_within last step very likely still is: skip the axis test.
             let test_axis = !matches!(slot.outcome, PairOutcome::Within(_) | PairOutcome::Docking);
             let beyond;
-            (slot.outcome, beyond) = measure(context, pair, exact, &mut slot.axis, test_axis);
+            (slot.outcome, beyond) =
+                measure(context, pair, exact_within, &mut slot.axis, test_axis);
             if matches!(slot.outcome, PairOutcome::Apart) {
                 if let Some(bound) = beyond {
                     slot.clear = bound - neighbours.moved(pair);
                 }
-                slot.outcome = near(context, neighbours, pair, exact, reach, motion);
+                slot.outcome = near(
+                    context,
+                    neighbours,
+                    pair,
+                    exact_within,
+                    estimated_within,
+                    motion,
+                );
             }
         }
         (slot.force, slot.energy) = match slot.outcome {
@@ -147,25 +234,25 @@ pub(super) fn measure_pairs(
     });
 }
 
-/// A pair known to be farther apart than `exact`, for the deflection and the safety
-/// filter: the gap of its bounding spheres (at least `exact`), if that is within reach
-/// and, when the pair's motion is known, the pair closes fast enough for the deflection
+/// A pair known to be farther apart than `exact_within`, for the deflection and the
+/// safety filter: the gap of its bounding spheres (at least `exact_within`), if that is
+/// within `estimated_within` and, when the pair's motion is known, the pair closes fast enough for the deflection
 /// to turn it or is guarded and closing (the body stage ignores it otherwise).
 fn near(
     context: PairContext<'_>,
     neighbours: &Neighbours,
     pair: &CandidatePair,
-    exact: f32,
-    reach: f32,
+    exact_within: f32,
+    estimated_within: f32,
     motion: Option<PairMotion>,
 ) -> PairOutcome {
     let Some((gap, normal)) = neighbours.sphere_gap(pair) else {
         return PairOutcome::Apart;
     };
-    if !(reach > exact && gap < reach) {
+    if !(estimated_within > exact_within && gap < estimated_within) {
         return PairOutcome::Apart;
     }
-    let gap = gap.max(exact);
+    let gap = gap.max(exact_within);
     let matters = motion.is_none_or(|motion| {
         let closing = -motion.relative_velocity.dot(normal);
         let safety = &context.safety;
@@ -179,7 +266,7 @@ fn near(
     }
 }
 
-/// How far a lower bound must clear the exact reach for a pair to stay unmeasured, m: the
+/// How far a lower bound must clear the exact range for a pair to stay unmeasured, m: the
 /// f32 rounding of the bounds, with room to spare.
 const ROUNDING: f32 = 1e-4;
 
@@ -217,56 +304,4 @@ fn measure(
         ),
         Err(_) => (PairOutcome::Unsupported, None),
     }
-}
-
-/// Adds up the pairs in list order: fills the report's pair figures (the closest pair,
-/// the counts) and returns `Σ φ(d)`.
-pub(super) fn pair_totals(
-    report: &mut StepReport,
-    neighbours: &Neighbours,
-    slots: &[PairSlot],
-    colliders: &ColliderSet,
-    body_handle: impl Fn(usize) -> rapier3d::dynamics::RigidBodyHandle,
-) -> f64 {
-    report.candidate_pairs = neighbours.pairs.len();
-    report.min_separation = f32::INFINITY;
-    report.min_separation_pair = None;
-    report.pairs_evaluated = 0;
-    report.overlapping_pairs = 0;
-    report.unsupported_pairs = 0;
-    report.docking_pairs = 0;
-    report.pairs_kept_apart = 0;
-    let mut pair_energy = 0.0f64;
-    for (pair, slot) in neighbours.pairs.iter().zip(slots) {
-        report.pairs_kept_apart += usize::from(slot.kept_apart);
-        let separation = match slot.outcome {
-            PairOutcome::Apart | PairOutcome::Near { .. } => continue,
-            PairOutcome::Unsupported => {
-                report.unsupported_pairs += 1;
-                continue;
-            }
-            PairOutcome::Docking => {
-                report.docking_pairs += 1;
-                continue;
-            }
-            PairOutcome::Within(separation) => separation,
-        };
-        report.pairs_evaluated += 1;
-        if separation.distance <= 0.0 {
-            report.overlapping_pairs += 1;
-        }
-        if separation.distance < report.min_separation {
-            report.min_separation = separation.distance;
-            report.min_separation_pair = Some(ColliderPair {
-                collider1: pair.collider1,
-                collider2: pair.collider2,
-                body1: body_handle(pair.body1),
-                body2: colliders.get(pair.collider2).and_then(Collider::parent),
-                witness1: separation.witness1,
-                witness2: separation.witness2,
-            });
-        }
-        pair_energy += f64::from(slot.energy);
-    }
-    pair_energy
 }

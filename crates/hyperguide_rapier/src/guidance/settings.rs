@@ -3,7 +3,6 @@
 use hyperguide_field::error::positive;
 use hyperguide_field::{ActuatorLimits, Barrier, Deflection, Gains, Goal, ParameterError, Safety};
 use rapier3d::dynamics::RigidBodyHandle;
-use rapier3d::geometry::{Collider, ColliderHandle};
 
 use crate::error::{GuidanceError, ParameterScope};
 use crate::escape::Escape;
@@ -113,9 +112,6 @@ pub struct GuidanceConfig {
     /// alone).
     pub safety: Safety,
 }
-
-/// A user filter on obstacle colliders: return `false` to ignore a collider.
-pub type ObstacleFilter = dyn Fn(ColliderHandle, &Collider) -> bool + Send + Sync;
 
 impl GuidanceConfig {
     /// Checks the barrier, the candidate search, the default settings, the tolerances,

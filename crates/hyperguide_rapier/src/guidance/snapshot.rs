@@ -1,13 +1,72 @@
-//! The only code that touches a rapier `RigidBody`: reading its state, swapping the
-//! guidance's wrench in its force accumulators, and deciding whether it can be guided.
+//! The snapshot stage, and the only code that touches a rapier `RigidBody`: reading its
+//! state, swapping the guidance's wrench in its force accumulators, and deciding whether
+//! it can be guided.
 
 use glam::{Mat3, Vec3};
 use hyperguide_field::{BodyState, Goal, MassProperties, Wrench};
-use rapier3d::dynamics::RigidBody;
+use rapier3d::dynamics::{RigidBody, RigidBodySet};
 use rapier3d::geometry::ColliderSet;
 use rapier3d::parry::utils::SdpMatrix3;
 
-use crate::report::DropReason;
+use super::Guidance;
+use super::totals::record_stall;
+use crate::parallel::fill;
+use crate::report::{DropReason, DroppedBody};
+
+impl Guidance {
+    /// The snapshot stage: reads every guided body (in parallel if asked), drops the ones
+    /// that can no longer be guided, and finds what each one's actuators can brake with,
+    /// for the safety filter.
+    pub(super) fn snapshot(&mut self, bodies: &mut RigidBodySet, gravity: Vec3) {
+        let (guided, readings) = (&self.bodies, &mut self.scratch.readings);
+        readings.resize(guided.len(), Err(DropReason::Removed));
+        fill(self.config.parallel, readings, |i| {
+            read(bodies.get(guided[i].handle))
+        });
+        if readings.iter().any(Result::is_err) {
+            self.drop_unguidable(bodies);
+        }
+        let scratch = &mut self.scratch;
+        scratch.brakings.clear();
+        scratch
+            .brakings
+            .extend(
+                self.bodies
+                    .iter()
+                    .zip(&scratch.readings)
+                    .map(|(guided, reading)| {
+                        reading.as_ref().map_or(0.0, |snap| {
+                            let g = (snap.gravity_scale * gravity).length();
+                            guided.settings.braking(snap.mass.mass, g)
+                        })
+                    }),
+            );
+    }
+
+    /// Drops the bodies whose reading this step says they can no longer be guided (removed,
+    /// non-finite, or no longer dynamic), with their readings, and lists them in the report.
+    fn drop_unguidable(&mut self, bodies: &mut RigidBodySet) {
+        let dropped = &mut self.report.dropped;
+        let (history, time) = (&mut self.stall_history, self.elapsed);
+        let mut readings = self.scratch.readings.iter();
+        self.bodies.retain(|guided| {
+            let Some(&Err(reason)) = readings.next() else {
+                return true;
+            };
+            if let Some(body) = bodies.get_mut(guided.handle) {
+                replace_applied(body, guided.applied, Wrench::default(), false);
+            }
+            record_stall(history, guided.handle, false, time);
+            dropped.push(DroppedBody {
+                handle: guided.handle,
+                reason,
+            });
+            false
+        });
+        self.scratch.readings.retain(Result::is_ok);
+        self.reindex();
+    }
+}
 
 /// The state of one guided body this step, read from rapier.
 #[derive(Clone, Copy, Debug)]

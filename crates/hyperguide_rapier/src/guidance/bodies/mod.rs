@@ -1,0 +1,256 @@
+//! The body stage: each guided body's command from its snapshot and its pairs' pushes, in
+//! four parts, each in its own file; the kernel is shared by the serial and the parallel
+//! path.
+//!
+//! | part | file | what |
+//! |---|---|---|
+//! | push | `push.rs` | what the pairs do to the body, and the pairs the filter guards |
+//! | command | `command.rs` | the corrected Eq. 15, the actuator limits, the deflection |
+//! | safety | `safety.rs` | the safety filter on the whole wrench |
+//! | arrival | `arrival.rs` | the errors, convergence and settling |
+
+mod arrival;
+mod command;
+mod push;
+mod safety;
+
+use glam::Vec3;
+use hyperguide_field::Wrench;
+use rapier3d::dynamics::{RigidBodyHandle, RigidBodySet};
+
+use super::partners::Partners;
+use super::settings::Tolerances;
+use super::snapshot::Snapshot;
+use super::{Guidance, GuidedBody, StepWorld};
+use crate::escape::pushes_back;
+use crate::parallel::fill;
+use crate::report::BodyReport;
+use push::{Push, obstacle_push};
+
+impl Guidance {
+    /// The body stage: each body's command from its snapshot and its pairs' pushes (in
+    /// parallel if asked).
+    pub(super) fn evaluate_bodies(&mut self, world: &StepWorld<'_>, bodies: &RigidBodySet) {
+        let (tolerances, deflection, safety) = (
+            self.config.tolerances,
+            self.config.deflection,
+            self.config.safety,
+        );
+        let body_world = BodyWorld {
+            gravity: world.gravity,
+            substep_dt: world.substep_dt,
+        };
+        let (guided, neighbours, pair_slots) = (&self.bodies, &self.neighbours, &self.pair_slots);
+        let scratch = &mut self.scratch;
+        let (readings, brakings) = (&scratch.readings, &scratch.brakings);
+        let partners = Partners {
+            guided: &scratch.partners,
+            movers: &self.movers,
+            colliders: world.colliders,
+            bodies,
+            gravity: world.gravity,
+        };
+        scratch.body_steps.resize(guided.len(), BodyStep::scratch());
+        fill(self.config.parallel, &mut scratch.body_steps, |i| {
+            // Every reading is a snapshot once the unguidable bodies are dropped.
+            let Ok(snapshot) = &readings[i] else {
+                return BodyStep::scratch();
+            };
+            let push = obstacle_push(
+                neighbours.pairs_of(i),
+                pair_slots,
+                snapshot,
+                &deflection,
+                &safety,
+                brakings[i],
+                world.dt,
+                |k, second| partners.of(&neighbours.pairs[k], second),
+            );
+            evaluate(&guided[i], snapshot, &push, &body_world, &tolerances)
+        });
+    }
+}
+
+/// One body's command this step, before it is applied.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct BodyStep {
+    pub applied: Wrench,
+    /// The report, but for `stalled`, which needs the body's progress.
+    pub report: BodyReport,
+    /// At rest within its tolerances, and no closer to settle: it may sleep.
+    pub settled: bool,
+    /// Some obstacle pushes or turns it.
+    pub pressed: bool,
+    /// The obstacles' push on it (`Σ -φ'(d) n`).
+    pub held: Vec3,
+    /// The obstacles push it back from its goal, within 60° of straight back.
+    pub pushed_back: bool,
+    /// See [`Push::stirring`] and [`Push::held_by_advancing`].
+    pub stirring: f32,
+    pub held_by_advancing: bool,
+}
+
+impl BodyStep {
+    /// Scratch space, overwritten before it is read.
+    pub fn scratch() -> Self {
+        Self {
+            applied: Wrench {
+                force: Vec3::ZERO,
+                torque: Vec3::ZERO,
+            },
+            report: BodyReport {
+                handle: RigidBodyHandle::invalid(),
+                position_error: 0.0,
+                attitude_error_deg: 0.0,
+                speed: 0.0,
+                angular_speed: 0.0,
+                commanded_accel: Vec3::ZERO,
+                commanded_angular_accel: Vec3::ZERO,
+                energy: 0.0,
+                saturated: false,
+                converged: false,
+                stalled: false,
+                waiting: false,
+                escaping: false,
+                sub_goal: None,
+                escape_switches: 0,
+                no_route: false,
+                deflecting: false,
+                safety_active: false,
+                infeasible: false,
+                unguarded_pairs: 0,
+                under_actuated: false,
+                docking: None,
+            },
+            settled: false,
+            pressed: false,
+            held: Vec3::ZERO,
+            pushed_back: false,
+            stirring: 0.0,
+            held_by_advancing: false,
+        }
+    }
+}
+
+/// What every body of a step shares.
+struct BodyWorld {
+    pub gravity: Vec3,
+    pub substep_dt: f32,
+}
+
+/// One body's command from its state and its pairs' push: the corrected Eq. 15 toward its
+/// goal (or its escape's sub-goal), the actuator limits, the deflection within what the
+/// limits leave, the safety filter, and the report.
+fn evaluate(
+    guided: &GuidedBody,
+    snap: &Snapshot,
+    push: &Push,
+    world: &BodyWorld,
+    tolerances: &Tolerances,
+) -> BodyStep {
+    let sub_goal = guided.escape.sub_goal();
+    let command = command::command(guided, snap, push, world.gravity);
+    let filtered = safety::filter(
+        &guided.settings,
+        snap,
+        push,
+        command.actuation.wrench,
+        world.gravity,
+    );
+    let mut wrench = command.actuation.wrench;
+    if filtered.active {
+        wrench = filtered.wrench;
+    }
+    let arrival = arrival::judge(guided, snap, tolerances, world.substep_dt);
+    let (state, mass, goal) = (&snap.state, &snap.mass, &guided.goal);
+    let settings = &guided.settings;
+    // What the body will do under the final wrench: gravity acts on it whether or not it
+    // is compensated, and rapier adds the gyroscopic term itself.
+    let net_torque = wrench.torque - filtered.gyroscopic;
+    let net_force = wrench.force + command.weight;
+    let obstacle = &push.wrench;
+    BodyStep {
+        applied: wrench,
+        report: BodyReport {
+            handle: guided.handle,
+            position_error: arrival.position_error,
+            attitude_error_deg: arrival.attitude_error_deg,
+            speed: arrival.speed,
+            angular_speed: arrival.angular_speed,
+            commanded_accel: net_force / mass.mass,
+            commanded_angular_accel: mass.world_inverse_inertia * net_torque,
+            energy: settings.gains.energy(state, mass, goal),
+            saturated: command.actuation.force_saturated || command.actuation.torque_saturated,
+            converged: arrival.converged,
+            stalled: false,
+            waiting: push.given_way,
+            escaping: sub_goal.is_some(),
+            sub_goal,
+            escape_switches: guided.escape.switches,
+            no_route: guided.escape.no_route,
+            deflecting: command.deflecting,
+            safety_active: filtered.active,
+            infeasible: filtered.infeasible,
+            unguarded_pairs: push.unguarded,
+            under_actuated: filtered.under_actuated,
+            docking: guided.docking.as_ref().map(|d| d.report),
+        },
+        settled: arrival.settled,
+        held: obstacle.force,
+        pushed_back: pushes_back(obstacle.force, goal.position - state.position),
+        stirring: push.stirring,
+        held_by_advancing: push.held_by_advancing,
+        pressed: obstacle.force != Vec3::ZERO
+            || obstacle.torque != Vec3::ZERO
+            || command.deflecting
+            || filtered.active,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Quat;
+    use hyperguide_field::{BodyState, Goal, MassProperties, Wrench};
+    use rapier3d::dynamics::RigidBodyHandle;
+
+    use super::super::progress::Progress;
+    use super::super::settings::BodySettings;
+    use super::*;
+    use crate::escape::EscapeState;
+
+    /// Two pairs pushing opposite ends of a body the opposite way add up to a couple: no
+    /// net force, but a torque. That still presses on the body, which must stay awake to
+    /// turn out of the way even when it is settled at its goal.
+    #[test]
+    fn a_torque_alone_presses_a_body() {
+        let guided = GuidedBody {
+            handle: RigidBodyHandle::invalid(),
+            goal: Goal::at(Vec3::ZERO, Quat::IDENTITY),
+            settings: BodySettings::default(),
+            applied: Wrench::default(),
+            progress: Progress::START,
+            escape: EscapeState::START,
+            held: Vec3::ZERO,
+            under_actuated: false,
+            strained: false,
+            docking: None,
+        };
+        let snap = Snapshot {
+            state: BodyState::at_rest(Vec3::ZERO, Quat::IDENTITY),
+            mass: MassProperties::from_principal(1.0, Vec3::ONE, Quat::IDENTITY).unwrap(),
+            gyroscopic: true,
+            gravity_scale: 1.0,
+        };
+        let mut couple = Push::default();
+        couple.wrench.add(Vec3::Y, Vec3::X, Vec3::ZERO);
+        couple.wrench.add(-Vec3::Y, -Vec3::X, Vec3::ZERO);
+        assert_eq!(couple.wrench.force, Vec3::ZERO);
+        let world = BodyWorld {
+            gravity: Vec3::ZERO,
+            substep_dt: 1.0 / 240.0,
+        };
+        let step = evaluate(&guided, &snap, &couple, &world, &Tolerances::default());
+        assert!(step.settled, "at its goal and at rest");
+        assert!(step.pressed, "a pure couple presses on the body");
+    }
+}

@@ -1,0 +1,216 @@
+//! What a body's pairs do to it: the barrier's push at the witness points, the
+//! deflection's turn rate, and the pairs the safety filter must keep able to stop, ranked
+//! by urgency.
+
+use glam::Vec3;
+use hyperguide_field::safety::{HalfSpace, PairState};
+use hyperguide_field::{Deflection, ObstacleWrench, Safety};
+
+use super::super::pairs::{PairOutcome, PairSlot};
+use super::super::partners::Partner;
+use super::super::snapshot::Snapshot;
+
+/// The safety filter keeps at most this many pairs per body, the most urgent (the least
+/// `h`); the rest are counted in [`BodyReport::unguarded_pairs`](crate::BodyReport::unguarded_pairs).
+pub(super) const MAX_SAFETY_PAIRS: usize = hyperguide_field::safety::MAX_CONSTRAINTS;
+
+/// What a body's pairs do to it: the barrier's push, the deflection's turn rate, and the
+/// pairs the safety filter must keep able to stop.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Push {
+    pub wrench: ObstacleWrench,
+    /// `Σ Ω_k`, rad/s (see [`Deflection`]).
+    pub turn: Vec3,
+    /// The fastest that the partner's witness point of a pushing pair moves, m/s: what
+    /// holds the body is still moving.
+    pub stirring: f32,
+    /// Some pushing pair's partner is guided and still getting closer to its goal, or
+    /// escaping: this body is held by one on its way.
+    pub held_by_advancing: bool,
+    /// Some pushing pair's partner is guided and escaping: it makes way for this one.
+    pub given_way: bool,
+    /// The most urgent pairs' constraints, before this body's own bias.
+    pub safety: [Guarded; MAX_SAFETY_PAIRS],
+    pub safety_count: usize,
+    /// Pairs that asked for something but were left out for more urgent ones.
+    pub unguarded: u32,
+}
+
+/// One pair the safety filter guards, as the body stage finishes it.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Guarded {
+    /// Its constraint without the body's own bias.
+    pub constraint: HalfSpace,
+    /// This body's witness point, from its centre of mass.
+    pub arm: Vec3,
+    /// An unguided partner's acceleration toward this one, which the bias counts
+    /// against.
+    pub partner_accel: Vec3,
+}
+
+impl Push {
+    /// Keeps a pair's constraint if it is among the most urgent (least slack); a pair
+    /// that is not, or that one pushes out, is counted as unguarded.
+    fn keep(&mut self, guarded: Guarded) {
+        if self.safety_count < MAX_SAFETY_PAIRS {
+            self.safety[self.safety_count] = guarded;
+            self.safety_count += 1;
+            return;
+        }
+        self.unguarded += 1;
+        if let Some(least_urgent) = self
+            .safety
+            .iter_mut()
+            .max_by(|a, b| a.constraint.slack.total_cmp(&b.constraint.slack))
+            .filter(|g| g.constraint.slack > guarded.constraint.slack)
+        {
+            *least_urgent = guarded;
+        }
+    }
+}
+
+/// One pair as seen from this body: the normal points toward it.
+#[derive(Clone, Copy)]
+struct Seen {
+    distance: f32,
+    normal: Vec3,
+    /// (this body's, the partner's) witness points, when the pair was measured exactly.
+    witnesses: Option<(Vec3, Vec3)>,
+}
+
+/// What the safety filter needs of one body to guard its pairs.
+struct Guard<'a> {
+    snap: &'a Snapshot,
+    safety: &'a Safety,
+    braking: f32,
+    dt: f32,
+}
+
+/// The pushes of a body's pairs within `d0`, added up in list order, each at its witness
+/// point; the turn rates of its closing pairs within the deflection's range (exact within
+/// `d0`, from the bounding spheres beyond); and its pairs for the safety filter, with their
+/// closing speeds at the witness points, ranked by urgency. `partner_of(k, second)` is
+/// pair `k`'s partner.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn obstacle_push(
+    pairs: &[(usize, bool)],
+    slots: &[PairSlot],
+    snap: &Snapshot,
+    deflection: &Deflection,
+    safety: &Safety,
+    braking: f32,
+    dt: f32,
+    partner_of: impl Fn(usize, bool) -> Partner,
+) -> Push {
+    let guard = (safety.enabled && braking.is_finite()).then_some(Guard {
+        snap,
+        safety,
+        braking,
+        dt,
+    });
+    let state = &snap.state;
+    let centre = state.position;
+    let mut push = Push::default();
+    for &(k, second) in pairs {
+        let slot = &slots[k];
+        // The normal points from the pair's second collider toward its first.
+        let sign = if second { -1.0 } else { 1.0 };
+        let seen = match slot.outcome {
+            PairOutcome::Within(separation) => Seen {
+                distance: separation.distance,
+                normal: sign * separation.normal,
+                witnesses: Some(if second {
+                    (separation.witness2, separation.witness1)
+                } else {
+                    (separation.witness1, separation.witness2)
+                }),
+            },
+            PairOutcome::Near { gap, normal } => Seen {
+                distance: gap,
+                normal: sign * normal,
+                witnesses: None,
+            },
+            PairOutcome::Apart | PairOutcome::Unsupported | PairOutcome::Docking => continue,
+        };
+        let pushing = slot.force != Vec3::ZERO;
+        if !(pushing || deflection.enabled || guard.is_some()) {
+            continue;
+        }
+        let partner = partner_of(k, second);
+        if pushing && let Some((mine, theirs)) = seen.witnesses {
+            push.wrench.add(sign * slot.force, mine, centre);
+            push.stirring = push.stirring.max(partner.velocity_at(theirs).length());
+            push.held_by_advancing |= partner.advancing || partner.escaping;
+            push.given_way |= partner.escaping;
+        }
+        if deflection.enabled {
+            let closing = -(state.velocity - partner.velocity).dot(seen.normal);
+            push.turn += deflection.turn_rate(seen.distance, seen.normal, closing);
+        }
+        if let Some(guarded) = guard.as_ref().and_then(|g| g.pair(&seen, &partner)) {
+            push.keep(guarded);
+        }
+    }
+    push
+}
+
+impl Guard<'_> {
+    /// The constraint one pair puts on the body, if it asks for anything.
+    fn pair(&self, seen: &Seen, partner: &Partner) -> Option<Guarded> {
+        let (
+            Seen {
+                distance, normal, ..
+            },
+            safety,
+        ) = (*seen, self.safety);
+        let state = &self.snap.state;
+        let centre = state.position;
+        let (mine, theirs) = seen.witnesses.unwrap_or((centre, partner.centre));
+        let mine_velocity = state.velocity + state.angular_velocity.cross(mine - centre);
+        let (arm, their_arm) = (mine - centre, theirs - partner.centre);
+        // A turning body's closest point can jump to a neighbouring corner that turns in as
+        // fast as this one turns (a rolling box against a face): the pair is taken to close
+        // by its witness points' turning speeds whatever their direction now.
+        let sliding = -(state.velocity - partner.velocity).dot(normal);
+        let turning = state.angular_velocity.cross(arm).length()
+            + partner.angular_velocity.cross(their_arm).length();
+        let closing =
+            (-(mine_velocity - partner.velocity_at(theirs)).dot(normal)).max(sliding + turning);
+        // A pair whose witness points separate, outside the margin, asks for nothing this
+        // step (its bound is below -γ h < 0): leave it out.
+        if closing <= 0.0 && distance > 2.0 * safety.margin {
+            return None;
+        }
+        // The braking counted on is the force's alone: a turn moves a witness point only
+        // as far as the body's size allows, so it cannot be counted on over a stopping
+        // distance. The filter brakes with the torque only a turn that carries the witness
+        // point in (`HalfSpace::turn_cap`).
+        let lever = self.snap.mass.world_inverse_inertia * arm.cross(normal);
+        let total = self.braking + partner.braking;
+        // An unguided body accelerating toward this one eats into the braking.
+        let toward = partner.accel.dot(normal).max(0.0);
+        let pair = PairState {
+            distance,
+            normal,
+            closing_speed: closing,
+            braking: total - toward,
+            share: if total > 0.0 && !partner.strained {
+                self.braking / total
+            } else {
+                1.0
+            },
+            bias: Vec3::ZERO,
+            lever,
+            turn_in: (-state.angular_velocity.cross(arm).dot(normal)).max(0.0),
+            spin: state.angular_velocity.length_squared() * arm.length()
+                + partner.angular_velocity.length_squared() * their_arm.length(),
+        };
+        // Only what brings it closer counts: an estimate is not trusted to open a gap (a
+        // dynamic body resting on something does not fall).
+        safety.constraint(&pair, self.dt).map(|constraint| Guarded {
+            constraint,
+            arm,
+            partner_accel: toward * normal,
+        })
+    }
+}

@@ -1,0 +1,80 @@
+//! The safety filter, last: it may override the command, force and torque, to keep every
+//! pair able to stop (SPEC §11).
+
+use glam::Vec3;
+use hyperguide_field::safety::HalfSpace;
+use hyperguide_field::{Safety, Wrench};
+
+use super::super::settings::BodySettings;
+use super::super::snapshot::Snapshot;
+use super::Push;
+use super::push::MAX_SAFETY_PAIRS;
+
+/// What the filter made of one body's command.
+pub(super) struct Filtered {
+    /// The filtered wrench; the command itself when the filter is not `active`.
+    pub wrench: Wrench,
+    /// The filter changed the command.
+    pub active: bool,
+    /// Not every constraint could be met.
+    pub infeasible: bool,
+    /// The gyroscopic term rapier adds, `ω × Iω` (zero when the body does not integrate
+    /// it), N·m.
+    pub gyroscopic: Vec3,
+    /// See [`BodyReport::under_actuated`](crate::BodyReport::under_actuated).
+    pub under_actuated: bool,
+}
+
+/// Filters a body's `command`. Each constraint's bias is what its witness point does with
+/// no command: the spin, the gyroscopic term (rapier adds `-ω × Iω` when the body
+/// integrates it), gravity, less an unguided partner's acceleration.
+pub(super) fn filter(
+    settings: &BodySettings,
+    snap: &Snapshot,
+    push: &Push,
+    command: Wrench,
+    gravity: Vec3,
+) -> Filtered {
+    let (state, mass) = (&snap.state, &snap.mass);
+    let w = state.angular_velocity;
+    let gyroscopic = if snap.gyroscopic {
+        w.cross(mass.world_inertia * w)
+    } else {
+        Vec3::ZERO
+    };
+    let coasting = -(mass.world_inverse_inertia * gyroscopic);
+    let fall = snap.gravity_scale * gravity;
+    let mut constraints = [HalfSpace::default(); MAX_SAFETY_PAIRS];
+    let kept = &push.safety[..push.safety_count];
+    for (c, g) in constraints.iter_mut().zip(kept) {
+        let bias = coasting.cross(g.arm) + w.cross(w.cross(g.arm)) + fall - g.partner_accel;
+        *c = HalfSpace {
+            bound: g.constraint.bound - g.constraint.normal.dot(bias),
+            ..g.constraint
+        };
+    }
+    let filtered = Safety::filter(
+        command.force / mass.mass,
+        command.torque,
+        &constraints[..kept.len()],
+        settings.limits.max_force / mass.mass,
+        settings.limits.max_torque,
+    );
+    // Its gains ask for more than its actuators give beyond holding it up, or they give
+    // nothing at all to brake with.
+    let braking = settings.braking(mass.mass, fall.length());
+    Filtered {
+        wrench: if filtered.active {
+            Wrench {
+                force: mass.mass * filtered.accel,
+                torque: filtered.torque,
+            }
+        } else {
+            command
+        },
+        active: filtered.active,
+        infeasible: filtered.infeasible,
+        gyroscopic,
+        under_actuated: braking <= 0.0 || settings.gains.max_accel() > braking,
+    }
+}

@@ -1,0 +1,85 @@
+//! The other body of a pair, seen from one of its ends: its *partner*. A guided partner is
+//! read from its snapshot, an unguided one by [`Movers`], a static obstacle is at rest.
+
+use glam::Vec3;
+use rapier3d::dynamics::RigidBodySet;
+use rapier3d::geometry::{Collider, ColliderSet};
+
+use super::movers::Movers;
+use crate::neighbours::CandidatePair;
+
+/// The other body of a pair, as the pair and body stages see it.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Partner {
+    pub velocity: Vec3,
+    pub angular_velocity: Vec3,
+    pub centre: Vec3,
+    /// Its acceleration as estimated for an unguided body (gravity and the user's force
+    /// for a dynamic one, the change of its velocity for a kinematic one), m/s²; zero for
+    /// a guided body, whose filter decides its own.
+    pub accel: Vec3,
+    /// Its braking by force, m/s² (see [`BodySettings::braking`](super::BodySettings::braking)):
+    /// 0 unless it is guided.
+    pub braking: f32,
+    /// It is guided, and could not meet its safety constraints last step: this body takes
+    /// the whole of their pair's requirement.
+    pub strained: bool,
+    /// It is guided, and still getting closer to its goal.
+    pub advancing: bool,
+    /// It is guided, and escaping: it makes way.
+    pub escaping: bool,
+}
+
+impl Partner {
+    /// A static obstacle.
+    pub const STILL: Self = Self {
+        velocity: Vec3::ZERO,
+        angular_velocity: Vec3::ZERO,
+        centre: Vec3::ZERO,
+        accel: Vec3::ZERO,
+        braking: 0.0,
+        strained: false,
+        advancing: false,
+        escaping: false,
+    };
+
+    /// The velocity of its point `at`.
+    pub fn velocity_at(&self, at: Vec3) -> Vec3 {
+        self.velocity + self.angular_velocity.cross(at - self.centre)
+    }
+}
+
+/// Where the partners of one step come from.
+#[derive(Clone, Copy)]
+pub(super) struct Partners<'a> {
+    /// Each guided body as its partners see it (`None` if it could not be read).
+    pub guided: &'a [Option<Partner>],
+    pub movers: &'a Movers,
+    pub colliders: &'a ColliderSet,
+    pub bodies: &'a RigidBodySet,
+    pub gravity: Vec3,
+}
+
+impl Partners<'_> {
+    /// The partner of a pair's end (`second`: of the pair's second collider, whose partner
+    /// is the first). Only a guided partner brakes.
+    pub fn of(&self, pair: &CandidatePair, second: bool) -> Partner {
+        let guided = if second {
+            Some(pair.guided1)
+        } else {
+            pair.guided2
+        };
+        if let Some(partner) = guided.and_then(|j| self.guided[j]) {
+            return partner;
+        }
+        self.colliders
+            .get(pair.collider2)
+            .and_then(Collider::parent)
+            .and_then(|h| {
+                self.bodies
+                    .get(h)
+                    .map(|b| self.movers.partner(h, b, self.gravity))
+            })
+            .unwrap_or(Partner::STILL)
+    }
+}

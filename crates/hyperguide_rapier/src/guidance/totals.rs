@@ -1,0 +1,174 @@
+//! The totals stage, in a fixed order: each body's command applied, its progress and
+//! stall judged, and the report's figures added up over the pairs and the bodies.
+
+use rapier3d::dynamics::{RigidBodyHandle, RigidBodySet};
+use rapier3d::geometry::{Collider, ColliderSet};
+
+use super::bodies::BodyStep;
+use super::pairs::{PairOutcome, PairSlot};
+use super::settings::Tolerances;
+use super::snapshot::replace_applied;
+use super::{Guidance, GuidedBody};
+use crate::neighbours::Neighbours;
+use crate::report::{ColliderPair, StallEvent, StepReport};
+
+impl Guidance {
+    /// The totals stage: the pairs' figures and `Σ φ(d)`, then each body's command applied
+    /// and its figures, `W` and the step's verdicts.
+    pub(super) fn total(&mut self, bodies: &mut RigidBodySet, colliders: &ColliderSet, dt: f32) {
+        let handles = &self.handles;
+        let pair_energy = pair_totals(
+            &mut self.report,
+            &self.neighbours,
+            &self.pair_slots,
+            colliders,
+            |i| handles[i],
+        );
+        let body_energy = apply_and_total(
+            &mut self.report,
+            &mut self.bodies,
+            &self.scratch.body_steps,
+            bodies,
+            &self.config.tolerances,
+            dt,
+            &mut self.stall_history,
+        );
+        let report = &mut self.report;
+        report.w = body_energy + pair_energy;
+        report.converged = !report.bodies.is_empty() && report.bodies.iter().all(|b| b.converged);
+        report.stalled = report.bodies.iter().any(|b| b.stalled);
+    }
+}
+
+/// Adds up the pairs in list order: fills the report's pair figures (the closest pair,
+/// the counts) and returns `Σ φ(d)`.
+fn pair_totals(
+    report: &mut StepReport,
+    neighbours: &Neighbours,
+    slots: &[PairSlot],
+    colliders: &ColliderSet,
+    body_handle: impl Fn(usize) -> rapier3d::dynamics::RigidBodyHandle,
+) -> f64 {
+    report.candidate_pairs = neighbours.pairs.len();
+    let mut pair_energy = 0.0f64;
+    for (pair, slot) in neighbours.pairs.iter().zip(slots) {
+        report.pairs_kept_apart += usize::from(slot.kept_apart);
+        let separation = match slot.outcome {
+            PairOutcome::Apart | PairOutcome::Near { .. } => continue,
+            PairOutcome::Unsupported => {
+                report.unsupported_pairs += 1;
+                continue;
+            }
+            PairOutcome::Docking => {
+                report.docking_pairs += 1;
+                continue;
+            }
+            PairOutcome::Within(separation) => separation,
+        };
+        report.pairs_evaluated += 1;
+        if separation.distance <= 0.0 {
+            report.overlapping_pairs += 1;
+        }
+        if separation.distance < report.min_separation {
+            report.min_separation = separation.distance;
+            report.min_separation_pair = Some(ColliderPair {
+                collider1: pair.collider1,
+                collider2: pair.collider2,
+                body1: body_handle(pair.guided1),
+                body2: colliders.get(pair.collider2).and_then(Collider::parent),
+                witness1: separation.witness1,
+                witness2: separation.witness2,
+            });
+        }
+        pair_energy += f64::from(slot.energy);
+    }
+    pair_energy
+}
+
+/// Applies each body's step in registration order: swaps its wrench in, updates its
+/// progress, stall and stall history, fills the report's body figures, and returns the
+/// bodies' part of `W`.
+fn apply_and_total(
+    report: &mut StepReport,
+    guided: &mut [GuidedBody],
+    steps: &[BodyStep],
+    bodies: &mut RigidBodySet,
+    tolerances: &Tolerances,
+    dt: f32,
+    stall_history: &mut Vec<StallEvent>,
+) -> f64 {
+    let mut energy = 0.0f64;
+    for (guided, step) in guided.iter_mut().zip(steps) {
+        let mut body_report = step.report;
+        let was_stalled = guided.progress.stalled;
+        body_report.stalled = guided.progress.judge(&body_report, step, tolerances, dt);
+        if body_report.stalled != was_stalled {
+            record_stall(
+                stall_history,
+                guided.handle,
+                body_report.stalled,
+                report.time,
+            );
+        }
+
+        // A settled body may sleep, unless an obstacle presses on it: it must be awake
+        // to make way.
+        replace_applied(
+            &mut bodies[guided.handle],
+            guided.applied,
+            step.applied,
+            !step.settled || step.pressed,
+        );
+        guided.applied = step.applied;
+        // A body that could not meet its constraints, or had to leave some out, leaves
+        // its partners the whole of their pairs' requirement next step.
+        guided.strained = step.report.infeasible || step.report.unguarded_pairs > 0;
+        if step.report.under_actuated && !guided.under_actuated {
+            log::warn!(
+                "hyperguide: body {:?} is under-actuated: its actuators give less braking than \
+                 its gains ask for (or none beyond holding it up); the safety filter brakes \
+                 with what it has",
+                guided.handle
+            );
+        }
+        guided.under_actuated = step.report.under_actuated;
+        guided.held = step.held;
+
+        energy += f64::from(body_report.energy);
+        report.max_accel = report.max_accel.max(body_report.commanded_accel.length());
+        report.max_angular_accel = report
+            .max_angular_accel
+            .max(body_report.commanded_angular_accel.length());
+        report.saturated += usize::from(body_report.saturated);
+        report.escaping += usize::from(body_report.escaping);
+        report.deflecting += usize::from(body_report.deflecting);
+        report.escape_switches += u64::from(body_report.escape_switches);
+        report.safety_active += usize::from(body_report.safety_active);
+        report.infeasible += usize::from(body_report.infeasible);
+        report.unguarded_pairs += body_report.unguarded_pairs as usize;
+        report.bodies.push(body_report);
+    }
+    energy
+}
+
+/// Opens a stall event, or closes the body's open one.
+pub(super) fn record_stall(
+    history: &mut Vec<StallEvent>,
+    handle: RigidBodyHandle,
+    stalled: bool,
+    time: f64,
+) {
+    if stalled {
+        history.push(StallEvent {
+            handle,
+            since: time,
+            until: None,
+        });
+    } else if let Some(open) = history
+        .iter_mut()
+        .rev()
+        .find(|e| e.handle == handle && e.until.is_none())
+    {
+        open.until = Some(time);
+    }
+}
