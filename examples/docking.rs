@@ -21,8 +21,8 @@ use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
 use demo::{Clock, Demo, Measure, Orbit, Tint};
 use hyperguide::bevy::{DockWith, GuidanceGains, GuidanceTelemetry};
-use hyperguide::field::Tuning;
 use hyperguide::rapier::{DockingPhase, DockingReport, GuidanceConfig};
+use hyperguide_testing::ship;
 
 /// The station's turn, rad/s.
 const SPIN: f32 = 0.05;
@@ -57,30 +57,24 @@ fn spawn(world: &mut World) {
         ChildOf(station),
     ));
     let out_of_x = Quat::from_rotation_y(std::f32::consts::FRAC_PI_2);
-    let gains = Tuning {
-        max_accel: 0.2,
-        coast_speed: 0.3,
-        smoothing_length: 2.0,
-        max_angular_accel: 0.2,
-        coast_angular_speed: 0.2,
-        reference_specific_inertia: Some(0.043),
-    }
-    .gains()
-    .expect("positive gains");
+    let gains = ship::TUNING.gains().expect("positive gains");
     let ship = world
         .spawn((
             RigidBody::Dynamic,
-            Collider::cuboid(0.3, 0.2, 0.2),
-            ColliderMassProperties::Mass(10.0),
+            Collider::cuboid(
+                ship::HALF_EXTENTS.x,
+                ship::HALF_EXTENTS.y,
+                ship::HALF_EXTENTS.z,
+            ),
+            ColliderMassProperties::Mass(ship::MASS),
             Transform::from_xyz(6.0, 1.5, -5.0).with_rotation(Quat::from_rotation_z(0.6)),
             GuidanceGains(gains),
             DockWith {
-                // Half the diagonal of the ship's 0.4 m square face, and a little.
-                face_radius: 0.3,
+                face_radius: ship::FACE_RADIUS,
                 ..DockWith::new(
                     station,
                     Transform::from_xyz(1.0, 0.0, 0.0).with_rotation(out_of_x),
-                    Transform::from_xyz(0.3, 0.0, 0.0).with_rotation(out_of_x),
+                    Transform::from_xyz(ship::HALF_EXTENTS.x, 0.0, 0.0).with_rotation(out_of_x),
                 )
             },
         ))

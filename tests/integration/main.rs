@@ -3,5 +3,6 @@
 //! live beside their crates.
 
 mod examples;
+mod layout;
 mod truss;
 mod window;

@@ -7,7 +7,7 @@ use bevy_rapier3d::prelude::Collider;
 use bevy_rapier3d::rapier::parry::shape::TypedShape;
 
 use crate::components::GuidanceGoal;
-use crate::plugin::GuidanceState;
+use crate::state::GuidanceState;
 use crate::telemetry::GuidanceTelemetry;
 
 /// The gizmo group of the debug drawing, with its own settings. Enable or disable it with

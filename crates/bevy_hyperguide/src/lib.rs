@@ -24,6 +24,18 @@
 //! `MinimalPlugins`. With `TimestepMode::Interpolated`, bevy_rapier may run several
 //! physics steps in one frame (or none); the guidance commands once per frame, holds that
 //! command for all of them, and advances its clock by their total.
+//!
+//! ## Layout
+//!
+//! | file | what |
+//! |---|---|
+//! | `plugin.rs` | [`HyperguidePlugin`], its settings and system sets |
+//! | `state.rs` | [`GuidanceState`], and the docking's bookkeeping |
+//! | `systems/` | the systems by job: follow, register, dock, guide, publish |
+//! | `components.rs`, `follow.rs`, `docking.rs` | what a user puts on an entity |
+//! | `telemetry.rs` | the telemetry resource and the messages |
+//! | `debug.rs` | the gizmos |
+//! | `scenario.rs` | scenario files as bevy entities |
 
 mod components;
 mod debug;
@@ -32,17 +44,20 @@ mod follow;
 mod plugin;
 #[cfg(feature = "scenario")]
 mod scenario;
+mod state;
+mod systems;
 mod telemetry;
 
 pub use components::{GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits};
 pub use debug::{HyperguideDebugPlugin, HyperguideGizmos};
 pub use docking::DockWith;
 pub use follow::GoalFollows;
-pub use plugin::{GuidanceState, HyperguidePlugin, HyperguideSystems};
+pub use plugin::{HyperguidePlugin, HyperguideSystems};
 #[cfg(feature = "scenario")]
 pub use scenario::{
     ScenarioEntities, ScenarioPlugin, ScenarioPlugins, ScenarioResource, spawn_scenario,
 };
+pub use state::GuidanceState;
 pub use telemetry::{
     BodyConverged, BodyDocked, BodyStalled, FollowTargetLost, GuidanceDropped, GuidanceRejected,
     GuidanceTelemetry,

@@ -26,39 +26,7 @@ fn main() {
             .get(at + 1)
             .and_then(|n| n.parse().ok())
             .unwrap_or(1000);
-        let shapes = if args.iter().any(|a| a == "--floor") {
-            LatticeShapes::MixedOnFloor
-        } else if args.iter().any(|a| a == "--balls") {
-            LatticeShapes::Balls
-        } else {
-            LatticeShapes::Mixed
-        };
-        let mut world = support::scene(n, shapes);
-        for _ in 0..159 {
-            world.step();
-        }
-        let report = world.step().clone();
-        let count = |f: fn(&hyperguide_rapier::BodyReport) -> bool| {
-            report.bodies.iter().filter(|b| f(b)).count()
-        };
-        let (moving, escaping, stalled) = (
-            count(|b| b.speed > 0.01),
-            count(|b| b.escaping),
-            count(|b| b.stalled),
-        );
-        let contacts = world
-            .world
-            .narrow_phase
-            .contact_pairs()
-            .filter(|pair| pair.has_any_active_contact())
-            .count();
-        println!(
-            "{n} bodies: {moving} moving, {escaping} escaping, {stalled} stalled; {} candidate pairs, {} within d0, {} kept apart by their motion bound, closest {:.3} m; {contacts} rapier contact pairs",
-            report.candidate_pairs,
-            report.pairs_evaluated,
-            report.pairs_kept_apart,
-            report.min_separation
-        );
+        profile(n, &args);
         return;
     }
     let quick = args.iter().any(|a| a == "--quick");
@@ -94,6 +62,54 @@ fn main() {
         parallel_table(cores, [n; 5].iter(), steps_at);
         return;
     }
+    lattice_table(sizes, steps_at);
+    floor_table(sizes, steps_at);
+    plain_law_table(sizes, steps_at);
+    parallel_table(cores, sizes.iter().filter(|&&n| n >= 1000), steps_at);
+    peer_table(quick);
+    microbenchmarks();
+}
+
+/// Steps the mixed lattice of `n` bodies (on the floor, or balls only, if asked) for
+/// callgrind, and prints what the scene did.
+fn profile(n: usize, args: &[String]) {
+    let shapes = if args.iter().any(|a| a == "--floor") {
+        LatticeShapes::MixedOnFloor
+    } else if args.iter().any(|a| a == "--balls") {
+        LatticeShapes::Balls
+    } else {
+        LatticeShapes::Mixed
+    };
+    let mut world = support::scene(n, shapes);
+    for _ in 0..159 {
+        world.step();
+    }
+    let report = world.step().clone();
+    let count = |f: fn(&hyperguide_rapier::BodyReport) -> bool| {
+        report.bodies.iter().filter(|b| f(b)).count()
+    };
+    let (moving, escaping, stalled) = (
+        count(|b| b.speed > 0.01),
+        count(|b| b.escaping),
+        count(|b| b.stalled),
+    );
+    let contacts = world
+        .world
+        .narrow_phase
+        .contact_pairs()
+        .filter(|pair| pair.has_any_active_contact())
+        .count();
+    println!(
+        "{n} bodies: {moving} moving, {escaping} escaping, {stalled} stalled; {} candidate pairs, {} within d0, {} kept apart by their motion bound, closest {:.3} m; {contacts} rapier contact pairs",
+        report.candidate_pairs,
+        report.pairs_evaluated,
+        report.pairs_kept_apart,
+        report.min_separation
+    );
+}
+
+/// The guidance step against a rapier step, and against all pairs, at every size.
+fn lattice_table(sizes: &[usize], steps_at: impl Fn(usize) -> usize) {
     println!(
         "## Guidance step against a rapier step (lattice of mixed shapes; N = 7 is the truss)\n"
     );
@@ -141,7 +157,10 @@ fn main() {
             large_mean / small_mean
         );
     }
+}
 
+/// The floor scene, where rapier solves a contact per body.
+fn floor_table(sizes: &[usize], steps_at: impl Fn(usize) -> usize) {
     println!(
         "\n## A second scene: one layer on a floor under gravity (a contact per body for rapier)\n"
     );
@@ -167,7 +186,10 @@ fn main() {
             guidance / rapier
         );
     }
+}
 
+/// The full guidance against the paper's law alone, in lockstep.
+fn plain_law_table(sizes: &[usize], steps_at: impl Fn(usize) -> usize) {
     println!(
         "\n## The deflection and the escape: the full guidance against the paper's law alone, in lockstep\n"
     );
@@ -194,9 +216,10 @@ fn main() {
             full / median(&t.rapier)
         );
     }
+}
 
-    parallel_table(cores, sizes.iter().filter(|&&n| n >= 1000), steps_at);
-
+/// dodgy_3d (ORCA) on the same neighbour sets.
+fn peer_table(quick: bool) {
     println!("\n## Peer: dodgy_3d (ORCA), sphere agents, the same neighbour sets\n");
     println!(
         "| N | neighbours / agent | ours (ns / body) | dodgy_3d (ns / agent) | ours / dodgy_3d |"
@@ -223,7 +246,10 @@ fn main() {
             per_body / per_agent
         );
     }
+}
 
+/// The field evaluation and each separation path against parry's `contact`.
+fn microbenchmarks() {
     println!("\n## Microbenchmarks\n");
     println!("| what | ns | parry `contact` (ns) |");
     println!("|---|---|---|");

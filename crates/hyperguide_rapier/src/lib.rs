@@ -44,11 +44,11 @@
 //!
 //! | module | what |
 //! |---|---|
-//! | `guidance/` | [`Guidance`] and its step, in stages: settings, rigid-body access, pairs, bodies |
+//! | `guidance/` | [`Guidance`] and its step, one file per stage: snapshot, docking, candidates, escape, pairs, bodies, totals |
 //! | `docking` | docking at a port on another body: the corridor and the faces that may touch |
-//! | `escape/` | the escape from static traps: line of sight, the route planner, pursuit |
-//! | `neighbours` | the candidate search: the neighbour list over rapier's BVH |
-//! | `separation` | exact (and superquadric) pair distances |
+//! | `escape/` | the escape from static traps: line of sight, the route planner, sidesteps |
+//! | `neighbours/` | the candidate search: the neighbour list over rapier's BVH, its ranges, rebuilds and tracking |
+//! | `separation/` | exact (and superquadric) pair distances: the dispatcher, closed forms, cuboids, GJK, bounds |
 //! | `parallel` | the one code path for serial and parallel evaluation |
 //! | `report` | the step report |
 //! | [`scenario`] | scene descriptions, files, and the one builder for rapier and bevy |
@@ -69,6 +69,9 @@ pub use error::{GuidanceError, ParameterScope};
 pub use escape::Escape;
 pub use guidance::{BodySettings, Guidance, GuidanceConfig, Tolerances, centre_of_mass_goal};
 pub use hyperguide_field::{Deflection, Safety};
-pub use neighbours::{CandidateSearch, ObstacleFilter};
+pub use neighbours::CandidateSearch;
 pub use report::{BodyReport, ColliderPair, DropReason, DroppedBody, StallEvent, StepReport};
-pub use separation::{ObstacleModel, Separation};
+pub use separation::ObstacleModel;
+// For the benchmarks and the tests that check the models against each other.
+#[doc(hidden)]
+pub use separation::Separation;

@@ -255,3 +255,25 @@ impl StepReport {
             .fold(0.0, f32::max)
     }
 }
+
+/// Opens a stall event, or closes the body's open one.
+pub(crate) fn record_stall(
+    history: &mut Vec<StallEvent>,
+    handle: RigidBodyHandle,
+    stalled: bool,
+    time: f64,
+) {
+    if stalled {
+        history.push(StallEvent {
+            handle,
+            since: time,
+            until: None,
+        });
+    } else if let Some(open) = history
+        .iter_mut()
+        .rev()
+        .find(|e| e.handle == handle && e.until.is_none())
+    {
+        open.until = Some(time);
+    }
+}

@@ -8,10 +8,7 @@
 //! counts that part separately, by touching the guided bodies first, so that what remains
 //! is the guidance's own.
 
-#[path = "../benches/support/lattice.rs"]
-mod lattice;
-
-use lattice::{LatticeShapes, lattice};
+use hyperguide_testing::lattice::{LatticeShapes, lattice};
 
 #[test]
 fn steady_state_steps_do_not_allocate() {

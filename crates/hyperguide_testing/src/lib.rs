@@ -1,7 +1,10 @@
 //! Fixtures shared by hyperguide's tests, in one place: contact checks that do not trust
 //! the guidance, the small scenes the adapter and plugin tests share, and
-//! [`assert_close!`]. Not published.
+//! [`assert_close!`]; the benchmarks' lattice, the docking ship and the trap scenes. Not
+//! published.
 
+pub mod lattice;
+pub mod ship;
 pub mod traps;
 
 use glam::{Quat, Vec3};

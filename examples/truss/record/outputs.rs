@@ -154,27 +154,7 @@ fn write_outputs(world: &mut World, out: &Path) -> Result<String, Box<dyn std::e
         BufWriter::new(File::create(out.join("summary.json"))?),
         &summary,
     )?;
-    let mut csv = csv::Writer::from_path(out.join("trajectory.csv"))?;
-    for row in &recording.rows {
-        csv.serialize(row)?;
-    }
-    csv.flush()?;
-    let mut csv = csv::Writer::from_path(out.join("steps.csv"))?;
-    for row in &recording.steps {
-        csv.serialize(row)?;
-    }
-    csv.flush()?;
-    let profile: Vec<plot::Sample> = recording
-        .rows
-        .iter()
-        .map(|r| plot::Sample {
-            t: r.t,
-            body: &r.body,
-            speed: Vec3::new(r.vx, r.vy, r.vz).length(),
-            accel: Vec3::new(r.ax, r.ay, r.az).length(),
-        })
-        .collect();
-    plot::profile(&profile, scenario.duration, &out.join("profile.png"))?;
+    write_tables(recording, scenario.duration, out)?;
     let text = format!(
         "{}: {} at {} | closest pass {} | peak accel {:.4} m/s² | final errors {:.4} m, {:.3}° | max W rise {:.2e} | {} steps",
         summary.scenario,
@@ -200,4 +180,34 @@ fn write_outputs(world: &mut World, out: &Path) -> Result<String, Box<dyn std::e
     } else {
         format!("{text} | stalled: {}", summary.stalled.join(", "))
     })
+}
+
+/// `trajectory.csv`, `steps.csv` and `profile.png` (the run lasts `duration`, s).
+fn write_tables(
+    recording: &Recording,
+    duration: f32,
+    out: &Path,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let mut csv = csv::Writer::from_path(out.join("trajectory.csv"))?;
+    for row in &recording.rows {
+        csv.serialize(row)?;
+    }
+    csv.flush()?;
+    let mut csv = csv::Writer::from_path(out.join("steps.csv"))?;
+    for row in &recording.steps {
+        csv.serialize(row)?;
+    }
+    csv.flush()?;
+    let profile: Vec<plot::Sample> = recording
+        .rows
+        .iter()
+        .map(|r| plot::Sample {
+            t: r.t,
+            body: &r.body,
+            speed: Vec3::new(r.vx, r.vy, r.vz).length(),
+            accel: Vec3::new(r.ax, r.ay, r.az).length(),
+        })
+        .collect();
+    plot::profile(&profile, duration, &out.join("profile.png"))?;
+    Ok(())
 }

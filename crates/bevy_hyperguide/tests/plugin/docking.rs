@@ -8,6 +8,7 @@ use bevy::time::TimeUpdateStrategy;
 use bevy_hyperguide::{BodyDocked, DockWith, GuidanceGains, GuidanceTelemetry, HyperguidePlugin};
 use bevy_rapier3d::prelude::*;
 use hyperguide_rapier::DockingPhase;
+use hyperguide_testing::ship;
 
 #[derive(Resource, Default)]
 struct Docked(Vec<Entity>);
@@ -35,16 +36,7 @@ fn a_ship_docks_with_a_turning_station_in_bevy() {
     .init_resource::<Docked>()
     .add_systems(Last, collect);
     crate::start_in_free_space(&mut app);
-    let gains = hyperguide_field::Tuning {
-        max_accel: 0.2,
-        coast_speed: 0.3,
-        smoothing_length: 2.0,
-        max_angular_accel: 0.2,
-        coast_angular_speed: 0.2,
-        reference_specific_inertia: Some(0.043),
-    }
-    .gains()
-    .unwrap();
+    let gains = ship::TUNING.gains().unwrap();
     let world = app.world_mut();
     let station = world
         .spawn((
@@ -58,16 +50,20 @@ fn a_ship_docks_with_a_turning_station_in_bevy() {
     let ship = world
         .spawn((
             RigidBody::Dynamic,
-            Collider::cuboid(0.3, 0.2, 0.2),
-            ColliderMassProperties::Mass(10.0),
+            Collider::cuboid(
+                ship::HALF_EXTENTS.x,
+                ship::HALF_EXTENTS.y,
+                ship::HALF_EXTENTS.z,
+            ),
+            ColliderMassProperties::Mass(ship::MASS),
             Transform::from_xyz(4.0, 1.0, -3.0).with_rotation(Quat::from_rotation_z(0.5)),
             GuidanceGains(gains),
             DockWith {
-                face_radius: 0.3,
+                face_radius: ship::FACE_RADIUS,
                 ..DockWith::new(
                     station,
                     Transform::from_xyz(1.0, 0.0, 0.0).with_rotation(out_of_x),
-                    Transform::from_xyz(0.3, 0.0, 0.0).with_rotation(out_of_x),
+                    Transform::from_xyz(ship::HALF_EXTENTS.x, 0.0, 0.0).with_rotation(out_of_x),
                 )
             },
         ))

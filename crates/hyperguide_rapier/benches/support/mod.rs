@@ -4,9 +4,7 @@
 
 #![allow(dead_code, reason = "the bench and the report each use a part")]
 
-mod lattice;
-
-pub use lattice::{FLOOR, LatticeShapes, floor_lattice, lattice};
+pub use hyperguide_testing::lattice::{FLOOR, LatticeShapes, floor_lattice, lattice};
 
 use std::borrow::Cow;
 use std::collections::HashMap;

@@ -40,7 +40,7 @@ use rapier3d::pipeline::PhysicsWorld;
 use crate::error::{GuidanceError, ParameterScope};
 use crate::escape::{Escape, EscapeState};
 use crate::neighbours::{CandidateSearch, Neighbours, ObstacleFilter};
-use crate::report::{StallEvent, StepReport};
+use crate::report::{StallEvent, StepReport, record_stall};
 use bodies::BodyStep;
 use movers::Movers;
 use pairs::PairSlot;
@@ -50,7 +50,6 @@ use settings::{
     guidance_wide, validate_goal, validate_parallel, validate_search, validate_settings,
 };
 use snapshot::{Reading, has_usable_mass, replace_applied};
-use totals::record_stall;
 
 pub use settings::{BodySettings, GuidanceConfig, Tolerances};
 

@@ -8,7 +8,6 @@ use rapier3d::dynamics::{RigidBody, RigidBodyHandle, RigidBodySet, RigidBodyType
 use rapier3d::geometry::{Collider, ColliderSet};
 use rapier3d::math::Pose;
 
-use super::partners::Partner;
 use crate::neighbours::CandidatePair;
 
 /// A kinematic body near a guided one, as a step read it.
@@ -71,10 +70,16 @@ impl Movers {
         }
     }
 
-    /// An unguided body as the filter sees it: a dynamic one with gravity (unless it
-    /// sleeps) and the user's force, a kinematic one as [`Movers::refresh`] read it, a
-    /// fixed one (or one that is not finite) at rest. None of them brakes.
-    pub fn partner(&self, handle: RigidBodyHandle, body: &RigidBody, gravity: Vec3) -> Partner {
+    /// How an unguided body moves, as the filter sees it: (velocity, angular velocity,
+    /// acceleration). A dynamic one accelerates with gravity (unless it sleeps) and the
+    /// user's force, a kinematic one as [`Movers::refresh`] read it, a fixed one not at
+    /// all. `None` when that is not finite.
+    pub fn motion(
+        &self,
+        handle: RigidBodyHandle,
+        body: &RigidBody,
+        gravity: Vec3,
+    ) -> Option<(Vec3, Vec3, Vec3)> {
         let (velocity, angular_velocity, accel) = if body.is_kinematic() {
             match self.seen.get(handle.0).filter(|m| m.step == self.step) {
                 Some(m) => (m.velocity, m.angular_velocity, m.accel),
@@ -86,19 +91,11 @@ impl Movers {
         } else {
             (body.linvel(), body.angvel(), Vec3::ZERO)
         };
-        if !(velocity.is_finite() && angular_velocity.is_finite() && accel.is_finite()) {
-            return Partner::STILL;
-        }
-        Partner {
+        (velocity.is_finite() && angular_velocity.is_finite() && accel.is_finite()).then_some((
             velocity,
             angular_velocity,
-            centre: body.center_of_mass(),
             accel,
-            braking: 0.0,
-            strained: false,
-            advancing: false,
-            escaping: false,
-        }
+        ))
     }
 }
 

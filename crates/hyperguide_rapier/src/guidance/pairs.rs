@@ -55,13 +55,7 @@ impl Guidance {
             naive: self.config.candidate_search == CandidateSearch::AllPairs,
             parallel: self.config.parallel,
         };
-        let partners = Partners {
-            guided: &scratch.partners,
-            movers: &self.movers,
-            colliders: world.colliders,
-            bodies,
-            gravity: world.gravity,
-        };
+        let partners = Partners::new(&scratch.partners, &self.movers, world, bodies);
         let brakings = &scratch.brakings;
         measure_slots(context, &self.neighbours, &mut self.pair_slots, |pair| {
             let first = scratch.partners[pair.guided1]?;
@@ -176,6 +170,17 @@ fn measure_slots(
         };
         let exact_within = context.barrier.influence().max(safety_distance);
         let estimated_within = context.widest.max(exact_within);
+        // Beyond the exact range: the bounding spheres' estimate, if anything needs one.
+        let estimate = || {
+            near(
+                context,
+                neighbours,
+                pair,
+                exact_within,
+                estimated_within,
+                motion,
+            )
+        };
         slot.kept_apart = false;
         if context.naive {
             let mut fresh = Vec3::ZERO;
@@ -183,27 +188,13 @@ fn measure_slots(
         } else if neighbours.clearly_apart(pair, estimated_within) {
             slot.outcome = PairOutcome::Apart;
         } else if neighbours.clearly_apart(pair, exact_within) {
-            slot.outcome = near(
-                context,
-                neighbours,
-                pair,
-                exact_within,
-                estimated_within,
-                motion,
-            );
+            slot.outcome = estimate();
         } else if slot.clear - neighbours.moved(pair) > exact_within + ROUNDING {
             // Temporal coherence without history: what a query would find, proven.
             slot.kept_apart = true;
-            slot.outcome = near(
-                context,
-                neighbours,
-                pair,
-                exact_within,
-                estimated_within,
-                motion,
-            );
+            slot.outcome = estimate();
         } else {
-            // A pair within estimated_within last step very likely still is: skip the axis test.
+            // A pair measured within range last step very likely still is: skip the axis test.
             let test_axis = !matches!(slot.outcome, PairOutcome::Within(_) | PairOutcome::Docking);
             let beyond;
             (slot.outcome, beyond) =
@@ -212,14 +203,7 @@ fn measure_slots(
                 if let Some(bound) = beyond {
                     slot.clear = bound - neighbours.moved(pair);
                 }
-                slot.outcome = near(
-                    context,
-                    neighbours,
-                    pair,
-                    exact_within,
-                    estimated_within,
-                    motion,
-                );
+                slot.outcome = estimate();
             }
         }
         (slot.force, slot.energy) = match slot.outcome {

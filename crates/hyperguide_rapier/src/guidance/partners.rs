@@ -5,6 +5,7 @@ use glam::Vec3;
 use rapier3d::dynamics::RigidBodySet;
 use rapier3d::geometry::{Collider, ColliderSet};
 
+use super::StepWorld;
 use super::movers::Movers;
 use crate::neighbours::CandidatePair;
 
@@ -60,7 +61,24 @@ pub(super) struct Partners<'a> {
     pub gravity: Vec3,
 }
 
-impl Partners<'_> {
+impl<'a> Partners<'a> {
+    /// The partners of this step: the guided bodies as `guided` holds them, the others
+    /// from the world.
+    pub fn new(
+        guided: &'a [Option<Partner>],
+        movers: &'a Movers,
+        world: &StepWorld<'a>,
+        bodies: &'a RigidBodySet,
+    ) -> Self {
+        Self {
+            guided,
+            movers,
+            colliders: world.colliders,
+            bodies,
+            gravity: world.gravity,
+        }
+    }
+
     /// The partner of a pair's end (`second`: of the pair's second collider, whose partner
     /// is the first). Only a guided partner brakes.
     pub fn of(&self, pair: &CandidatePair, second: bool) -> Partner {
@@ -75,11 +93,19 @@ impl Partners<'_> {
         self.colliders
             .get(pair.collider2)
             .and_then(Collider::parent)
-            .and_then(|h| {
-                self.bodies
-                    .get(h)
-                    .map(|b| self.movers.partner(h, b, self.gravity))
+            .and_then(|h| self.bodies.get(h).map(|b| (h, b)))
+            .map_or(Partner::STILL, |(h, body)| {
+                // None of them brakes; one whose motion is not finite is taken at rest.
+                match self.movers.motion(h, body, self.gravity) {
+                    Some((velocity, angular_velocity, accel)) => Partner {
+                        velocity,
+                        angular_velocity,
+                        centre: body.center_of_mass(),
+                        accel,
+                        ..Partner::STILL
+                    },
+                    None => Partner::STILL,
+                }
             })
-            .unwrap_or(Partner::STILL)
     }
 }

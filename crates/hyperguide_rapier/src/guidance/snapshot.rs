@@ -9,9 +9,9 @@ use rapier3d::geometry::ColliderSet;
 use rapier3d::parry::utils::SdpMatrix3;
 
 use super::Guidance;
-use super::totals::record_stall;
+
 use crate::parallel::fill;
-use crate::report::{DropReason, DroppedBody};
+use crate::report::{DropReason, DroppedBody, record_stall};
 
 impl Guidance {
     /// The snapshot stage: reads every guided body (in parallel if asked), drops the ones

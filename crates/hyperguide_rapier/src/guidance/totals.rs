@@ -1,7 +1,7 @@
 //! The totals stage, in a fixed order: each body's command applied, its progress and
 //! stall judged, and the report's figures added up over the pairs and the bodies.
 
-use rapier3d::dynamics::{RigidBodyHandle, RigidBodySet};
+use rapier3d::dynamics::RigidBodySet;
 use rapier3d::geometry::{Collider, ColliderSet};
 
 use super::bodies::BodyStep;
@@ -10,7 +10,7 @@ use super::settings::Tolerances;
 use super::snapshot::replace_applied;
 use super::{Guidance, GuidedBody};
 use crate::neighbours::Neighbours;
-use crate::report::{ColliderPair, StallEvent, StepReport};
+use crate::report::{ColliderPair, StallEvent, StepReport, record_stall};
 
 impl Guidance {
     /// The totals stage: the pairs' figures and `Σ φ(d)`, then each body's command applied
@@ -149,26 +149,4 @@ fn apply_and_total(
         report.bodies.push(body_report);
     }
     energy
-}
-
-/// Opens a stall event, or closes the body's open one.
-pub(super) fn record_stall(
-    history: &mut Vec<StallEvent>,
-    handle: RigidBodyHandle,
-    stalled: bool,
-    time: f64,
-) {
-    if stalled {
-        history.push(StallEvent {
-            handle,
-            since: time,
-            until: None,
-        });
-    } else if let Some(open) = history
-        .iter_mut()
-        .rev()
-        .find(|e| e.handle == handle && e.until.is_none())
-    {
-        open.until = Some(time);
-    }
 }

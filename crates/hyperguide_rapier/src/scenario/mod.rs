@@ -97,6 +97,37 @@ pub struct Scenario {
     pub obstacles: Vec<ObstacleSpec>,
 }
 
+impl Scenario {
+    /// A scenario of `bodies` with these gains and barrier, and the defaults for the rest:
+    /// 60 Hz for 60 s, no gravity, no actuator limits, exact separations, the default
+    /// tolerances, deflection, escape and safety filter, no obstacles.
+    #[must_use]
+    pub fn new(
+        name: impl Into<String>,
+        gains: GainsSpec,
+        barrier: Barrier,
+        bodies: Vec<BodySpec>,
+    ) -> Self {
+        Self {
+            name: name.into(),
+            description: String::new(),
+            dt: 1.0 / 60.0,
+            duration: 60.0,
+            gravity: Vec3::ZERO,
+            gains,
+            limits: LimitsSpec::default(),
+            barrier,
+            obstacle_model: ObstacleModel::Exact,
+            tolerances: Tolerances::default(),
+            deflection: Deflection::default(),
+            escape: Escape::default(),
+            safety: Safety::default(),
+            bodies,
+            obstacles: Vec::new(),
+        }
+    }
+}
+
 /// Gains, as physical targets or in the paper's raw form.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]

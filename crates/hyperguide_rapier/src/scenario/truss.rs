@@ -1,14 +1,9 @@
 //! The built-in seven-beam Warren truss (SPEC §7), the paper's numerical result.
 
 use glam::{Mat3, Quat, Vec3};
-use hyperguide_field::{
-    AngularDamping, AngularWeight, AttractiveShape, Barrier, Deflection, Gains, Safety,
-};
+use hyperguide_field::{AngularDamping, AngularWeight, AttractiveShape, Barrier, Gains};
 
 use super::{BodySpec, GainsSpec, LimitsSpec, MassSpec, PoseSpec, Scenario, ShapeSpec};
-use crate::escape::Escape;
-use crate::guidance::Tolerances;
-use crate::separation::ObstacleModel;
 
 /// The closest pair of beams in the assembled truss is this far apart, m (SPEC §7, from an
 /// independent distance library). It exceeds the barrier's `d0 = 0.3 m`, so the goals do
@@ -86,39 +81,30 @@ pub fn truss() -> Scenario {
             }
         })
         .collect();
+    let gains = GainsSpec::Raw(Gains {
+        position_gain: 0.02,
+        velocity_weight: 1.0,
+        damping: 0.02 / 0.15,
+        shape: AttractiveShape::Hyperbolic {
+            smoothing_length: 4.5,
+        },
+        attitude_gain: 0.02,
+        angular_weight: AngularWeight::SpecificInertia,
+        angular_damping: AngularDamping::Ratio(TRUSS_ATTITUDE_DAMPING_RATIO),
+    });
+    let barrier = Barrier::Firas {
+        strength: 0.002,
+        influence: 0.3,
+    };
     Scenario {
-        name: "truss".to_owned(),
         description: "Seven 3 m beams assemble into a Warren truss (Badawy & McInnes, SPEC §7)."
             .to_owned(),
-        dt: 1.0 / 60.0,
         duration: 300.0,
-        gravity: Vec3::ZERO,
-        gains: GainsSpec::Raw(Gains {
-            position_gain: 0.02,
-            velocity_weight: 1.0,
-            damping: 0.02 / 0.15,
-            shape: AttractiveShape::Hyperbolic {
-                smoothing_length: 4.5,
-            },
-            attitude_gain: 0.02,
-            angular_weight: AngularWeight::SpecificInertia,
-            angular_damping: AngularDamping::Ratio(TRUSS_ATTITUDE_DAMPING_RATIO),
-        }),
         limits: LimitsSpec {
             max_force: Some(1.0),
             max_torque: Some(1.0),
         },
-        barrier: Barrier::Firas {
-            strength: 0.002,
-            influence: 0.3,
-        },
-        obstacle_model: ObstacleModel::Exact,
-        tolerances: Tolerances::default(),
-        deflection: Deflection::default(),
-        escape: Escape::default(),
-        safety: Safety::default(),
-        bodies,
-        obstacles: Vec::new(),
+        ..Scenario::new("truss", gains, barrier, bodies)
     }
 }
 

@@ -16,6 +16,11 @@
 //!   the caller falls back to GJK.
 
 use glam::{Mat3, Vec3};
+use rapier3d::math::Pose;
+
+use super::closed::Rounded;
+use super::closed::closest_on_segments;
+use super::{Core, EXACT_TO, Measured, Separation};
 
 /// How close the upper and lower bounds must be for the distance to stand, m.
 const CERTIFIED: f32 = 1e-5;
@@ -227,7 +232,7 @@ impl Axis {
                     let half = shape.half[k] * along;
                     (middle - half, middle + half)
                 };
-                super::closest_on_segments(edge(cuboid, i, normal), edge(other, j, -normal))
+                closest_on_segments(edge(cuboid, i, normal), edge(other, j, -normal))
             }
         }
     }
@@ -277,6 +282,59 @@ fn closest_vertices(cuboid: &Oriented, other: &Oriented) -> (Vec3, Vec3) {
         consider(cuboid.clamp(vertex), vertex);
     }
     best
+}
+
+/// A cuboid and a cuboid or a capsule, by the separating-axis test and its certificate
+/// (see [`cuboid`]); `None` for other pairs, and where the certificate fails (GJK then).
+pub(super) fn cuboid_pair(
+    pos1: &Pose,
+    core1: Core,
+    pos2: &Pose,
+    core2: Core,
+    max_distance: f32,
+) -> Option<Measured> {
+    // The cuboid's frame is the frame of the test; `swap` when it is the second's.
+    let (frame, cuboid, other_pose, other, swap) = match (core1, core2) {
+        (Core::Cuboid(cuboid), other) => (pos1, cuboid, pos2, other, false),
+        (other, Core::Cuboid(cuboid)) => (pos2, cuboid, pos1, other, true),
+        _ => return None,
+    };
+    let relative = frame.inv_mul(other_pose);
+    let (oriented, margin) = match other {
+        Core::Cuboid(box2) => (
+            Oriented {
+                centre: relative.translation,
+                axes: Mat3::from_quat(relative.rotation),
+                half: box2.half_extents,
+            },
+            0.0,
+        ),
+        Core::Rounded(Rounded::Capsule { segment, radius }) => (
+            Oriented::segment(relative * segment.a, relative * segment.b),
+            radius,
+        ),
+        _ => return None,
+    };
+    match cuboid_and_box(cuboid.half_extents, &oriented, max_distance + margin) {
+        Sat::Beyond(gap) => Some(Measured::Beyond(
+            (gap - margin - EXACT_TO).max(max_distance),
+        )),
+        Sat::Undecided => None,
+        Sat::Certified(found) => {
+            let separation = Separation {
+                distance: found.distance - margin,
+                normal: -(frame.rotation * found.normal),
+                witness1: frame * found.point1,
+                witness2: frame * (found.point2 - margin * found.normal),
+            };
+            let separation = if swap {
+                separation.swapped()
+            } else {
+                separation
+            };
+            Some(Measured::from_exact(separation, max_distance))
+        }
+    }
 }
 
 #[cfg(test)]

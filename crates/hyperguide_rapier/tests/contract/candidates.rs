@@ -2,9 +2,9 @@
 //! all-pairs search and the parallel path give the same commands on a moving lattice, and
 //! the lattice never touches.
 
-use crate::lattice::{LatticeShapes, lattice};
 use hyperguide_rapier::scenario::ScenarioWorld;
 use hyperguide_rapier::{CandidateSearch, Guidance, GuidanceError, StepReport};
+use hyperguide_testing::lattice::{LatticeShapes, lattice};
 use rapier3d::prelude::PhysicsWorld;
 
 use hyperguide_testing as common;

@@ -3,11 +3,11 @@
 //! stays guarded; a body closing too fast is not allowed to touch.
 
 use glam::{Quat, Vec3};
-use hyperguide_field::Tuning;
 use hyperguide_rapier::{
     BodySettings, Docking, DockingPhase, Guidance, GuidanceConfig, GuidanceError,
 };
 use hyperguide_testing::free_space;
+use hyperguide_testing::ship;
 use rapier3d::math::Pose;
 use rapier3d::parry::query;
 use rapier3d::prelude::{
@@ -52,29 +52,25 @@ fn ship(world: &mut PhysicsWorld, at: Vec3, rotation: Quat) -> (RigidBodyHandle,
         RigidBodyBuilder::dynamic()
             .translation(at)
             .rotation(rotation.to_scaled_axis()),
-        ColliderBuilder::cuboid(0.3, 0.2, 0.2).mass(10.0),
+        ColliderBuilder::cuboid(
+            ship::HALF_EXTENTS.x,
+            ship::HALF_EXTENTS.y,
+            ship::HALF_EXTENTS.z,
+        )
+        .mass(ship::MASS),
     )
 }
 
 /// The ship's +x face, `+z` out of it.
 fn face() -> Pose {
     Pose::from_parts(
-        Vec3::new(0.3, 0.0, 0.0),
+        Vec3::new(ship::HALF_EXTENTS.x, 0.0, 0.0),
         Quat::from_rotation_y(std::f32::consts::FRAC_PI_2),
     )
 }
 
 fn guidance() -> Guidance {
-    let gains = Tuning {
-        max_accel: 0.2,
-        coast_speed: 0.3,
-        smoothing_length: 2.0,
-        max_angular_accel: 0.2,
-        coast_angular_speed: 0.2,
-        reference_specific_inertia: Some(0.043),
-    }
-    .gains()
-    .unwrap();
+    let gains = ship::TUNING.gains().unwrap();
     Guidance::new(GuidanceConfig {
         default_settings: BodySettings {
             gains,
@@ -118,7 +114,7 @@ fn a_body_docks_with_a_turning_station_touching_only_the_faces() {
     );
     let docking = Docking {
         // Half the diagonal of the ship's 0.4 m square face, and a little.
-        face_radius: 0.3,
+        face_radius: ship::FACE_RADIUS,
         ..Docking::new(station.body, station.port, face())
     };
     let mut guidance = docking_guidance(&world, ship, docking, None);

@@ -1,9 +1,6 @@
 //! The rapier adapter's tests, in one binary: `cargo test -p hyperguide_rapier` exercises
 //! `Guidance` and the scenarios without building bevy.
 
-#[path = "../../benches/support/lattice.rs"]
-mod lattice;
-
 mod arrive;
 mod candidates;
 mod defects;

@@ -92,27 +92,8 @@ fn closest_pass(case: &Case) -> (f32, f32) {
     let mut world = PhysicsWorld::new();
     world.gravity = Vec3::ZERO;
     world.integration_parameters.dt = case.dt;
-    // Place the obstacle at the origin and the mover `gap` away along `direction`,
-    // measured between the shapes.
+    let (offset, gap) = place(case);
     let (q1, q2) = case.rotations;
-    let probe = |offset: f32| {
-        query::distance(
-            &Pose::from_parts(case.direction * offset, q1),
-            &*case.mover.0,
-            &Pose::from_parts(Vec3::ZERO, q2),
-            &*case.obstacle.0,
-        )
-        .unwrap_or(0.0)
-    };
-    let mut offset = case.gap;
-    for _ in 0..40 {
-        let d = probe(offset);
-        if (d - case.gap).abs() < 1e-4 {
-            break;
-        }
-        offset += case.gap - d;
-    }
-    let gap = probe(offset);
     // The fastest closing speed the filter can still stop from (`h ≥ 0`), and a fraction
     // of it, all on the mover.
     let braking = case.accel * if case.both_guided { 2.0 } else { 1.0 };
@@ -136,27 +117,7 @@ fn closest_pass(case: &Case) -> (f32, f32) {
         obstacle_body,
         ColliderBuilder::new(case.obstacle.clone()).density(1000.0),
     );
-    // The field thrusts at the other body with several times what the actuators give;
-    // the barrier is too weak to matter: only the filter stands in the way.
-    let gains = Tuning {
-        max_accel: 4.0 * case.accel,
-        coast_speed: 10.0,
-        smoothing_length: 0.5,
-        ..Tuning::default()
-    }
-    .gains()
-    .unwrap();
-    let config = GuidanceConfig {
-        barrier: Barrier::Firas {
-            strength: 1e-9,
-            influence: 0.3,
-        },
-        deflection: Deflection::OFF,
-        escape: Escape::OFF,
-        safety,
-        ..GuidanceConfig::default()
-    };
-    let mut guidance = Guidance::new(config).unwrap();
+    let (mut guidance, gains) = thrusting_guidance(case, safety);
     let settings = |body: RigidBodyHandle, world: &PhysicsWorld| BodySettings {
         gains,
         limits: ActuatorLimits {
@@ -194,6 +155,54 @@ fn closest_pass(case: &Case) -> (f32, f32) {
         closest = closest.min(d);
     }
     (closest, gap)
+}
+
+/// Where the mover starts along `case.direction` so that its shape is `case.gap` from the
+/// obstacle at the origin, and the gap there: (offset, gap).
+fn place(case: &Case) -> (f32, f32) {
+    let (q1, q2) = case.rotations;
+    let probe = |offset: f32| {
+        query::distance(
+            &Pose::from_parts(case.direction * offset, q1),
+            &*case.mover.0,
+            &Pose::from_parts(Vec3::ZERO, q2),
+            &*case.obstacle.0,
+        )
+        .unwrap_or(0.0)
+    };
+    let mut offset = case.gap;
+    for _ in 0..40 {
+        let d = probe(offset);
+        if (d - case.gap).abs() < 1e-4 {
+            break;
+        }
+        offset += case.gap - d;
+    }
+    (offset, probe(offset))
+}
+
+/// A guidance whose field thrusts at the other body with several times what the actuators
+/// give, and whose barrier is too weak to matter: only the filter stands in the way.
+fn thrusting_guidance(case: &Case, safety: Safety) -> (Guidance, hyperguide_field::Gains) {
+    let gains = Tuning {
+        max_accel: 4.0 * case.accel,
+        coast_speed: 10.0,
+        smoothing_length: 0.5,
+        ..Tuning::default()
+    }
+    .gains()
+    .unwrap();
+    let config = GuidanceConfig {
+        barrier: Barrier::Firas {
+            strength: 1e-9,
+            influence: 0.3,
+        },
+        deflection: Deflection::OFF,
+        escape: Escape::OFF,
+        safety,
+        ..GuidanceConfig::default()
+    };
+    (Guidance::new(config).unwrap(), gains)
 }
 
 proptest! {

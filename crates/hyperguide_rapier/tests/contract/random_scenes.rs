@@ -7,9 +7,8 @@ use hyperguide_testing as common;
 use glam::{Quat, Vec3};
 use hyperguide_field::{Barrier, Tuning};
 use hyperguide_rapier::scenario::{
-    BodySpec, GainsSpec, LimitsSpec, MassSpec, ObstacleSpec, PoseSpec, Scenario, ShapeSpec,
+    BodySpec, GainsSpec, MassSpec, ObstacleSpec, PoseSpec, Scenario, ShapeSpec,
 };
-use hyperguide_rapier::{Deflection, Escape, Safety, Tolerances};
 use rand::{Rng, SeedableRng, rngs::StdRng};
 
 const RING_RADIUS: f32 = 6.0;
@@ -111,32 +110,22 @@ pub fn random_scene(seed: u64) -> Scenario {
             }
         })
         .collect();
+    let gains = GainsSpec::Tuning(Tuning {
+        max_accel: 0.5,
+        coast_speed: 0.5,
+        smoothing_length: 2.0,
+        max_angular_accel: 0.5,
+        coast_angular_speed: 0.5,
+        reference_specific_inertia: None,
+    });
+    let barrier = Barrier::Firas {
+        strength: 0.01,
+        influence: 0.5,
+    };
     Scenario {
-        name: format!("random-{seed}"),
-        description: String::new(),
-        dt: 1.0 / 60.0,
         duration: 150.0,
-        gravity: Vec3::ZERO,
-        gains: GainsSpec::Tuning(Tuning {
-            max_accel: 0.5,
-            coast_speed: 0.5,
-            smoothing_length: 2.0,
-            max_angular_accel: 0.5,
-            coast_angular_speed: 0.5,
-            reference_specific_inertia: None,
-        }),
-        limits: LimitsSpec::default(),
-        barrier: Barrier::Firas {
-            strength: 0.01,
-            influence: 0.5,
-        },
-        obstacle_model: Default::default(),
-        tolerances: Tolerances::default(),
-        deflection: Deflection::default(),
-        escape: Escape::default(),
-        safety: Safety::default(),
-        bodies,
         obstacles,
+        ..Scenario::new(format!("random-{seed}"), gains, barrier, bodies)
     }
 }
 

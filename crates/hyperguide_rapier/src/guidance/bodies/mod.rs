@@ -43,13 +43,7 @@ impl Guidance {
         let (guided, neighbours, pair_slots) = (&self.bodies, &self.neighbours, &self.pair_slots);
         let scratch = &mut self.scratch;
         let (readings, brakings) = (&scratch.readings, &scratch.brakings);
-        let partners = Partners {
-            guided: &scratch.partners,
-            movers: &self.movers,
-            colliders: world.colliders,
-            bodies,
-            gravity: world.gravity,
-        };
+        let partners = Partners::new(&scratch.partners, &self.movers, world, bodies);
         scratch.body_steps.resize(guided.len(), BodyStep::scratch());
         fill(self.config.parallel, &mut scratch.body_steps, |i| {
             // Every reading is a snapshot once the unguidable bodies are dropped.

@@ -1,18 +1,12 @@
 //! The lattice assembly scene of the benchmarks and of the adapter's scaling tests: N
 //! bodies on a jittered cubic grid fly to a second grid, shifted half a cell, so that
 //! every body has neighbours within `d0` for the whole run.
-//!
-//! Shared by path (`#[path]`) between `benches/`, `examples/bench_report.rs` and `tests/`,
-//! so that it stays out of the crate's public API.
-
-#![allow(dead_code, reason = "each user of the scene takes a part")]
 
 use glam::{Quat, Vec3};
 use hyperguide_field::{Barrier, Tuning};
 use hyperguide_rapier::scenario::{
     BodySpec, GainsSpec, LimitsSpec, MassSpec, ObstacleSpec, PoseSpec, Scenario, ShapeSpec,
 };
-use hyperguide_rapier::{Deflection, Escape, ObstacleModel, Safety, Tolerances};
 use rand::{Rng, SeedableRng, rngs::StdRng};
 
 /// The grid spacing, m. With `d0 = 0.5 m`, every beam and capsule is within `d0` of at
@@ -67,35 +61,26 @@ pub fn lattice(count: usize, shapes: LatticeShapes, seed: u64) -> Scenario {
             body(n, mixed_shape(kind), start, goal, false)
         })
         .collect();
+    let gains = GainsSpec::Tuning(Tuning {
+        max_accel: 0.5,
+        coast_speed: 0.5,
+        smoothing_length: 2.0,
+        ..Tuning::default()
+    });
+    let barrier = Barrier::Firas {
+        strength: 0.01,
+        influence: 0.5,
+    };
     Scenario {
-        name: format!("lattice-{count}"),
         description: format!(
             "{count} bodies ({shapes:?}) shift half a cell on a {a} m lattice (benchmark scene)."
         ),
-        dt: 1.0 / 60.0,
         duration: 20.0,
-        gravity: Vec3::ZERO,
-        gains: GainsSpec::Tuning(Tuning {
-            max_accel: 0.5,
-            coast_speed: 0.5,
-            smoothing_length: 2.0,
-            ..Tuning::default()
-        }),
         limits: LimitsSpec {
             max_force: Some(2.0),
             max_torque: Some(2.0),
         },
-        barrier: Barrier::Firas {
-            strength: 0.01,
-            influence: 0.5,
-        },
-        obstacle_model: ObstacleModel::Exact,
-        tolerances: Tolerances::default(),
-        deflection: Deflection::default(),
-        escape: Escape::default(),
-        safety: Safety::default(),
-        bodies,
-        obstacles: Vec::new(),
+        ..Scenario::new(format!("lattice-{count}"), gains, barrier, bodies)
     }
 }
 

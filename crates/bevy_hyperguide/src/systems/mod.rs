@@ -1,0 +1,21 @@
+//! The plugin's systems, by job, in the order [`HyperguideSystems`](crate::HyperguideSystems)
+//! runs them.
+//!
+//! | set | file | what |
+//! |---|---|---|
+//! | `Follow` | `follow.rs` | followed goals from their targets |
+//! | `Register` | `register.rs`, `dock.rs` | new, changed and removed goals; dockings |
+//! | `Guide` | `guide.rs` | the guidance's step |
+//! | `Publish` | `publish.rs` | the telemetry and the messages |
+
+mod dock;
+mod follow;
+mod guide;
+mod publish;
+mod register;
+
+pub(crate) use dock::dock_entities;
+pub(crate) use follow::follow_targets;
+pub(crate) use guide::guide;
+pub(crate) use publish::publish;
+pub(crate) use register::register_goals;

@@ -1,0 +1,88 @@
+//! Publishing each step: the telemetry, and the convergence, stall, docking and drop
+//! messages.
+
+use bevy::ecs::system::SystemParam;
+use bevy::prelude::*;
+use bevy_rapier3d::plugin::context::{
+    DefaultRapierContext, RapierContextColliders, RapierRigidBodySet,
+};
+
+use super::dock::docked_messages;
+use crate::state::{DockingBook, GuidanceState};
+use crate::telemetry::{
+    BodyConverged, BodyDocked, BodyStalled, GuidanceDropped, GuidanceTelemetry,
+};
+
+/// What publishing reports.
+#[derive(SystemParam)]
+pub(crate) struct PublishMessages<'w> {
+    converged: MessageWriter<'w, BodyConverged>,
+    stalled: MessageWriter<'w, BodyStalled>,
+    dropped: MessageWriter<'w, GuidanceDropped>,
+    docked: MessageWriter<'w, BodyDocked>,
+}
+
+pub(crate) fn publish(
+    mut state: ResMut<GuidanceState>,
+    mut telemetry: ResMut<GuidanceTelemetry>,
+    context: Query<(&RapierRigidBodySet, &RapierContextColliders), With<DefaultRapierContext>>,
+    mut book: ResMut<DockingBook>,
+    mut messages: PublishMessages,
+) {
+    let (state, book) = (&mut *state, &mut *book);
+    if !state.stepped {
+        return;
+    }
+    let report = state.guidance.report();
+    for dropped in &report.dropped {
+        if let Some(&entity) = state.entities.get(&dropped.handle) {
+            warn!("guided entity {entity} left guidance: {:?}", dropped.reason);
+            messages.dropped.write(GuidanceDropped {
+                entity,
+                reason: dropped.reason,
+            });
+        }
+    }
+    let telemetry = &mut *telemetry;
+    telemetry.report.clone_from(report);
+    telemetry.steps += 1;
+    telemetry.bodies.clear();
+    for body in &report.bodies {
+        let Some(&entity) = state.entities.get(&body.handle) else {
+            continue;
+        };
+        telemetry.bodies.push((entity, *body));
+        if body.converged && state.converged.insert(entity) {
+            messages.converged.write(BodyConverged(entity));
+        } else if !body.converged {
+            state.converged.remove(&entity);
+        }
+        docked_messages(
+            &mut book.docked,
+            entity,
+            body.docking.map(|d| d.phase),
+            &mut messages.docked,
+        );
+        if body.stalled && state.stalled.insert(entity) {
+            messages.stalled.write(BodyStalled(entity));
+        } else if !body.stalled {
+            state.stalled.remove(&entity);
+        }
+    }
+    telemetry.closest_pair = report.min_separation_pair.and_then(|pair| {
+        let (set, colliders) = context.single().ok()?;
+        let first = state.entities.get(&pair.body1).copied()?;
+        let second = pair
+            .body2
+            .and_then(|h| set.rigid_body_entity(h))
+            .or_else(|| colliders.collider_entity(pair.collider2));
+        Some((first, second))
+    });
+    let dropped: Vec<_> = report.dropped.iter().map(|d| d.handle).collect();
+    for handle in dropped {
+        if let Some(entity) = state.entities.get(&handle).copied() {
+            state.forget(entity);
+            book.forget(entity);
+        }
+    }
+}

@@ -1,0 +1,170 @@
+//! Registering guided entities: new and changed goals, gains, limits and gravity
+//! compensation go to the guidance; removed goals leave it.
+
+use bevy::ecs::entity::Entities;
+use bevy::ecs::system::SystemParam;
+use bevy::prelude::*;
+use bevy_rapier3d::plugin::context::{DefaultRapierContext, RapierRigidBodySet};
+use bevy_rapier3d::prelude::RapierRigidBodyHandle;
+use bevy_rapier3d::rapier::prelude::RigidBodySet;
+use hyperguide_rapier::{BodySettings, DropReason, GuidanceError, centre_of_mass_goal};
+
+use crate::components::{GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits};
+use crate::follow::GoalFollows;
+use crate::state::{DockingBook, GuidanceState};
+use crate::telemetry::{GuidanceDropped, GuidanceRejected};
+
+type GoalQuery<'w, 's> = Query<
+    'w,
+    's,
+    (
+        Entity,
+        &'static GuidanceGoal,
+        Option<&'static RapierRigidBodyHandle>,
+        Option<&'static GuidanceGains>,
+        Option<&'static GuidanceLimits>,
+        Has<GravityCompensation>,
+        Has<GoalFollows>,
+    ),
+>;
+
+/// One row of [`GoalQuery`].
+type GoalRow<'a> = (
+    Entity,
+    &'a GuidanceGoal,
+    Option<&'a RapierRigidBodyHandle>,
+    Option<&'a GuidanceGains>,
+    Option<&'a GuidanceLimits>,
+    bool,
+    bool,
+);
+
+type ChangedGoals = Or<(
+    Changed<GuidanceGoal>,
+    Changed<GuidanceGains>,
+    Changed<GuidanceLimits>,
+    Added<GravityCompensation>,
+    Added<RapierRigidBodyHandle>,
+)>;
+
+/// What registration reports.
+#[derive(SystemParam)]
+pub(crate) struct RegisterMessages<'w> {
+    rejected: MessageWriter<'w, GuidanceRejected>,
+    dropped: MessageWriter<'w, GuidanceDropped>,
+}
+
+/// The entities whose guidance changed this run.
+#[derive(SystemParam)]
+pub(crate) struct GoalChanges<'w, 's> {
+    goals: GoalQuery<'w, 's>,
+    changed: Query<'w, 's, Entity, (With<GuidanceGoal>, ChangedGoals)>,
+    removed_goals: RemovedComponents<'w, 's, GuidanceGoal>,
+    removed_compensation: RemovedComponents<'w, 's, GravityCompensation>,
+}
+
+pub(crate) fn register_goals(
+    mut state: ResMut<GuidanceState>,
+    mut book: ResMut<DockingBook>,
+    mut context: Query<&mut RapierRigidBodySet, With<DefaultRapierContext>>,
+    mut changes: GoalChanges,
+    entities: &Entities,
+    mut messages: RegisterMessages,
+) {
+    let Ok(mut set) = context.single_mut() else {
+        return;
+    };
+    let (state, book) = (&mut *state, &mut *book);
+    for entity in changes.removed_goals.read() {
+        let Some(handle) = state.forget(entity) else {
+            continue;
+        };
+        book.forget(entity);
+        // The body may already be gone (despawned with its entity); that is fine.
+        let _ = state.guidance_mut().remove(&mut set.bodies, handle);
+        if !entities.contains(entity) {
+            warn!("guided entity {entity} was despawned; its guidance stopped");
+            messages.dropped.write(GuidanceDropped {
+                entity,
+                reason: DropReason::Removed,
+            });
+        }
+    }
+    let goals = &changes.goals;
+    let to_register: Vec<Entity> = changes
+        .changed
+        .iter()
+        .chain(
+            changes
+                .removed_compensation
+                .read()
+                .filter(|&e| goals.contains(e)),
+        )
+        .collect();
+    for entity in to_register {
+        if let Ok(row) = goals.get(entity) {
+            register(state, book, &mut set.bodies, row, &mut messages);
+        }
+    }
+}
+
+/// Registers one entity, gives it its new goal, or reports why it cannot be guided.
+fn register(
+    state: &mut GuidanceState,
+    book: &mut DockingBook,
+    bodies: &mut RigidBodySet,
+    (entity, goal, handle, gains, limits, compensation, follows): GoalRow<'_>,
+    messages: &mut RegisterMessages,
+) {
+    let Some(&RapierRigidBodyHandle(handle)) = handle else {
+        let error = "the entity has no rapier rigid body (add a dynamic `RigidBody`)".to_owned();
+        warn!("GuidanceGoal on {entity} ignored: {error}");
+        messages.rejected.write(GuidanceRejected { entity, error });
+        return;
+    };
+    let defaults = state.guidance().config().default_settings;
+    let settings = BodySettings {
+        gains: gains.map_or(defaults.gains, |g| g.0),
+        limits: limits.map_or(defaults.limits, |l| l.0),
+        gravity_compensation: compensation,
+    };
+    // Only the goal changed: a followed goal moves on, one set by hand starts over.
+    let goal_only = state.handle(entity) == Some(handle)
+        && state.guidance().settings(handle) == Some(&settings);
+    let guidance = state.guidance_mut();
+    let outcome = match bodies.get(handle) {
+        None => Err(GuidanceError::UnknownBody(handle)),
+        Some(body) => {
+            let goal = centre_of_mass_goal(body, goal.as_goal());
+            match (goal_only, follows) {
+                (true, true) => guidance.move_goal(handle, goal),
+                (true, false) => guidance.set_goal(handle, goal),
+                (false, _) => guidance.register_with(bodies, handle, goal, settings),
+            }
+        }
+    };
+    match outcome {
+        Ok(()) if goal_only && follows => {}
+        Ok(()) => {
+            // Re-added under a new handle (its rapier body was replaced): the old handle is
+            // no longer this entity's, and must not be guided or dropped in its name.
+            if let Some(old) = state.remember(entity, handle)
+                && old != handle
+            {
+                let _ = state.guidance_mut().remove(bodies, old);
+            }
+        }
+        Err(error) => {
+            // A body that was guided and now cannot be (e.g. made kinematic) stops.
+            if let Some(old) = state.forget(entity) {
+                book.forget(entity);
+                let _ = state.guidance_mut().remove(bodies, old);
+            }
+            warn!("GuidanceGoal on {entity} rejected: {error}");
+            messages.rejected.write(GuidanceRejected {
+                entity,
+                error: error.to_string(),
+            });
+        }
+    }
+}

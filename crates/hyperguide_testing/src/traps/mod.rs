@@ -1,0 +1,250 @@
+//! The scenes that trap potential fields, as seeded families, and a runner that measures
+//! what the guidance does in them: trapbench's scenes, and the tests' (SPEC §10).
+//!
+//! | file | what |
+//! |---|---|
+//! | `mod.rs` | the runner, and the families by name |
+//! | `build.rs` | the bodies, obstacles and gains the scenes are made of |
+//! | `obstacles.rs` | static traps: a wall, a cup, clutter |
+//! | `crowds.rs` | bodies that trap each other: swaps, tight crowds, crossing beams, the truss |
+
+mod build;
+mod crowds;
+mod obstacles;
+
+use hyperguide_field::{Deflection, Safety};
+use hyperguide_rapier::scenario::{BodySpec, Scenario, ScenarioWorld};
+use hyperguide_rapier::{Escape, StepReport};
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+use rapier3d::parry::query;
+use rapier3d::pipeline::PhysicsWorld;
+
+use build::finish;
+pub use build::{Kind, TUNING};
+use crowds::{crossing, swap, tight, truss_order};
+pub use crowds::{crossing_beams, crossing_pair, symmetric_swap};
+use obstacles::{clutter, cup, wall};
+
+/// Closer than this counts as a contact, m.
+pub const CONTACT: f32 = 0.01;
+
+/// What one run of one scene did.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Outcome {
+    /// Every body arrived by the deadline.
+    pub arrived: bool,
+    /// Some pair came within 1 cm, or touched.
+    pub contact: bool,
+    /// The smallest separation seen over the pairs the guidance measured, m.
+    pub min_separation: f32,
+    /// Arrival time over the straight-line time at coast speed.
+    pub time_ratio: Option<f64>,
+    /// The largest position error at the end, m.
+    pub final_error: f32,
+    /// Stall events (a body flagged stalled, from when it was not).
+    pub stalls: u32,
+    /// Stalls of a body that then arrived without any escape switch of its own in between,
+    /// and that did not end with a body that held it making way (see
+    /// `BodyReport::waiting`).
+    pub false_stalls: u32,
+}
+
+/// Which guidance runs a scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Variant {
+    /// The paper's law: deflection, escape and safety filter off.
+    Plain,
+    /// The defaults: deflection, escape and safety filter on.
+    Full,
+}
+
+/// What [`run_guided`] calls after every guidance step, before rapier's.
+pub type Observer<'a> = dyn FnMut(&ScenarioWorld, &StepReport) + 'a;
+
+/// Runs a scene under the guidance, with or without the deflection and the escape, until
+/// every body has arrived or the deadline; `observe` sees every step's report.
+pub fn run_guided(
+    scene: &Scene,
+    variant: Variant,
+    mut observe: Option<&mut Observer<'_>>,
+) -> Outcome {
+    let mut scenario = scene.scenario.clone();
+    if variant == Variant::Plain {
+        scenario.deflection = Deflection::OFF;
+        scenario.escape = Escape::OFF;
+        scenario.safety = Safety::OFF;
+    }
+    let dt = scenario.dt;
+    let mut world: ScenarioWorld = scenario.build().expect("a generated scene builds");
+    let steps = (scene.deadline() / dt).ceil() as usize;
+    let count = world.bodies.len();
+    let mut outcome = Outcome {
+        min_separation: f32::INFINITY,
+        ..Outcome::default()
+    };
+    // Per body: the escape switches at each stall's start, and whether the stall ended
+    // with a body that held it making way; and the switches at its arrival.
+    let mut stall_starts: Vec<Vec<(u32, bool)>> = vec![Vec::new(); count];
+    let mut arrived: Vec<Option<u32>> = vec![None; count];
+    let mut was_stalled = vec![false; count];
+    let mut resting = 0usize;
+    for _ in 0..steps {
+        world.guidance.step_world(&mut world.world);
+        if let Some(observe) = observe.as_mut() {
+            observe(&world, world.guidance.report());
+        }
+        let report = world.guidance.report();
+        outcome.final_error = report.max_position_error();
+        // The report covers the pairs within d0; until one has come that close, measure
+        // every pair, so that the minimum is over all of them.
+        let closest = if report.min_separation.is_finite()
+            || outcome.min_separation <= scene.scenario.barrier.influence()
+        {
+            report.min_separation
+        } else {
+            min_separation_of_all(&world)
+        };
+        outcome.min_separation = outcome.min_separation.min(closest);
+        outcome.contact |= report.min_separation < CONTACT || report.overlapping_pairs > 0;
+        for (i, body) in report.bodies.iter().enumerate() {
+            if body.stalled && !was_stalled[i] {
+                stall_starts[i].push((body.escape_switches, false));
+            }
+            if !body.stalled
+                && was_stalled[i]
+                && body.waiting
+                && let Some(last) = stall_starts[i].last_mut()
+            {
+                last.1 = true;
+            }
+            was_stalled[i] = body.stalled;
+            if body.converged && arrived[i].is_none() {
+                arrived[i] = Some(body.escape_switches);
+            }
+        }
+        if report.converged {
+            outcome.arrived = true;
+            outcome.time_ratio = Some(report.time / f64::from(scene.straight_time()));
+            break;
+        }
+        // The plain law in a static scene at rest stays at rest: its run is decided.
+        let at_rest = report
+            .bodies
+            .iter()
+            .all(|b| b.speed < 1e-5 && b.angular_speed < 1e-5);
+        resting = if at_rest { resting + 1 } else { 0 };
+        if variant == Variant::Plain && resting > 60 {
+            break;
+        }
+        world.world.step();
+        outcome.contact |= touching(&world.world);
+    }
+    for (starts, arrival) in stall_starts.iter().zip(&arrived) {
+        outcome.stalls += starts.len() as u32;
+        if let Some(at) = arrival {
+            outcome.false_stalls += starts
+                .iter()
+                .filter(|&&(switches, given_way)| switches == *at && !given_way)
+                .count() as u32;
+        }
+    }
+    outcome
+}
+
+/// Whether rapier's narrow phase has any pair in contact.
+#[must_use]
+pub fn touching(world: &PhysicsWorld) -> bool {
+    world
+        .narrow_phase
+        .contact_pairs()
+        .any(|pair| pair.has_any_active_contact())
+}
+
+/// The smallest exact distance between a body's collider and any other collider, m.
+fn min_separation_of_all(world: &ScenarioWorld) -> f32 {
+    let colliders = &world.world.colliders;
+    let mut closest = f32::INFINITY;
+    for (i, &a) in world.body_colliders.iter().enumerate() {
+        let others = world.body_colliders[i + 1..]
+            .iter()
+            .chain(&world.obstacle_colliders);
+        for &b in others {
+            let (a, b) = (&colliders[a], &colliders[b]);
+            if let Ok(d) = query::distance(a.position(), a.shape(), b.position(), b.shape()) {
+                closest = closest.min(d);
+            }
+        }
+    }
+    closest
+}
+
+/// The families, in the order of the table.
+pub const FAMILIES: [&str; 7] = [
+    "wall", "cup", "clutter", "swap", "tight", "crossing", "truss",
+];
+
+/// One generated scene, and what the time ratio is measured against.
+pub struct Scene {
+    /// The scene.
+    pub scenario: Scenario,
+    /// The longest straight-line distance from a start to its goal, m.
+    pub straight_distance: f32,
+    /// The coast speed of the gains, m/s.
+    pub coast_speed: f32,
+    /// Every body is a ball (the scenes the ORCA peer can run).
+    pub balls_only: bool,
+}
+
+impl Scene {
+    /// The straight-line time at coast speed, s.
+    pub fn straight_time(&self) -> f32 {
+        self.straight_distance / self.coast_speed
+    }
+
+    /// The deadline: 3 × the straight-line time + 60 s.
+    pub fn deadline(&self) -> f32 {
+        3.0 * self.straight_time() + 60.0
+    }
+
+    /// The body with the longest way to go, alone in empty space: its time ratio is the
+    /// floor the law itself sets (the acceleration and the final approach), which no
+    /// avoidance can beat.
+    #[must_use]
+    pub fn free_flight(&self) -> Scene {
+        let mut scenario = self.scenario.clone();
+        let longest = scenario
+            .bodies
+            .iter()
+            .enumerate()
+            .max_by(|a, b| {
+                let length = |b: &BodySpec| b.start.position.distance(b.goal.position);
+                length(a.1).total_cmp(&length(b.1))
+            })
+            .map_or(0, |(i, _)| i);
+        scenario.bodies = vec![scenario.bodies.swap_remove(longest)];
+        scenario.obstacles.clear();
+        finish(scenario)
+    }
+}
+
+/// The scene of `family` for `seed`.
+pub fn scene(family: &str, seed: u64) -> Scene {
+    let mut rng = StdRng::seed_from_u64(seed ^ family_salt(family));
+    match family {
+        "wall" => wall(&mut rng, seed),
+        "cup" => cup(&mut rng, seed),
+        "clutter" => clutter(&mut rng, seed),
+        "swap" => swap(&mut rng, seed),
+        "tight" => tight(&mut rng, seed),
+        "crossing" => crossing(&mut rng, seed),
+        "truss" => truss_order(&mut rng, seed),
+        other => panic!("unknown family `{other}`"),
+    }
+}
+
+fn family_salt(family: &str) -> u64 {
+    family.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
+    })
+}
