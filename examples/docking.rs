@@ -140,6 +140,7 @@ fn main() -> ExitCode {
     let demo = Demo {
         name: "docking",
         dt: 1.0 / 60.0,
+        gravity: Vec3::ZERO,
         duration: 400.0,
         steps_per_frame: None,
         config: GuidanceConfig::default(),
@@ -156,6 +157,7 @@ fn main() -> ExitCode {
             let log = world.resource::<Log>();
             log.docked_at.is_some_and(|t| log.time > t + HOLD)
         },
+        finish: demo::nothing_more,
     };
     demo::run(demo, |app| {
         app.add_systems(demo::PhysicsStep, measure.in_set(Measure));

@@ -169,6 +169,7 @@ fn main() -> ExitCode {
     let demo = Demo {
         name: "follow",
         dt: 1.0 / 60.0,
+        gravity: Vec3::ZERO,
         duration: 180.0,
         steps_per_frame: None,
         config: demo::ball_config(),
@@ -182,6 +183,7 @@ fn main() -> ExitCode {
         hud,
         summary,
         done: |_| false,
+        finish: demo::nothing_more,
     };
     demo::run(demo, |app| {
         app.add_systems(

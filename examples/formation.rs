@@ -180,6 +180,7 @@ fn main() -> ExitCode {
     let demo = Demo {
         name: "formation",
         dt: 1.0 / 60.0,
+        gravity: Vec3::ZERO,
         duration: 240.0,
         steps_per_frame: None,
         config: demo::ball_config(),
@@ -193,6 +194,7 @@ fn main() -> ExitCode {
         hud,
         summary,
         done: |_| false,
+        finish: demo::nothing_more,
     };
     demo::run(demo, |app| {
         app.add_systems(

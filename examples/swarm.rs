@@ -176,6 +176,7 @@ fn main() -> ExitCode {
     let demo = Demo {
         name: "swarm",
         dt: 1.0 / 60.0,
+        gravity: Vec3::ZERO,
         duration: 20.0,
         steps_per_frame: Some(1),
         config: demo::ball_config(),
@@ -189,6 +190,7 @@ fn main() -> ExitCode {
         hud,
         summary,
         done: |_| false,
+        finish: demo::nothing_more,
     };
     demo::run(demo, |app| {
         app.add_systems(First, frame_start)

@@ -1,5 +1,5 @@
-//! The harness the `follow`, `formation`, `docking` and `swarm` examples share: the same
-//! command line, clock, window, keys and HUD as the truss demo, and a `summary.json`.
+//! The harness every example shares, the truss demo's included: one command line, clock,
+//! window, keys and HUD, and a `summary.json`.
 //!
 //! An example describes itself as a [`Demo`]: how to spawn its scene, what its HUD says,
 //! what its summary holds, and when it is done. Its own systems go in [`Steer`] (before
@@ -7,7 +7,7 @@
 
 mod view;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
@@ -51,6 +51,8 @@ pub struct Demo {
     pub name: &'static str,
     /// The physics step, s.
     pub dt: f32,
+    /// The world's gravity, m/s².
+    pub gravity: Vec3,
     /// Simulated seconds to run.
     pub duration: f32,
     /// Physics steps per frame when headless, or `None` for as many as fit in 30 ms (as in
@@ -68,6 +70,15 @@ pub struct Demo {
     pub summary: fn(&World) -> serde_json::Value,
     /// Done before `duration` (e.g. docked and held): the run ends.
     pub done: fn(&World) -> bool,
+    /// After `summary.json`: the example's other outputs, in the output directory, and its
+    /// verdict; an error fails a headless run (exit code 1).
+    pub finish: fn(&mut World, &Path) -> Result<(), String>,
+}
+
+/// A [`Demo::finish`] with nothing more to write, that never fails the run.
+#[allow(dead_code, reason = "the truss has a verdict of its own")]
+pub fn nothing_more(_: &mut World, _: &Path) -> Result<(), String> {
+    Ok(())
 }
 
 /// The schedule that holds one physics step: the example's steering, bevy_rapier, the
@@ -137,8 +148,13 @@ pub fn ball_config() -> GuidanceConfig {
 }
 
 /// Runs `demo` with the command line's arguments; `setup` adds the example's systems.
+#[allow(dead_code, reason = "the truss parses a command line of its own")]
 pub fn run(demo: Demo, setup: impl FnOnce(&mut App)) -> ExitCode {
-    let args = Args::parse();
+    run_with(demo, Args::parse(), setup)
+}
+
+/// [`run`] with these arguments.
+pub fn run_with(demo: Demo, args: Args, setup: impl FnOnce(&mut App)) -> ExitCode {
     let mut app = App::new();
     if args.headless {
         app.add_plugins((
@@ -167,7 +183,7 @@ pub fn run(demo: Demo, setup: impl FnOnce(&mut App)) -> ExitCode {
                 },
                 rapier_configuration: {
                     let mut configuration = RapierConfiguration::new(1.0);
-                    configuration.gravity = Vec3::ZERO;
+                    configuration.gravity = demo.gravity;
                     configuration
                 },
             },
@@ -221,7 +237,7 @@ fn spawn_scene(world: &mut World) {
 
 /// Runs the physics schedule as many times as the clock owes this frame, then ends the
 /// run once the example is done or its time is up.
-fn advance(world: &mut World) {
+pub fn advance(world: &mut World) {
     // Wall time per frame for physics when not in real time; the screenshot mode spends
     // more, since a frame rendered in software is what costs there.
     let budget = if world.resource::<Args>().screenshot.is_some() {
@@ -286,12 +302,17 @@ fn finish(world: &mut World) {
     let written = std::fs::create_dir_all(&out)
         .and_then(|()| std::fs::write(out.join("summary.json"), &text));
     println!("{text}");
-    if let Err(error) = written {
-        eprintln!("error: cannot write {}: {error}", out.display());
-        world.write_message(AppExit::error());
-        return;
+    let verdict = written
+        .map_err(|error| format!("cannot write {}: {error}", out.display()))
+        .and_then(|()| (demo.finish)(world, &out));
+    if let Err(error) = &verdict {
+        eprintln!("error: {error}");
     }
-    if args.headless {
-        world.write_message(AppExit::Success);
+    if args.headless || verdict.is_err() {
+        world.write_message(if verdict.is_ok() {
+            AppExit::Success
+        } else {
+            AppExit::error()
+        });
     }
 }

@@ -12,8 +12,9 @@ use crate::components::GuidanceGoal;
 ///
 /// While it docks, the docking sets the goal: the entity's [`GuidanceGoal`] (which this
 /// component requires) is not used, and changing it starts the docking over. Remove this
-/// component to undock; the body then holds its last goal. [`BodyDocked`](crate::BodyDocked) is sent when it
-/// docks, and the telemetry's body report carries the docking's figures.
+/// component to undock; the body then holds its last goal.
+/// [`BodyDocked`](crate::BodyDocked) is sent when it docks, and the telemetry's body report
+/// carries the docking's figures.
 #[derive(Component, Reflect, Clone, Copy, Debug, PartialEq)]
 #[reflect(opaque)]
 #[reflect(Component, Debug, PartialEq, Clone)]

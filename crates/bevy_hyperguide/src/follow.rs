@@ -17,7 +17,8 @@ use crate::components::GuidanceGoal;
 /// - **Chains.** Every follower reads its target's physics state as it is before the coming
 ///   step, so `A` following `B` following `C` lags no step per link.
 /// - **Losing the target.** When the target is despawned (or has no pose), the plugin sends
-///   [`FollowTargetLost`], removes this component, and holds the last goal, at rest.
+///   [`FollowTargetLost`](crate::FollowTargetLost), removes this component, and holds the
+///   last goal, at rest.
 /// - **Continuity.** The goal moves on without starting the body's stall detection and
 ///   escape over (`Guidance::move_goal`), as a goal you change yourself would.
 #[derive(Component, Reflect, Clone, Copy, Debug, PartialEq)]

@@ -1,4 +1,4 @@
-//! Superquadric obstacles, the paper's obstacle model (SPEC §6; the paper's refs [7], [11]).
+//! Superquadric obstacles, the paper's obstacle model (SPEC §6; the paper's refs \[7\], \[11\]).
 
 use glam::{Quat, Vec3};
 

@@ -5,9 +5,8 @@
 mod outputs;
 mod plot;
 
-pub use outputs::finish;
+pub use outputs::{finish, summary};
 
-use bevy::ecs::schedule::SystemSet;
 use bevy::prelude::*;
 use bevy_rapier3d::plugin::context::{
     DefaultRapierContext, RapierContextColliders, RapierRigidBodySet,
@@ -18,21 +17,19 @@ use hyperguide::bevy::{GuidanceState, GuidanceTelemetry, ScenarioResource};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
-use crate::{Args, Clock, PhysicsStep};
-
-/// The recorder's set, after the guidance publishes and before rapier steps.
-#[derive(SystemSet, Debug, Clone, PartialEq, Eq, Hash)]
-pub struct Record;
+use crate::RecordEvery;
+use crate::demo::{self, Args, Clock, Demo, Measure, PhysicsStep};
 
 /// Records every physics step, and shows the headless progress bar.
 pub struct RecordPlugin;
 
 impl Plugin for RecordPlugin {
     fn build(&self, app: &mut App) {
+        // After the guidance publishes and before rapier steps.
         app.init_resource::<Recording>()
-            .add_systems(PhysicsStep, record.in_set(Record))
+            .add_systems(PhysicsStep, record.in_set(Measure))
             .add_systems(Startup, start_progress_bar)
-            .add_systems(Update, update_progress_bar.after(crate::advance));
+            .add_systems(Update, update_progress_bar.after(demo::advance));
     }
 }
 
@@ -90,15 +87,9 @@ pub struct Recording {
     contact_pairs: Vec<(String, String)>,
     safety_active_steps: u64,
     infeasible_steps: u64,
-    written: bool,
 }
 
 impl Recording {
-    /// The simulated time of the last recorded state, s.
-    pub fn time(&self, dt: f64) -> f64 {
-        self.step.saturating_sub(1) as f64 * dt
-    }
-
     pub fn assembled(&self) -> bool {
         self.assembled
     }
@@ -110,13 +101,21 @@ impl Recording {
 }
 
 /// The names of the bodies stalled in the latest step.
-pub fn stalled_now(telemetry: &GuidanceTelemetry, names: &Query<&Name>) -> Vec<String> {
-    telemetry
+pub fn stalled_now(world: &World) -> Vec<String> {
+    world
+        .resource::<GuidanceTelemetry>()
         .bodies
         .iter()
         .filter(|(_, body)| body.stalled)
-        .map(|(entity, _)| name_of(names, Some(*entity)))
+        .map(|(entity, _)| name_in(world, Some(*entity)))
         .collect()
+}
+
+/// A body's name, or `?`.
+pub fn name_in(world: &World, entity: Option<Entity>) -> String {
+    entity
+        .and_then(|e| world.get::<Name>(e))
+        .map_or_else(|| "?".to_owned(), |n| n.as_str().to_owned())
 }
 
 pub fn name_of(names: &Query<&Name>, entity: Option<Entity>) -> String {
@@ -130,7 +129,7 @@ fn record(
     telemetry: Res<GuidanceTelemetry>,
     state: Res<GuidanceState>,
     scenario: Res<ScenarioResource>,
-    args: Res<Args>,
+    every: Res<RecordEvery>,
     context: Query<(&RapierRigidBodySet, &RapierContextColliders), With<DefaultRapierContext>>,
     names: Query<&Name>,
 ) {
@@ -161,7 +160,7 @@ fn record(
         r.assembled = true;
         r.time_to_assemble = Some(t);
     }
-    if r.step.is_multiple_of(args.record_every) {
+    if r.step.is_multiple_of(every.0) {
         r.steps.push(StepRow {
             t,
             w: report.w,
@@ -274,11 +273,11 @@ fn record_contacts(
 #[derive(Resource)]
 struct Progress(ProgressBar);
 
-fn start_progress_bar(mut commands: Commands, args: Res<Args>, clock: Res<Clock>) {
+fn start_progress_bar(mut commands: Commands, args: Res<Args>, demo: Res<Demo>) {
     if !args.headless {
         return;
     }
-    let bar = ProgressBar::new(clock.total);
+    let bar = ProgressBar::new((demo.duration / demo.dt).round() as u64);
     bar.set_style(
         ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} steps ({per_sec}, eta {eta}) {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -293,9 +292,4 @@ fn update_progress_bar(bar: Option<Res<Progress>>, clock: Res<Clock>, recording:
             bar.0.set_message("assembled");
         }
     }
-}
-
-/// Starts the recording over (the restart key).
-pub fn restart(recording: &mut Recording) {
-    *recording = Recording::default();
 }

@@ -1,17 +1,14 @@
-//! The demo's outputs: summary.json, trajectory.csv and steps.csv, then profile.png, and
-//! the one-line summary it prints.
+//! The demo's outputs: summary.json's contents (the harness writes it), trajectory.csv and
+//! steps.csv, then profile.png, and the one-line summary it prints.
 
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::Path;
 
-use bevy::ecs::system::SystemState;
 use bevy::prelude::*;
 use hyperguide::bevy::{GuidanceState, GuidanceTelemetry, ScenarioResource};
 use serde::Serialize;
 
-use super::{Progress, Recording, name_of, plot, stalled_now};
-use crate::{Args, Clock};
+use super::{Progress, Recording, name_in, plot, stalled_now};
+use crate::demo::Clock;
 
 /// summary.json. The flags and extremes are latched over the run (`assembled` stays true
 /// once every beam converged, the minima, maxima and counts are over every step);
@@ -62,63 +59,21 @@ struct StallSpan {
 }
 
 /// Writes the outputs once, prints the summary, and in headless mode exits.
-pub fn finish(world: &mut World) {
-    if world.resource::<Recording>().written {
-        return;
-    }
-    let args = world.resource::<Args>().clone();
-    let result = write_outputs(world, &args.out);
-    world.resource_mut::<Recording>().written = true;
-    if let Some(bar) = world.get_resource::<Progress>() {
-        bar.0.finish_and_clear();
-    }
-    let contact_steps = world.resource::<Recording>().contact_steps();
-    let code = match result {
-        Ok(summary) => {
-            println!("{summary}");
-            println!("outputs written to {}", args.out.display());
-            if contact_steps > 0 {
-                // A script or CI must be able to rely on the exit code.
-                eprintln!(
-                    "error: contact: {contact_steps} steps with a pair touching or closer than the safety margin (see summary.json `contacts`)"
-                );
-                AppExit::error()
-            } else {
-                AppExit::Success
-            }
-        }
-        Err(error) => {
-            eprintln!(
-                "error: could not write outputs to {}: {error}",
-                args.out.display()
-            );
-            AppExit::error()
-        }
-    };
-    if args.headless {
-        world.write_message(code);
-    }
-}
-
-fn write_outputs(world: &mut World, out: &Path) -> Result<String, Box<dyn std::error::Error>> {
-    std::fs::create_dir_all(out)?;
-    let scenario = world.resource::<ScenarioResource>().scenario.clone();
-    let telemetry = world.resource::<GuidanceTelemetry>().clone();
-    let steps = world.resource::<Clock>().steps;
-    let mut names = SystemState::<Query<&Name>>::new(world);
-    let names = names.get(world).map_err(|e| e.to_string())?;
+/// summary.json's contents.
+pub fn summary(world: &World) -> serde_json::Value {
+    let scenario = &world.resource::<ScenarioResource>().scenario;
+    let telemetry = world.resource::<GuidanceTelemetry>();
     let state = world.resource::<GuidanceState>();
     let stall_history = state
         .guidance()
         .stall_history()
         .iter()
         .map(|event| StallSpan {
-            body: name_of(&names, state.entity(event.handle)),
+            body: name_in(world, state.entity(event.handle)),
             since_s: event.since,
             until_s: event.until,
         })
         .collect();
-    let stalled = stalled_now(&telemetry, &names);
     let recording = world.resource::<Recording>();
     let summary = Summary {
         scenario: &scenario.name,
@@ -145,41 +100,66 @@ fn write_outputs(world: &mut World, out: &Path) -> Result<String, Box<dyn std::e
         final_max_position_error_m: telemetry.report.max_position_error(),
         final_max_attitude_error_deg: telemetry.report.max_attitude_error_deg(),
         max_w_rise: recording.max_w_rise,
-        stalled,
+        stalled: stalled_now(world),
         stall_history,
         escape_switches: telemetry.report.escape_switches,
-        steps,
+        steps: world.resource::<Clock>().steps,
     };
-    serde_json::to_writer_pretty(
-        BufWriter::new(File::create(out.join("summary.json"))?),
-        &summary,
-    )?;
-    write_tables(recording, scenario.duration, out)?;
+    serde_json::to_value(&summary).expect("a summary is JSON")
+}
+
+/// After summary.json: trajectory.csv, steps.csv and profile.png, the one-line summary,
+/// and the verdict: a run with a contact fails, so that a script or CI can rely on the exit
+/// code.
+pub fn finish(world: &mut World, out: &Path) -> Result<(), String> {
+    if let Some(bar) = world.get_resource::<Progress>() {
+        bar.0.finish_and_clear();
+    }
+    let duration = world.resource::<ScenarioResource>().scenario.duration;
+    let recording = world.resource::<Recording>();
+    write_tables(recording, duration, out)
+        .map_err(|error| format!("could not write outputs to {}: {error}", out.display()))?;
+    println!("{}", one_line(&summary(world)));
+    println!("outputs written to {}", out.display());
+    let contact_steps = recording.contact_steps();
+    if contact_steps > 0 {
+        return Err(format!(
+            "contact: {contact_steps} steps with a pair touching or closer than the safety margin (see summary.json `contacts`)"
+        ));
+    }
+    Ok(())
+}
+
+/// The summary in one line, as the demo prints it.
+fn one_line(summary: &serde_json::Value) -> String {
+    let number = |key: &str| summary[key].as_f64();
     let text = format!(
         "{}: {} at {} | closest pass {} | peak accel {:.4} m/s² | final errors {:.4} m, {:.3}° | max W rise {:.2e} | {} steps",
-        summary.scenario,
-        if summary.assembled {
+        summary["scenario"].as_str().unwrap_or("?"),
+        if summary["assembled"] == true {
             "assembled"
         } else {
             "NOT assembled"
         },
-        summary
-            .time_to_assemble_s
-            .map_or("-".into(), |t| format!("{t:.1} s")),
-        summary
-            .min_separation_m
-            .map_or("-".into(), |d| format!("{d:.3} m")),
-        summary.max_accel_mps2,
-        summary.final_max_position_error_m,
-        summary.final_max_attitude_error_deg,
-        summary.max_w_rise,
-        summary.steps,
+        number("time_to_assemble_s").map_or("-".into(), |t| format!("{t:.1} s")),
+        number("min_separation_m").map_or("-".into(), |d| format!("{d:.3} m")),
+        number("max_accel_mps2").unwrap_or(f64::NAN),
+        number("final_max_position_error_m").unwrap_or(f64::NAN),
+        number("final_max_attitude_error_deg").unwrap_or(f64::NAN),
+        number("max_w_rise").unwrap_or(f64::NAN),
+        summary["steps"],
     );
-    Ok(if summary.stalled.is_empty() {
+    let stalled: Vec<&str> = summary["stalled"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(serde_json::Value::as_str)
+        .collect();
+    if stalled.is_empty() {
         text
     } else {
-        format!("{text} | stalled: {}", summary.stalled.join(", "))
-    })
+        format!("{text} | stalled: {}", stalled.join(", "))
+    }
 }
 
 /// `trajectory.csv`, `steps.csv` and `profile.png` (the run lasts `duration`, s).
