@@ -14,9 +14,14 @@
 //! | [`rapier`] | `hyperguide_rapier` | guidance of rapier bodies, scenarios (feature `rapier`, default) |
 //! | [`bevy`] | `bevy_hyperguide` | the bevy plugin (feature `bevy`, default) |
 //!
+//! `use hyperguide::prelude::*;` brings what a program needs: the core types, the rapier
+//! adapter's `Guidance` and its settings, and with the `bevy` feature the plugin's prelude.
+//!
 //! The `parallel` feature (off by default) lets the guidance measure pairs and evaluate
 //! bodies on rayon's thread pool when `GuidanceConfig::parallel` is set, with the serial
 //! results bit for bit.
+
+pub mod prelude;
 
 #[cfg(feature = "bevy")]
 pub use bevy_hyperguide as bevy;

@@ -4,5 +4,6 @@
 
 mod examples;
 mod layout;
+mod quick_start;
 mod truss;
 mod window;

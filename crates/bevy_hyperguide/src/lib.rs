@@ -4,6 +4,9 @@
 //! hyperbolic well, the attitude potential and the pair barriers of
 //! [hyperguide](https://github.com/hyperguide/hyperguide), as a plugin.
 //!
+//! `use bevy_hyperguide::prelude::*;` brings the plugin, the components, the messages,
+//! the telemetry and the core types a game needs (gains, tuning, limits, barrier, goals).
+//!
 //! | item | what |
 //! |---|---|
 //! | [`HyperguidePlugin`] | builder-style: schedule, default gains, limits, barrier |
@@ -36,6 +39,8 @@
 //! | `telemetry.rs` | the telemetry resource and the messages |
 //! | `debug.rs` | the gizmos |
 //! | `scenario.rs` | scenario files as bevy entities |
+
+pub mod prelude;
 
 mod components;
 mod debug;

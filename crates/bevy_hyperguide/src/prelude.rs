@@ -1,0 +1,20 @@
+//! What a bevy game needs, in one import: `use bevy_hyperguide::prelude::*;`.
+//!
+//! The plugin and its system sets, every component a user puts on an entity, the messages
+//! and the telemetry, the debug gizmos, and the core types they take: goals, gains from
+//! physical targets, actuator limits, the barrier, and the guidance's settings.
+
+pub use hyperguide_field::{ActuatorLimits, Barrier, Gains, Goal, Tuning};
+pub use hyperguide_rapier::{
+    BodyReport, BodySettings, Deflection, DockingPhase, Escape, GuidanceConfig, Safety, StepReport,
+    Tolerances,
+};
+
+pub use crate::{
+    BodyConverged, BodyDocked, BodyStalled, DockWith, FollowTargetLost, GoalFollows,
+    GravityCompensation, GuidanceDropped, GuidanceGains, GuidanceGoal, GuidanceLimits,
+    GuidanceRejected, GuidanceState, GuidanceTelemetry, HyperguideDebugPlugin, HyperguideGizmos,
+    HyperguidePlugin, HyperguideSystems,
+};
+#[cfg(feature = "scenario")]
+pub use crate::{ScenarioEntities, ScenarioPlugins, ScenarioResource};
