@@ -73,7 +73,15 @@ pub struct Gains {
     pub attitude_gain: f32,
     /// `λω`.
     pub angular_weight: AngularWeight,
-    /// `K`.
+    /// `K`. Scenario files of the last release gave a bare number, `κ`: it still loads,
+    /// as [`AngularDamping::Uniform`], with a warning.
+    #[cfg_attr(
+        feature = "serde",
+        serde(
+            serialize_with = "crate::serde_compat::serialize_angular_damping",
+            deserialize_with = "crate::serde_compat::angular_damping"
+        )
+    )]
     pub angular_damping: AngularDamping,
 }
 

@@ -92,6 +92,8 @@ pub mod gains;
 #[cfg(feature = "nalgebra")]
 pub mod nalgebra;
 pub mod safety;
+#[cfg(feature = "serde")]
+mod serde_compat;
 pub mod superquadric;
 pub mod tuning;
 

@@ -47,10 +47,23 @@ pub use build::{
 pub use load::{BuildError, ScenarioError};
 pub use truss::{TRUSS_CLOSEST_GOAL_SEPARATION, truss};
 
+/// The version of the scenario format this build writes. Version 1 is the last
+/// release's (and a file without `version`): its forms still load, with a warning where
+/// one changed (`angular_damping` as a bare number).
+pub const FORMAT_VERSION: u32 = 2;
+
 /// A whole scene: bodies with goals, static obstacles, and the guidance settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
+    /// The format version of the file it was read from ([`FORMAT_VERSION`]; 1, the last
+    /// release's, when absent). Written, a scenario is always in this build's format.
+    #[serde(
+        default = "validate::last_release",
+        deserialize_with = "validate::version",
+        serialize_with = "validate::current_version"
+    )]
+    pub version: u32,
     /// A short name, used in reports.
     pub name: String,
     /// What the scenario shows.
@@ -109,6 +122,7 @@ impl Scenario {
         bodies: Vec<BodySpec>,
     ) -> Self {
         Self {
+            version: FORMAT_VERSION,
             name: name.into(),
             description: String::new(),
             dt: 1.0 / 60.0,

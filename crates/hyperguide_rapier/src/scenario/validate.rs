@@ -34,6 +34,28 @@ pub(super) fn positive<'de, D: Deserializer<'de>>(d: D) -> Result<f32, D::Error>
     )
 }
 
+/// The format version of a file without one: the last release's.
+pub(super) fn last_release() -> u32 {
+    1
+}
+
+pub(super) fn current_version<S: serde::Serializer>(_: &u32, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_u32(super::FORMAT_VERSION)
+}
+
+pub(super) fn version<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
+    let version = u32::deserialize(d)?;
+    if (1..=super::FORMAT_VERSION).contains(&version) {
+        Ok(version)
+    } else {
+        Err(D::Error::custom(format!(
+            "format version {version} is not one this build reads: 1 (the last release's, \
+             also a file without `version`) to {}",
+            super::FORMAT_VERSION
+        )))
+    }
+}
+
 pub(super) fn finite_vec3<'de, D: Deserializer<'de>>(d: D) -> Result<Vec3, D::Error> {
     let v = Vec3::deserialize(d)?;
     check::<D, _>(v, v.is_finite(), format!("must be finite, got {v}"))

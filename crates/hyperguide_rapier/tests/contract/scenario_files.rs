@@ -1,7 +1,8 @@
 //! Scenario files: JSON and RON round trips, and errors that name the file, the line, the
 //! column and the field.
 
-use hyperguide_rapier::scenario::{Scenario, ScenarioError, truss};
+use hyperguide_field::AngularDamping;
+use hyperguide_rapier::scenario::{FORMAT_VERSION, GainsSpec, Scenario, ScenarioError, truss};
 
 const MINIMAL: &str = r#"{
   "name": "two balls",
@@ -155,4 +156,61 @@ fn degenerate_shapes_are_rejected() {
         assert_eq!(field, "bodies[0].shape.convex_hull.points");
         assert!(message.contains("not all in one plane"), "{message}");
     }
+}
+
+/// The truss as the last release wrote it (`truss().to_json()` at 2089473): no `version`,
+/// and `angular_damping` as a bare number. It still loads, as `uniform`, and builds.
+#[test]
+fn last_release_files_still_load() {
+    let text = include_str!("data/truss-0.1-last-release.json");
+    let scenario = Scenario::from_json(text).unwrap();
+    assert_eq!(scenario.version, 1);
+    match scenario.gains {
+        GainsSpec::Raw(gains) => assert_eq!(gains.angular_damping, AngularDamping::Uniform(0.12)),
+        other => panic!("expected raw gains, got {other:?}"),
+    }
+    assert_eq!(scenario.bodies.len(), 7);
+    scenario.build().unwrap();
+    // Written again, it is this release's format, and reads back the same.
+    let written = scenario.to_json();
+    assert!(
+        written.contains(&format!("\"version\": {FORMAT_VERSION}")),
+        "{written}"
+    );
+    let again = Scenario::from_json(&written).unwrap();
+    assert_eq!(
+        Scenario {
+            version: scenario.version,
+            ..again
+        },
+        scenario
+    );
+}
+
+/// A wrong form of an enum field says which forms there are; a version from the future is
+/// refused, naming the versions this build reads.
+#[test]
+fn enum_errors_name_the_accepted_forms_and_versions_are_checked() {
+    let text = include_str!("data/truss-0.1-last-release.json")
+        .replace(r#""angular_damping": 0.12"#, r#""angular_damping": "fast""#);
+    let (_, _, field, message) = parse_error(&text);
+    assert_eq!(field, "gains.raw.angular_damping");
+    for form in ["uniform", "ratio", "bare number"] {
+        assert!(message.contains(form), "{message}");
+    }
+    let future = MINIMAL.replace(
+        r#""name": "two balls","#,
+        r#""version": 99, "name": "two balls","#,
+    );
+    let (_, _, field, message) = parse_error(&future);
+    assert_eq!(field, "version");
+    assert!(message.contains("format version 99"), "{message}");
+    let current = MINIMAL.replace(
+        r#""name": "two balls","#,
+        &format!(r#""version": {FORMAT_VERSION}, "name": "two balls","#),
+    );
+    assert_eq!(
+        Scenario::from_json(&current).unwrap().version,
+        FORMAT_VERSION
+    );
 }
