@@ -2,6 +2,7 @@
 
 use bevy::prelude::*;
 use hyperguide_field::{ActuatorLimits, Gains, Goal};
+use hyperguide_rapier::{BodyReport, DockingPhase};
 
 /// Guides this entity's dynamic rigid body to a goal pose. Adding it marks the entity
 /// guided; removing it stops the guidance and takes its force off the body.
@@ -15,6 +16,7 @@ use hyperguide_field::{ActuatorLimits, Gains, Goal};
 /// origin, at rest.
 #[derive(Component, Reflect, Clone, Copy, Debug, Default, PartialEq)]
 #[reflect(Component, Debug, Default, PartialEq, Clone)]
+#[require(GuidanceStatus)]
 pub struct GuidanceGoal {
     /// Goal position of the entity's frame, m.
     pub position: Vec3,
@@ -94,3 +96,81 @@ pub struct GuidanceLimits(pub ActuatorLimits);
 #[derive(Component, Reflect, Clone, Copy, Debug, Default, PartialEq)]
 #[reflect(Component, Debug, Default, PartialEq, Clone)]
 pub struct GravityCompensation;
+
+/// What the guidance made of this entity at its last step: a game system reads it with
+/// `Query<&GuidanceStatus>`. Every [`GuidanceGoal`] entity has one (it is required), and the
+/// plugin updates it after each guidance step; it changes only when something in it does.
+#[derive(Component, Reflect, Clone, Copy, Debug, Default, PartialEq)]
+#[reflect(Component, Debug, Default, PartialEq, Clone)]
+pub struct GuidanceStatus {
+    /// Where the body is on its way.
+    pub phase: GuidancePhase,
+    /// Distance of its centre of mass from the goal's, m.
+    pub position_error: f32,
+    /// Its error angle, degrees.
+    pub attitude_error_deg: f32,
+    /// Its speed relative to the goal's, m/s.
+    pub speed: f32,
+    /// The safety filter changed its command, to keep a pair able to stop.
+    pub safety_active: bool,
+    /// The safety filter could not meet every pair's constraint.
+    pub infeasible: bool,
+    /// Its actuators give less braking than its gains ask for.
+    pub under_actuated: bool,
+    /// Its force or torque was cut to the actuator limits.
+    pub saturated: bool,
+    /// The last escape plan found no route around the static colliders.
+    pub no_route: bool,
+}
+
+/// Where a guided body is on its way (see [`GuidanceStatus`]).
+#[derive(Reflect, Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[reflect(Debug, Default, PartialEq, Clone)]
+pub enum GuidancePhase {
+    /// Not guided yet: the plugin has not stepped it, or rejected it (see
+    /// [`GuidanceRejected`](crate::GuidanceRejected)).
+    #[default]
+    Pending,
+    /// On its way to its goal.
+    Moving,
+    /// Following a route around static colliders, or sidestepping a jam.
+    Escaping,
+    /// Stuck away from its goal (see [`BodyStalled`](crate::BodyStalled)).
+    Stalled,
+    /// Within its tolerances of its goal, and at rest.
+    Arrived,
+    /// Docking, on its way to the corridor's mouth.
+    DockingApproach,
+    /// Docking, in the corridor.
+    DockingClosing,
+    /// Docked.
+    Docked,
+    /// Its docking station is gone; it holds its last goal.
+    StationLost,
+}
+
+impl From<&BodyReport> for GuidanceStatus {
+    fn from(report: &BodyReport) -> Self {
+        let phase = match (report.docking.map(|d| d.phase), report) {
+            (Some(DockingPhase::Docked), _) => GuidancePhase::Docked,
+            (Some(DockingPhase::Closing), _) => GuidancePhase::DockingClosing,
+            (Some(DockingPhase::StationLost), _) => GuidancePhase::StationLost,
+            (_, r) if r.converged => GuidancePhase::Arrived,
+            (_, r) if r.stalled => GuidancePhase::Stalled,
+            (_, r) if r.escaping => GuidancePhase::Escaping,
+            (Some(DockingPhase::Approach), _) => GuidancePhase::DockingApproach,
+            _ => GuidancePhase::Moving,
+        };
+        Self {
+            phase,
+            position_error: report.position_error,
+            attitude_error_deg: report.attitude_error_deg,
+            speed: report.speed,
+            safety_active: report.safety_active,
+            infeasible: report.infeasible,
+            under_actuated: report.under_actuated,
+            saturated: report.saturated,
+            no_route: report.no_route,
+        }
+    }
+}

@@ -15,8 +15,9 @@
 //! | [`GoalFollows`] | ties the goal to a pose in another entity's frame: follow, formations |
 //! | [`DockWith`] | docks with a port on another entity's body, along a corridor |
 //! | [`GuidanceGains`], [`GuidanceLimits`], [`GravityCompensation`] | optional per entity |
+//! | [`GuidanceStatus`] | on every guided entity: its phase, errors and flags after the last step |
 //! | [`GuidanceTelemetry`] | the latest step report, with entities |
-//! | [`BodyConverged`], [`BodyStalled`], [`GuidanceDropped`], [`GuidanceRejected`], [`FollowTargetLost`], [`BodyDocked`] | messages |
+//! | [`BodyConverged`], [`BodyStalled`], [`GuidanceDropped`], [`GuidanceRejected`], [`FollowTargetLost`], [`BodyDocked`] | messages, and entity events for observers (`On<BodyConverged>`) |
 //! | [`HyperguideDebugPlugin`] | goal ghosts, commanded-acceleration arrows, the closest pair |
 //! | `ScenarioPlugins` | a whole scenario: bevy_rapier, the guidance and the entities (the `scenario` feature) |
 //!
@@ -53,7 +54,9 @@ mod state;
 mod systems;
 mod telemetry;
 
-pub use components::{GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits};
+pub use components::{
+    GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits, GuidancePhase, GuidanceStatus,
+};
 pub use debug::{HyperguideDebugPlugin, HyperguideGizmos};
 pub use docking::DockWith;
 pub use follow::GoalFollows;

@@ -10,7 +10,9 @@ use hyperguide_rapier::{
     Deflection, Escape, Guidance, GuidanceConfig, GuidanceError, ObstacleModel, Safety, Tolerances,
 };
 
-use crate::components::{GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits};
+use crate::components::{
+    GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits, GuidanceStatus,
+};
 use crate::docking::DockWith;
 use crate::follow::GoalFollows;
 use crate::state::{DockingBook, GuidanceState};
@@ -156,6 +158,7 @@ impl Plugin for HyperguidePlugin {
             Err(error) => panic!("invalid HyperguidePlugin configuration: {error}"),
         };
         app.register_type::<GuidanceGoal>()
+            .register_type::<GuidanceStatus>()
             .register_type::<GuidanceGains>()
             .register_type::<GuidanceLimits>()
             .register_type::<GravityCompensation>()

@@ -13,8 +13,8 @@ pub use hyperguide_rapier::{
 pub use crate::{
     BodyConverged, BodyDocked, BodyStalled, DockWith, FollowTargetLost, GoalFollows,
     GravityCompensation, GuidanceDropped, GuidanceGains, GuidanceGoal, GuidanceLimits,
-    GuidanceRejected, GuidanceState, GuidanceTelemetry, HyperguideDebugPlugin, HyperguideGizmos,
-    HyperguidePlugin, HyperguideSystems,
+    GuidancePhase, GuidanceRejected, GuidanceState, GuidanceStatus, GuidanceTelemetry,
+    HyperguideDebugPlugin, HyperguideGizmos, HyperguidePlugin, HyperguideSystems,
 };
 #[cfg(feature = "scenario")]
 pub use crate::{ScenarioEntities, ScenarioPlugins, ScenarioResource};

@@ -1,5 +1,6 @@
-//! What the plugin publishes: the latest step report, and messages when bodies converge,
-//! stall, or leave guidance.
+//! What the plugin publishes: the latest step report, and what happened to a body, each as
+//! a buffered message (`MessageReader`) and as an entity event for observers (`On<…>`,
+//! globally or on the entity).
 
 use bevy::prelude::*;
 use hyperguide_rapier::{BodyReport, DropReason, StepReport};
@@ -30,21 +31,21 @@ impl GuidanceTelemetry {
 }
 
 /// A guided body reached its goal (within tolerance and at rest).
-#[derive(Message, Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Message, EntityEvent, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BodyConverged(pub Entity);
 
 /// A docking entity docked: its face met the port within the arrival criteria (see
 /// [`DockWith`](crate::DockWith)).
-#[derive(Message, Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Message, EntityEvent, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BodyDocked(pub Entity);
 
 /// A guided body stalled in a local minimum of the field, away from its goal.
-#[derive(Message, Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Message, EntityEvent, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BodyStalled(pub Entity);
 
 /// A guided entity left guidance without the user removing its goal: despawned, its rigid
 /// body removed, non-finite, or no longer dynamic.
-#[derive(Message, Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Message, EntityEvent, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct GuidanceDropped {
     /// The entity.
     pub entity: Entity,
@@ -54,7 +55,7 @@ pub struct GuidanceDropped {
 
 /// A `GuidanceGoal` could not be used: the entity has no dynamic rigid body, or the goal,
 /// gains or limits are invalid. The entity is not guided until the cause is fixed.
-#[derive(Message, Clone, Debug, PartialEq)]
+#[derive(Message, EntityEvent, Clone, Debug, PartialEq)]
 pub struct GuidanceRejected {
     /// The entity.
     pub entity: Entity,
@@ -64,10 +65,19 @@ pub struct GuidanceRejected {
 
 /// A [`GoalFollows`](crate::GoalFollows) entity's target was despawned, or no longer has a
 /// pose. The follower holds its last goal, at rest, and its `GoalFollows` is removed.
-#[derive(Message, Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Message, EntityEvent, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FollowTargetLost {
     /// The follower.
     pub entity: Entity,
     /// The target it followed.
     pub target: Entity,
+}
+
+/// Writes `event` as a message and triggers it for observers.
+pub(crate) fn announce<E>(messages: &mut MessageWriter<E>, commands: &mut Commands, event: E)
+where
+    E: Message + Clone + for<'t> EntityEvent<Trigger<'t>: Default>,
+{
+    messages.write(event.clone());
+    commands.trigger(event);
 }

@@ -2,6 +2,7 @@
 
 use std::collections::HashSet;
 
+use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
 use bevy_rapier3d::plugin::context::{DefaultRapierContext, RapierRigidBodySet};
 use bevy_rapier3d::prelude::RapierRigidBodyHandle;
@@ -10,7 +11,21 @@ use hyperguide_rapier::{Docking, DockingPhase};
 
 use crate::docking::DockWith;
 use crate::state::{DockingBook, GuidanceState};
-use crate::telemetry::{BodyDocked, GuidanceRejected};
+use crate::telemetry::{BodyDocked, GuidanceRejected, announce};
+
+/// Where rejected dockings are reported.
+#[derive(SystemParam)]
+pub(crate) struct Rejections<'w, 's> {
+    messages: MessageWriter<'w, GuidanceRejected>,
+    commands: Commands<'w, 's>,
+}
+
+impl Rejections<'_, '_> {
+    fn report(&mut self, event: GuidanceRejected) {
+        warn!("DockWith on {} rejected: {}", event.entity, event.error);
+        announce(&mut self.messages, &mut self.commands, event);
+    }
+}
 
 fn pose(transform: &Transform) -> Pose {
     Pose::from_parts(transform.translation, transform.rotation)
@@ -26,7 +41,7 @@ pub(crate) fn dock_entities(
     dockings: Query<(Entity, Ref<DockWith>)>,
     handles: Query<&RapierRigidBodyHandle>,
     mut removed: RemovedComponents<DockWith>,
-    mut rejected: MessageWriter<GuidanceRejected>,
+    mut rejected: Rejections,
 ) {
     let Ok(set) = context.single() else {
         return;
@@ -51,8 +66,7 @@ pub(crate) fn dock_entities(
                 "its docking station {} has no rapier rigid body",
                 dock.station
             );
-            warn!("DockWith on {entity} rejected: {error}");
-            rejected.write(GuidanceRejected { entity, error });
+            rejected.report(GuidanceRejected { entity, error });
             book.rejected.insert(entity);
             continue;
         };
@@ -65,11 +79,11 @@ pub(crate) fn dock_entities(
         };
         if let Err(error) = state.guidance_mut().dock(&set.bodies, handle, docking) {
             book.rejected.insert(entity);
-            warn!("DockWith on {entity} rejected: {error}");
-            rejected.write(GuidanceRejected {
+            let event = GuidanceRejected {
                 entity,
                 error: error.to_string(),
-            });
+            };
+            rejected.report(event);
         }
     }
 }
@@ -80,10 +94,11 @@ pub(crate) fn docked_messages(
     entity: Entity,
     phase: Option<DockingPhase>,
     messages: &mut MessageWriter<BodyDocked>,
+    commands: &mut Commands,
 ) {
     if phase == Some(DockingPhase::Docked) {
         if docked.insert(entity) {
-            messages.write(BodyDocked(entity));
+            announce(messages, commands, BodyDocked(entity));
         }
     } else {
         docked.remove(&entity);

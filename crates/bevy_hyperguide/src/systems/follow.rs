@@ -8,7 +8,7 @@ use bevy_rapier3d::prelude::RapierRigidBodyHandle;
 use crate::components::GuidanceGoal;
 use crate::follow::GoalFollows;
 use crate::state::GuidanceState;
-use crate::telemetry::FollowTargetLost;
+use crate::telemetry::{FollowTargetLost, announce};
 
 /// The target frame's pose and, when rapier has them, its velocities: `(position,
 /// rotation, Some((linear velocity at the frame origin, angular velocity)))`.
@@ -49,7 +49,11 @@ pub(crate) fn follow_targets(
         let target = follows.target;
         let Some((origin, rotation, rates)) = target_pose(target, set, &bodies, &transforms) else {
             warn!("{entity} lost the target it follows, {target}; holding its last goal");
-            lost.write(FollowTargetLost { entity, target });
+            announce(
+                &mut lost,
+                &mut commands,
+                FollowTargetLost { entity, target },
+            );
             commands.entity(entity).remove::<GoalFollows>();
             *goal = GuidanceGoal::new(goal.position, goal.rotation);
             continue;

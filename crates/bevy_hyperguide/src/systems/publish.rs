@@ -1,5 +1,5 @@
-//! Publishing each step: the telemetry, and the convergence, stall, docking and drop
-//! messages.
+//! Publishing each step: the telemetry, each entity's `GuidanceStatus`, and the
+//! convergence, stall, docking and drop messages and entity events.
 
 use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
@@ -8,9 +8,10 @@ use bevy_rapier3d::plugin::context::{
 };
 
 use super::dock::docked_messages;
+use crate::components::GuidanceStatus;
 use crate::state::{DockingBook, GuidanceState};
 use crate::telemetry::{
-    BodyConverged, BodyDocked, BodyStalled, GuidanceDropped, GuidanceTelemetry,
+    BodyConverged, BodyDocked, BodyStalled, GuidanceDropped, GuidanceTelemetry, announce,
 };
 
 /// What publishing reports.
@@ -28,6 +29,8 @@ pub(crate) fn publish(
     context: Query<(&RapierRigidBodySet, &RapierContextColliders), With<DefaultRapierContext>>,
     mut book: ResMut<DockingBook>,
     mut messages: PublishMessages,
+    mut statuses: Query<&mut GuidanceStatus>,
+    mut commands: Commands,
 ) {
     let (state, book) = (&mut *state, &mut *book);
     if !state.stepped {
@@ -37,10 +40,11 @@ pub(crate) fn publish(
     for dropped in &report.dropped {
         if let Some(&entity) = state.entities.get(&dropped.handle) {
             warn!("guided entity {entity} left guidance: {:?}", dropped.reason);
-            messages.dropped.write(GuidanceDropped {
+            let event = GuidanceDropped {
                 entity,
                 reason: dropped.reason,
-            });
+            };
+            announce(&mut messages.dropped, &mut commands, event);
         }
     }
     let telemetry = &mut *telemetry;
@@ -52,8 +56,15 @@ pub(crate) fn publish(
             continue;
         };
         telemetry.bodies.push((entity, *body));
+        if let Ok(mut status) = statuses.get_mut(entity) {
+            status.set_if_neq(GuidanceStatus::from(body));
+        }
         if body.converged && state.converged.insert(entity) {
-            messages.converged.write(BodyConverged(entity));
+            announce(
+                &mut messages.converged,
+                &mut commands,
+                BodyConverged(entity),
+            );
         } else if !body.converged {
             state.converged.remove(&entity);
         }
@@ -62,9 +73,10 @@ pub(crate) fn publish(
             entity,
             body.docking.map(|d| d.phase),
             &mut messages.docked,
+            &mut commands,
         );
         if body.stalled && state.stalled.insert(entity) {
-            messages.stalled.write(BodyStalled(entity));
+            announce(&mut messages.stalled, &mut commands, BodyStalled(entity));
         } else if !body.stalled {
             state.stalled.remove(&entity);
         }

@@ -9,10 +9,12 @@ use bevy_rapier3d::prelude::RapierRigidBodyHandle;
 use bevy_rapier3d::rapier::prelude::RigidBodySet;
 use hyperguide_rapier::{BodySettings, DropReason, GuidanceError, centre_of_mass_goal};
 
-use crate::components::{GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits};
+use crate::components::{
+    GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits, GuidanceStatus,
+};
 use crate::follow::GoalFollows;
 use crate::state::{DockingBook, GuidanceState};
-use crate::telemetry::{GuidanceDropped, GuidanceRejected};
+use crate::telemetry::{GuidanceDropped, GuidanceRejected, announce};
 
 type GoalQuery<'w, 's> = Query<
     'w,
@@ -49,9 +51,24 @@ type ChangedGoals = Or<(
 
 /// What registration reports.
 #[derive(SystemParam)]
-pub(crate) struct RegisterMessages<'w> {
+pub(crate) struct RegisterMessages<'w, 's> {
     rejected: MessageWriter<'w, GuidanceRejected>,
     dropped: MessageWriter<'w, GuidanceDropped>,
+    commands: Commands<'w, 's>,
+}
+
+impl RegisterMessages<'_, '_> {
+    /// Reports a rejected goal; the entity's status goes back to pending.
+    fn rejected(&mut self, event: GuidanceRejected) {
+        self.commands
+            .entity(event.entity)
+            .insert(GuidanceStatus::default());
+        announce(&mut self.rejected, &mut self.commands, event);
+    }
+
+    fn dropped(&mut self, event: GuidanceDropped) {
+        announce(&mut self.dropped, &mut self.commands, event);
+    }
 }
 
 /// The entities whose guidance changed this run.
@@ -82,9 +99,15 @@ pub(crate) fn register_goals(
         book.forget(entity);
         // The body may already be gone (despawned with its entity); that is fine.
         let _ = state.guidance_mut().remove(&mut set.bodies, handle);
-        if !entities.contains(entity) {
+        if entities.contains(entity) {
+            // No longer guided: no status.
+            messages
+                .commands
+                .entity(entity)
+                .try_remove::<GuidanceStatus>();
+        } else {
             warn!("guided entity {entity} was despawned; its guidance stopped");
-            messages.dropped.write(GuidanceDropped {
+            messages.dropped(GuidanceDropped {
                 entity,
                 reason: DropReason::Removed,
             });
@@ -119,7 +142,7 @@ fn register(
     let Some(&RapierRigidBodyHandle(handle)) = handle else {
         let error = "the entity has no rapier rigid body (add a dynamic `RigidBody`)".to_owned();
         warn!("GuidanceGoal on {entity} ignored: {error}");
-        messages.rejected.write(GuidanceRejected { entity, error });
+        messages.rejected(GuidanceRejected { entity, error });
         return;
     };
     let defaults = state.guidance().config().default_settings;
@@ -161,7 +184,7 @@ fn register(
                 let _ = state.guidance_mut().remove(bodies, old);
             }
             warn!("GuidanceGoal on {entity} rejected: {error}");
-            messages.rejected.write(GuidanceRejected {
+            messages.rejected(GuidanceRejected {
                 entity,
                 error: error.to_string(),
             });

@@ -5,7 +5,10 @@ use std::time::Duration;
 
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
-use bevy_hyperguide::{BodyDocked, DockWith, GuidanceGains, GuidanceTelemetry, HyperguidePlugin};
+use bevy_hyperguide::{
+    BodyDocked, DockWith, GuidanceGains, GuidancePhase, GuidanceStatus, GuidanceTelemetry,
+    HyperguidePlugin,
+};
 use bevy_rapier3d::prelude::*;
 use hyperguide_rapier::DockingPhase;
 use hyperguide_testing::ship;
@@ -34,6 +37,7 @@ fn a_ship_docks_with_a_turning_station_in_bevy() {
         1.0 / 60.0,
     )))
     .init_resource::<Docked>()
+    .init_resource::<ObservedDocks>()
     .add_systems(Last, collect);
     crate::start_in_free_space(&mut app);
     let gains = ship::TUNING.gains().unwrap();
@@ -67,6 +71,7 @@ fn a_ship_docks_with_a_turning_station_in_bevy() {
                 )
             },
         ))
+        .observe(|_: On<BodyDocked>, mut seen: ResMut<ObservedDocks>| seen.0 += 1)
         .id();
     let mut docked_for = 0;
     for _ in 0..400 * 60 {
@@ -99,7 +104,20 @@ fn a_ship_docks_with_a_turning_station_in_bevy() {
     );
     assert!(report.attitude_error_deg <= 0.5, "{report:?}");
     assert_eq!(world.resource::<Docked>().0, vec![ship], "BodyDocked once");
+    assert_eq!(
+        world.get::<GuidanceStatus>(ship).map(|s| s.phase),
+        Some(GuidancePhase::Docked)
+    );
+    assert_eq!(
+        world.resource::<ObservedDocks>().0,
+        1,
+        "the ship's observer saw it dock"
+    );
 }
+
+/// How many times the ship's own observer saw `BodyDocked`.
+#[derive(Resource, Default)]
+struct ObservedDocks(u32);
 
 /// A `DockWith` whose station has no rigid body is rejected once, by name, not every frame;
 /// fixed, it docks.
