@@ -51,6 +51,34 @@ impl Default for Tuning {
 }
 
 impl Tuning {
+    /// Game speed in one line: a body that cruises at `speed` m/s, pulls at up to four
+    /// times that per second (it reaches 98 % of its cruise in one second), and turns at up
+    /// to 4 rad/s² and 1 rad/s, both motions critically damped (`ℓ = speed`, in metres).
+    ///
+    /// What it gives a body alone, to a goal 10 m away (a test checks these against the
+    /// closed loop): at `game(5.0)`, within 10 cm in 4.45 s and settled (1 cm, 1 cm/s) in
+    /// 6.15 s; at `game(2.0)`, 7.0 s and 8.73 s. The default tuning (1 m/s²,
+    /// 1 m/s) settles in 24.8 s. From its cruise, braking at `a_max` stops a body in `speed / 8`
+    /// m (0.63 m at 5 m/s). The actuators must give `m · 4 · speed` newtons for it (the
+    /// safety filter brakes with what they give).
+    ///
+    /// ```
+    /// let gains = hyperguide_field::Tuning::game(5.0).gains_without_overshoot().unwrap();
+    /// assert_eq!(gains.coast_speed(), 5.0);
+    /// ```
+    #[must_use]
+    pub fn game(speed: f32) -> Self {
+        let max_accel = 4.0 * speed;
+        Self {
+            max_accel,
+            coast_speed: speed,
+            smoothing_length: 4.0 * speed * speed / max_accel,
+            max_angular_accel: 4.0,
+            coast_angular_speed: 1.0,
+            reference_specific_inertia: None,
+        }
+    }
+
     /// The raw gains for this tuning. Overshoot is allowed; see
     /// [`Tuning::gains_without_overshoot`] for the checked variant.
     ///
@@ -133,6 +161,66 @@ mod tests {
         assert!((tuning.rotational_damping_ratio() - 1.0).abs() < 1e-6);
         assert_eq!(tuning.gains_without_overshoot(), Ok(Gains::default()));
     }
+
+    /// The times a lone body with `tuning` takes to a goal 10 m away: within 10 cm, and
+    /// settled (within 1 cm, under 1 cm/s), s.
+    fn times_to_10_m(tuning: Tuning) -> (f32, f32) {
+        use crate::{BodyState, FreeBody, Goal, ObstacleWrench};
+        use glam::{Quat, Vec3};
+        let gains = tuning.gains_without_overshoot().unwrap();
+        let goal = Goal::at(Vec3::new(10.0, 0.0, 0.0), Quat::IDENTITY);
+        let start = BodyState::at_rest(Vec3::ZERO, Quat::IDENTITY);
+        let mut body = FreeBody::new(start, 1.0, Vec3::splat(0.1)).unwrap();
+        let dt = 1.0 / 120.0;
+        let mut near = None;
+        for k in 1..120 * 60 {
+            let mass = body.mass_properties();
+            let command = gains.command(&body.state, &mass, &goal, &ObstacleWrench::default());
+            body.step(command.wrench(&body.state, &mass, true), dt);
+            let t = k as f32 * dt;
+            let error = body.state.position.distance(goal.position);
+            if error < 0.1 {
+                near.get_or_insert(t);
+            }
+            if error < 0.01 && body.state.velocity.length() < 0.01 {
+                return (near.unwrap_or(t), t);
+            }
+        }
+        panic!("{tuning:?} did not settle in 60 s");
+    }
+
+    /// `Tuning::game` is critically damped in both motions at every speed, and does in the
+    /// closed loop what its docs say.
+    #[test]
+    fn game_speed_tuning_does_what_its_docs_say() {
+        for (speed, documented) in [
+            (5.0, (GAME_5_NEAR, GAME_5_SETTLED)),
+            (2.0, (GAME_2_NEAR, GAME_2_SETTLED)),
+        ] {
+            let tuning = Tuning::game(speed);
+            assert!((tuning.translational_damping_ratio() - 1.0).abs() < 1e-5);
+            assert!((tuning.rotational_damping_ratio() - 1.0).abs() < 1e-5);
+            let (near, settled) = times_to_10_m(tuning);
+            eprintln!("game({speed}): within 10 cm at {near} s, settled at {settled} s");
+            assert!(
+                (near - documented.0).abs() <= 0.1 && (settled - documented.1).abs() <= 0.1,
+                "game({speed}): {near} s and {settled} s, the docs say {documented:?}"
+            );
+        }
+        let (_, settled) = times_to_10_m(Tuning::default());
+        eprintln!("default: settled at {settled} s");
+        assert!(
+            (settled - DEFAULT_SETTLED).abs() <= 0.1,
+            "default: {settled} s"
+        );
+    }
+
+    const DEFAULT_SETTLED: f32 = 24.78;
+
+    const GAME_5_NEAR: f32 = 4.45;
+    const GAME_5_SETTLED: f32 = 6.15;
+    const GAME_2_NEAR: f32 = 7.0;
+    const GAME_2_SETTLED: f32 = 8.73;
 
     #[test]
     fn tuning_maps_to_max_accel_and_coast_speed() {
