@@ -174,3 +174,10 @@ impl From<&BodyReport> for GuidanceStatus {
         }
     }
 }
+
+/// Marks an entity's collider as not an obstacle for the guidance: guided bodies neither
+/// keep away from it nor brake for it (a floor the bodies rest on, a trigger volume
+/// that is not a sensor). Remove it and it is an obstacle again, from the next step on.
+#[derive(Component, Reflect, Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[reflect(Component, Debug, Default, PartialEq, Clone)]
+pub struct IgnoredByGuidance;

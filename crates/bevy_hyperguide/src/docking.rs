@@ -21,6 +21,7 @@ use crate::components::GuidanceGoal;
 #[require(GuidanceGoal)]
 pub struct DockWith {
     /// The entity with the station's rigid body.
+    #[entities]
     pub station: Entity,
     /// The port in the station's frame (scale ignored).
     pub port: Transform,

@@ -26,6 +26,7 @@ use crate::components::GuidanceGoal;
 #[require(GuidanceGoal)]
 pub struct GoalFollows {
     /// The entity to follow.
+    #[entities]
     pub target: Entity,
     /// The goal pose in the target's frame (scale ignored).
     pub offset: Transform,

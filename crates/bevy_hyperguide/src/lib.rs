@@ -15,6 +15,8 @@
 //! | [`GoalFollows`] | ties the goal to a pose in another entity's frame: follow, formations |
 //! | [`DockWith`] | docks with a port on another entity's body, along a corridor |
 //! | [`GuidanceGains`], [`GuidanceLimits`], [`GravityCompensation`] | optional per entity |
+//! | [`GuidanceSettings`] | safety, escape, deflection and tolerances, changed while the game runs |
+//! | [`IgnoredByGuidance`] | marks colliders the guidance leaves out |
 //! | [`GuidanceStatus`] | on every guided entity: its phase, errors and flags after the last step |
 //! | [`GuidanceTelemetry`] | the latest step report, with entities |
 //! | [`BodyConverged`], [`BodyStalled`], [`GuidanceDropped`], [`GuidanceRejected`], [`FollowTargetLost`], [`BodyDocked`] | messages, and entity events for observers (`On<BodyConverged>`) |
@@ -55,7 +57,8 @@ mod systems;
 mod telemetry;
 
 pub use components::{
-    GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits, GuidancePhase, GuidanceStatus,
+    GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits, GuidancePhase,
+    GuidanceStatus, IgnoredByGuidance,
 };
 pub use debug::{HyperguideDebugPlugin, HyperguideGizmos};
 pub use docking::DockWith;
@@ -65,7 +68,7 @@ pub use plugin::{HyperguidePlugin, HyperguideSystems};
 pub use scenario::{
     ScenarioEntities, ScenarioPlugin, ScenarioPlugins, ScenarioResource, spawn_scenario,
 };
-pub use state::GuidanceState;
+pub use state::{GuidanceSettings, GuidanceState, SharedObstacleFilter};
 pub use telemetry::{
     BodyConverged, BodyDocked, BodyStalled, FollowTargetLost, GuidanceDropped, GuidanceRejected,
     GuidanceTelemetry,

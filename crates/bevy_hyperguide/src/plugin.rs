@@ -12,11 +12,14 @@ use hyperguide_rapier::{
 
 use crate::components::{
     GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits, GuidanceStatus,
+    IgnoredByGuidance,
 };
 use crate::docking::DockWith;
 use crate::follow::GoalFollows;
-use crate::state::{DockingBook, GuidanceState};
-use crate::systems::{dock_entities, follow_targets, guide, publish, register_goals};
+use crate::state::{DockingBook, GuidanceSettings, GuidanceState};
+use crate::systems::{
+    apply_settings, dock_entities, follow_targets, guide, ignore_colliders, publish, register_goals,
+};
 use crate::telemetry::{
     BodyConverged, BodyDocked, BodyStalled, FollowTargetLost, GuidanceDropped, GuidanceRejected,
     GuidanceTelemetry,
@@ -159,6 +162,7 @@ impl Plugin for HyperguidePlugin {
         };
         app.register_type::<GuidanceGoal>()
             .register_type::<GuidanceStatus>()
+            .register_type::<IgnoredByGuidance>()
             .register_type::<GuidanceGains>()
             .register_type::<GuidanceLimits>()
             .register_type::<GravityCompensation>()
@@ -171,6 +175,7 @@ impl Plugin for HyperguidePlugin {
             .add_message::<FollowTargetLost>()
             .add_message::<BodyDocked>()
             .init_resource::<GuidanceTelemetry>()
+            .insert_resource(GuidanceSettings::of(guidance.config()))
             .insert_resource(GuidanceState::new(guidance))
             .init_resource::<DockingBook>()
             .configure_sets(
@@ -189,7 +194,12 @@ impl Plugin for HyperguidePlugin {
                 self.schedule,
                 (
                     follow_targets.in_set(HyperguideSystems::Follow),
-                    (register_goals, dock_entities)
+                    (
+                        apply_settings,
+                        ignore_colliders,
+                        register_goals,
+                        dock_entities,
+                    )
                         .chain()
                         .in_set(HyperguideSystems::Register),
                     guide.in_set(HyperguideSystems::Guide),

@@ -13,8 +13,9 @@ pub use hyperguide_rapier::{
 pub use crate::{
     BodyConverged, BodyDocked, BodyStalled, DockWith, FollowTargetLost, GoalFollows,
     GravityCompensation, GuidanceDropped, GuidanceGains, GuidanceGoal, GuidanceLimits,
-    GuidancePhase, GuidanceRejected, GuidanceState, GuidanceStatus, GuidanceTelemetry,
-    HyperguideDebugPlugin, HyperguideGizmos, HyperguidePlugin, HyperguideSystems,
+    GuidancePhase, GuidanceRejected, GuidanceSettings, GuidanceState, GuidanceStatus,
+    GuidanceTelemetry, HyperguideDebugPlugin, HyperguideGizmos, HyperguidePlugin,
+    HyperguideSystems, IgnoredByGuidance,
 };
 #[cfg(feature = "scenario")]
 pub use crate::{ScenarioEntities, ScenarioPlugins, ScenarioResource};

@@ -2,10 +2,14 @@
 //! the docking's.
 
 use std::collections::{HashMap, HashSet};
+use std::sync::Arc;
 
 use bevy::prelude::*;
-use bevy_rapier3d::rapier::prelude::RigidBodyHandle;
-use hyperguide_rapier::Guidance;
+use bevy_rapier3d::rapier::prelude::{ColliderHandle, RigidBodyHandle};
+use hyperguide_rapier::{Deflection, Escape, Guidance, GuidanceConfig, Safety, Tolerances};
+
+/// A user filter on obstacle colliders, shared: `false` ignores the collider.
+pub type SharedObstacleFilter = Arc<hyperguide_rapier::ObstacleFilter>;
 
 /// The rapier adapter's guidance for the default rapier context, and the entity ↔ handle
 /// bookkeeping around it.
@@ -18,6 +22,9 @@ pub struct GuidanceState {
     pub(crate) stalled: HashSet<Entity>,
     /// Whether the guidance stepped this run of the schedule (not while physics is paused).
     pub(crate) stepped: bool,
+    /// The colliders of entities marked [`IgnoredByGuidance`](crate::IgnoredByGuidance).
+    pub(crate) ignored: HashSet<ColliderHandle>,
+    filter: Option<SharedObstacleFilter>,
 }
 
 impl GuidanceState {
@@ -29,7 +36,33 @@ impl GuidanceState {
             converged: HashSet::new(),
             stalled: HashSet::new(),
             stepped: false,
+            ignored: HashSet::new(),
+            filter: None,
         }
+    }
+
+    /// Ignores every obstacle collider for which `filter` returns `false` (on top of the
+    /// [`IgnoredByGuidance`](crate::IgnoredByGuidance) entities), from the next step on;
+    /// `None` removes it. As `Guidance::with_filter`: a pair of two guided bodies is
+    /// ignored when either collider is.
+    pub fn set_obstacle_filter(&mut self, filter: Option<SharedObstacleFilter>) {
+        self.filter = filter;
+        self.apply_filter();
+    }
+
+    /// Hands the guidance the filter that the ignored colliders and the user's filter
+    /// make together.
+    pub(crate) fn apply_filter(&mut self) {
+        if self.ignored.is_empty() && self.filter.is_none() {
+            self.guidance.set_filter(None);
+            return;
+        }
+        let (ignored, user) = (self.ignored.clone(), self.filter.clone());
+        self.guidance
+            .set_filter(Some(Box::new(move |handle, collider| {
+                !ignored.contains(&handle)
+                    && user.as_ref().is_none_or(|keep| keep(handle, collider))
+            })));
     }
 
     /// The underlying rapier guidance (goals, settings, the last report).
@@ -92,5 +125,33 @@ impl DockingBook {
     pub fn forget(&mut self, entity: Entity) {
         self.docked.remove(&entity);
         self.rejected.remove(&entity);
+    }
+}
+
+/// The guidance-wide settings a game may change while it runs. Change a field and the
+/// plugin hands it to the guidance before its next step; a value the guidance refuses is
+/// logged, naming the field, and the resource goes back to what the guidance runs with.
+#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+pub struct GuidanceSettings {
+    /// The braking-aware safety filter (`Safety::OFF` for the barrier alone).
+    pub safety: Safety,
+    /// The escape from traps (`Escape::OFF` for the paper's law).
+    pub escape: Escape,
+    /// The gyroscopic deflection (`Deflection::OFF` for the paper's law).
+    pub deflection: Deflection,
+    /// Arrival, rest and stall criteria.
+    pub tolerances: Tolerances,
+}
+
+impl GuidanceSettings {
+    /// The settings of a guidance configuration.
+    #[must_use]
+    pub fn of(config: &GuidanceConfig) -> Self {
+        Self {
+            safety: config.safety,
+            escape: config.escape,
+            deflection: config.deflection,
+            tolerances: config.tolerances,
+        }
     }
 }

@@ -69,7 +69,7 @@ pub use error::{GuidanceError, ParameterScope};
 pub use escape::Escape;
 pub use guidance::{BodySettings, Guidance, GuidanceConfig, Tolerances, centre_of_mass_goal};
 pub use hyperguide_field::{Deflection, Safety};
-pub use neighbours::CandidateSearch;
+pub use neighbours::{CandidateSearch, ObstacleFilter};
 pub use report::{BodyReport, ColliderPair, DropReason, DroppedBody, StallEvent, StepReport};
 pub use separation::ObstacleModel;
 // For the benchmarks and the tests that check the models against each other.

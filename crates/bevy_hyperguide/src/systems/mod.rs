@@ -4,7 +4,7 @@
 //! | set | file | what |
 //! |---|---|---|
 //! | `Follow` | `follow.rs` | followed goals from their targets |
-//! | `Register` | `register.rs`, `dock.rs` | new, changed and removed goals; dockings |
+//! | `Register` | `settings.rs`, `register.rs`, `dock.rs` | settings changed at run time and ignored colliders; new, changed and removed goals; dockings |
 //! | `Guide` | `guide.rs` | the guidance's step |
 //! | `Publish` | `publish.rs` | the telemetry and the messages |
 
@@ -13,9 +13,11 @@ mod follow;
 mod guide;
 mod publish;
 mod register;
+mod settings;
 
 pub(crate) use dock::dock_entities;
 pub(crate) use follow::follow_targets;
 pub(crate) use guide::guide;
 pub(crate) use publish::publish;
 pub(crate) use register::register_goals;
+pub(crate) use settings::{apply_settings, ignore_colliders};

@@ -190,6 +190,13 @@ impl Guidance {
         self
     }
 
+    /// Replaces the obstacle filter (see [`Guidance::with_filter`]), or removes it with
+    /// `None`, from the next step on.
+    pub fn set_filter(&mut self, filter: Option<Box<ObstacleFilter>>) {
+        self.filter = filter;
+        self.neighbours.invalidate();
+    }
+
     /// The guidance-wide settings.
     #[must_use]
     pub fn config(&self) -> &GuidanceConfig {
@@ -242,6 +249,16 @@ impl Guidance {
         safety.validate().map_err(guidance_wide("safety"))?;
         self.config.safety = safety;
         self.neighbours.invalidate();
+        Ok(())
+    }
+
+    /// Changes the arrival, rest and stall criteria, from the next step on.
+    ///
+    /// # Errors
+    /// [`GuidanceError::Parameter`] naming the bad field.
+    pub fn set_tolerances(&mut self, tolerances: Tolerances) -> Result<(), GuidanceError> {
+        tolerances.validate().map_err(guidance_wide("tolerances"))?;
+        self.config.tolerances = tolerances;
         Ok(())
     }
 

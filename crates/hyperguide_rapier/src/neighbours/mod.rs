@@ -29,8 +29,9 @@ pub(crate) use ranges::Ranges;
 use tracking::{Signature, Sphere, Tracked, displacement, scan_colliders};
 
 /// A user filter on obstacle colliders: return `false` to ignore a collider (see
-/// [`Guidance::with_filter`](crate::Guidance::with_filter)).
-pub(crate) type ObstacleFilter = dyn Fn(ColliderHandle, &Collider) -> bool + Send + Sync;
+/// [`Guidance::with_filter`](crate::Guidance::with_filter) and
+/// [`Guidance::set_filter`](crate::Guidance::set_filter)).
+pub type ObstacleFilter = dyn Fn(ColliderHandle, &Collider) -> bool + Send + Sync;
 
 /// A rebuild lists the pairs of this many guided bodies at a time (one task of a parallel
 /// rebuild).

@@ -1,0 +1,152 @@
+//! Settings at run time: `GuidanceSettings` reaches the guidance (turning the safety
+//! filter off and on changes the report; a bad value is refused and put back), and
+//! colliders are left out by `IgnoredByGuidance` and by a filter closure.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use bevy_hyperguide::{
+    GuidanceLimits, GuidanceSettings, GuidanceState, GuidanceTelemetry, HyperguidePlugin,
+    IgnoredByGuidance,
+};
+use bevy_rapier3d::prelude::*;
+use hyperguide_field::ActuatorLimits;
+use hyperguide_rapier::Safety;
+
+fn app() -> App {
+    let mut app = App::new();
+    app.add_plugins((
+        MinimalPlugins,
+        TransformPlugin,
+        RapierPhysicsPlugin::<NoUserData>::default(),
+        HyperguidePlugin::default(),
+    ))
+    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(
+        1.0 / 60.0,
+    )));
+    crate::start_in_free_space(&mut app);
+    app
+}
+
+/// Steps `n` times and returns the steps in which the filter changed some command.
+fn safety_active_steps(app: &mut App, n: usize) -> usize {
+    (0..n)
+        .filter(|_| {
+            app.update();
+            app.world()
+                .resource::<GuidanceTelemetry>()
+                .report
+                .safety_active
+                > 0
+        })
+        .count()
+}
+
+#[test]
+fn turning_the_safety_filter_off_and_on_changes_the_report() {
+    let mut app = app();
+    let world = app.world_mut();
+    // A ball closing on a wall at 1 m/s, whose actuators cannot stop it in time: the
+    // filter brakes it from the first step.
+    world.spawn((
+        RigidBody::Fixed,
+        Collider::cuboid(0.1, 2.0, 2.0),
+        Transform::from_xyz(3.0, 0.0, 0.0),
+    ));
+    let ball = crate::guided_ball(world, Vec3::ZERO, Vec3::new(6.0, 0.0, 0.0));
+    world.entity_mut(ball).insert((
+        Velocity::linear(Vec3::X),
+        GuidanceLimits(ActuatorLimits {
+            max_force: 0.01,
+            max_torque: 1.0,
+        }),
+    ));
+    assert!(safety_active_steps(&mut app, 10) >= 9);
+    app.world_mut().resource_mut::<GuidanceSettings>().safety = Safety::OFF;
+    assert_eq!(safety_active_steps(&mut app, 10), 0);
+    let state = app.world().resource::<GuidanceState>();
+    assert!(!state.guidance().config().safety.enabled);
+    app.world_mut().resource_mut::<GuidanceSettings>().safety = Safety::default();
+    assert!(safety_active_steps(&mut app, 10) >= 9);
+    // A bad value is refused, and the resource says what the guidance runs with.
+    app.world_mut()
+        .resource_mut::<GuidanceSettings>()
+        .safety
+        .margin = -1.0;
+    app.update();
+    let world = app.world();
+    assert_eq!(
+        world.resource::<GuidanceSettings>().safety,
+        Safety::default()
+    );
+    assert_eq!(
+        world.resource::<GuidanceState>().guidance().config().safety,
+        Safety::default()
+    );
+}
+
+/// Pairs measured this step, after `n` steps.
+fn pairs_after(app: &mut App, n: usize) -> usize {
+    for _ in 0..n {
+        app.update();
+    }
+    app.world()
+        .resource::<GuidanceTelemetry>()
+        .report
+        .pairs_evaluated
+}
+
+#[test]
+fn ignored_colliders_and_a_filter_closure_leave_obstacles_out() {
+    let mut app = app();
+    let world = app.world_mut();
+    let wall = world
+        .spawn((
+            RigidBody::Fixed,
+            Collider::cuboid(0.1, 1.0, 1.0),
+            Transform::from_xyz(0.6, 0.0, 0.0),
+        ))
+        .id();
+    crate::guided_ball(world, Vec3::ZERO, Vec3::new(0.0, 0.0, 5.0));
+    assert_eq!(pairs_after(&mut app, 3), 1, "the wall is within d0");
+    app.world_mut().entity_mut(wall).insert(IgnoredByGuidance);
+    assert_eq!(pairs_after(&mut app, 2), 0, "ignored");
+    app.world_mut()
+        .entity_mut(wall)
+        .remove::<IgnoredByGuidance>();
+    assert_eq!(pairs_after(&mut app, 2), 1, "an obstacle again");
+    app.world_mut()
+        .resource_mut::<GuidanceState>()
+        .set_obstacle_filter(Some(Arc::new(|_, collider| {
+            collider.shape().as_cuboid().is_none()
+        })));
+    assert_eq!(
+        pairs_after(&mut app, 2),
+        0,
+        "the closure leaves cuboids out"
+    );
+    app.world_mut()
+        .resource_mut::<GuidanceState>()
+        .set_obstacle_filter(None);
+    assert_eq!(pairs_after(&mut app, 2), 1);
+}
+
+/// `GoalFollows::target` and `DockWith::station` are mapped when a scene is loaded (or an
+/// entity cloned into another world), as bevy maps every `#[entities]` field.
+#[test]
+fn entity_fields_are_mapped() {
+    use bevy::ecs::entity::EntityHashMap;
+    use bevy_hyperguide::{DockWith, GoalFollows};
+    let mut world = World::new();
+    let (old, new) = (world.spawn_empty().id(), world.spawn_empty().id());
+    let mut map = EntityHashMap::default();
+    map.insert(old, new);
+    let mut follows = GoalFollows::new(old, Transform::default());
+    <GoalFollows as Component>::map_entities(&mut follows, &mut map);
+    assert_eq!(follows.target, new);
+    let mut dock = DockWith::new(old, Transform::default(), Transform::default());
+    <DockWith as Component>::map_entities(&mut dock, &mut map);
+    assert_eq!(dock.station, new);
+}
