@@ -181,3 +181,10 @@ impl From<&BodyReport> for GuidanceStatus {
 #[derive(Component, Reflect, Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[reflect(Component, Debug, Default, PartialEq, Clone)]
 pub struct IgnoredByGuidance;
+
+/// Who gives way: between two guided bodies, the one of lower priority takes more of their
+/// pair's braking and turns more round the other (`BodySettings::priority`; the default
+/// is 1). A player's escort at 10 walks through a crowd at 1 that makes way for it.
+#[derive(Component, Reflect, Clone, Copy, Debug, PartialEq)]
+#[reflect(Component, Debug, PartialEq, Clone)]
+pub struct GuidancePriority(pub f32);

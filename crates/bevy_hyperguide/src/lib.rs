@@ -14,7 +14,7 @@
 //! | [`GuidanceGoal`] | marks an entity guided, with its goal pose and its motion |
 //! | [`GoalFollows`] | ties the goal to a pose in another entity's frame: follow, formations |
 //! | [`DockWith`] | docks with a port on another entity's body, along a corridor |
-//! | [`GuidanceGains`], [`GuidanceLimits`], [`GravityCompensation`] | optional per entity |
+//! | [`GuidanceGains`], [`GuidanceLimits`], [`GravityCompensation`], [`GuidancePriority`] | optional per entity |
 //! | [`GuidanceSettings`] | safety, escape, deflection and tolerances, changed while the game runs |
 //! | [`IgnoredByGuidance`] | marks colliders the guidance leaves out |
 //! | [`GuidanceStatus`] | on every guided entity: its phase, errors and flags after the last step |
@@ -58,7 +58,7 @@ mod telemetry;
 
 pub use components::{
     GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits, GuidancePhase,
-    GuidanceStatus, IgnoredByGuidance,
+    GuidancePriority, GuidanceStatus, IgnoredByGuidance,
 };
 pub use debug::{HyperguideDebugPlugin, HyperguideGizmos};
 pub use docking::DockWith;

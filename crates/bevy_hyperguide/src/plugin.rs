@@ -11,8 +11,8 @@ use hyperguide_rapier::{
 };
 
 use crate::components::{
-    GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits, GuidanceStatus,
-    IgnoredByGuidance,
+    GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits, GuidancePriority,
+    GuidanceStatus, IgnoredByGuidance,
 };
 use crate::docking::DockWith;
 use crate::follow::GoalFollows;
@@ -163,6 +163,7 @@ impl Plugin for HyperguidePlugin {
         app.register_type::<GuidanceGoal>()
             .register_type::<GuidanceStatus>()
             .register_type::<IgnoredByGuidance>()
+            .register_type::<GuidancePriority>()
             .register_type::<GuidanceGains>()
             .register_type::<GuidanceLimits>()
             .register_type::<GravityCompensation>()

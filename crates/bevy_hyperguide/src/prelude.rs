@@ -13,8 +13,8 @@ pub use hyperguide_rapier::{
 pub use crate::{
     BodyConverged, BodyDocked, BodyStalled, DockWith, FollowTargetLost, GoalFollows,
     GravityCompensation, GuidanceDropped, GuidanceGains, GuidanceGoal, GuidanceLimits,
-    GuidancePhase, GuidanceRejected, GuidanceSettings, GuidanceState, GuidanceStatus,
-    GuidanceTelemetry, HyperguideDebugPlugin, HyperguideGizmos, HyperguidePlugin,
+    GuidancePhase, GuidancePriority, GuidanceRejected, GuidanceSettings, GuidanceState,
+    GuidanceStatus, GuidanceTelemetry, HyperguideDebugPlugin, HyperguideGizmos, HyperguidePlugin,
     HyperguideSystems, IgnoredByGuidance,
 };
 #[cfg(feature = "scenario")]

@@ -10,7 +10,8 @@ use bevy_rapier3d::rapier::prelude::RigidBodySet;
 use hyperguide_rapier::{BodySettings, DropReason, GuidanceError, centre_of_mass_goal};
 
 use crate::components::{
-    GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits, GuidanceStatus,
+    GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits, GuidancePriority,
+    GuidanceStatus,
 };
 use crate::follow::GoalFollows;
 use crate::state::{DockingBook, GuidanceState};
@@ -25,6 +26,7 @@ type GoalQuery<'w, 's> = Query<
         Option<&'static RapierRigidBodyHandle>,
         Option<&'static GuidanceGains>,
         Option<&'static GuidanceLimits>,
+        Option<&'static GuidancePriority>,
         Has<GravityCompensation>,
         Has<GoalFollows>,
     ),
@@ -37,6 +39,7 @@ type GoalRow<'a> = (
     Option<&'a RapierRigidBodyHandle>,
     Option<&'a GuidanceGains>,
     Option<&'a GuidanceLimits>,
+    Option<&'a GuidancePriority>,
     bool,
     bool,
 );
@@ -45,6 +48,7 @@ type ChangedGoals = Or<(
     Changed<GuidanceGoal>,
     Changed<GuidanceGains>,
     Changed<GuidanceLimits>,
+    Changed<GuidancePriority>,
     Added<GravityCompensation>,
     Added<RapierRigidBodyHandle>,
 )>;
@@ -136,7 +140,7 @@ fn register(
     state: &mut GuidanceState,
     book: &mut DockingBook,
     bodies: &mut RigidBodySet,
-    (entity, goal, handle, gains, limits, compensation, follows): GoalRow<'_>,
+    (entity, goal, handle, gains, limits, priority, compensation, follows): GoalRow<'_>,
     messages: &mut RegisterMessages,
 ) {
     let Some(&RapierRigidBodyHandle(handle)) = handle else {
@@ -150,6 +154,7 @@ fn register(
         gains: gains.map_or(defaults.gains, |g| g.0),
         limits: limits.map_or(defaults.limits, |l| l.0),
         gravity_compensation: compensation,
+        priority: priority.map_or(defaults.priority, |p| p.0),
     };
     // Only the goal changed: a followed goal moves on, one set by hand starts over.
     let goal_only = state.handle(entity) == Some(handle)

@@ -150,3 +150,35 @@ fn entity_fields_are_mapped() {
     <DockWith as Component>::map_entities(&mut dock, &mut map);
     assert_eq!(dock.station, new);
 }
+
+/// `GuidancePriority` reaches the guidance: head-on, the ball of priority 1 gives way to
+/// the one of priority 10 (the adapter's test measures the same scene in pure rapier).
+#[test]
+fn the_entity_of_lower_priority_gives_way() {
+    use bevy_hyperguide::GuidancePriority;
+    let mut app = app();
+    let world = app.world_mut();
+    let high = crate::guided_ball(world, Vec3::new(-4.0, 0.005, 0.0), Vec3::new(4.0, 0.0, 0.0));
+    let low = crate::guided_ball(
+        world,
+        Vec3::new(4.0, -0.005, 0.0),
+        Vec3::new(-4.0, 0.0, 0.0),
+    );
+    world.entity_mut(high).insert(GuidancePriority(10.0));
+    world.entity_mut(low).insert(GuidancePriority(1.0));
+    let mut lateral = [0.0f32; 2];
+    for _ in 0..60 * 60 {
+        app.update();
+        let world = app.world();
+        for (k, entity) in [high, low].into_iter().enumerate() {
+            let p = world.get::<Transform>(entity).unwrap().translation;
+            lateral[k] = lateral[k].max(p.y.hypot(p.z));
+        }
+        if world.resource::<GuidanceTelemetry>().report.converged {
+            break;
+        }
+    }
+    eprintln!("priority 10 and 1: {lateral:?}");
+    assert!(app.world().resource::<GuidanceTelemetry>().report.converged);
+    assert!(lateral[1] > 2.0 * lateral[0], "{lateral:?}");
+}

@@ -38,6 +38,7 @@ impl Guidance {
                         strained: guided.strained,
                         advancing: guided.progress.advancing,
                         escaping: guided.escape.sub_goal().is_some(),
+                        priority: Some(guided.settings.priority),
                     })
                 }),
         );

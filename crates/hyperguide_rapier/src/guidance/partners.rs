@@ -29,6 +29,9 @@ pub(super) struct Partner {
     pub advancing: bool,
     /// It is guided, and escaping: it makes way.
     pub escaping: bool,
+    /// Its priority (see [`BodySettings::priority`](super::BodySettings::priority)), if it
+    /// is guided.
+    pub priority: Option<f32>,
 }
 
 impl Partner {
@@ -42,6 +45,7 @@ impl Partner {
         strained: false,
         advancing: false,
         escaping: false,
+        priority: None,
     };
 
     /// The velocity of its point `at`.

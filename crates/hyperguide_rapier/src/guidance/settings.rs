@@ -58,7 +58,7 @@ impl Default for Tolerances {
 
 /// Per-body settings. [`Guidance::register`](super::Guidance::register) uses the
 /// guidance's defaults.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BodySettings {
     /// The field's gains for this body.
     pub gains: Gains,
@@ -67,6 +67,25 @@ pub struct BodySettings {
     /// Cancel gravity with `-m g · gravity_scale`, so the body does not fall (counted
     /// against `max_force`). Off by default.
     pub gravity_compensation: bool,
+    /// Who gives way, between two guided bodies: each takes a share of their pair's safety
+    /// requirement in proportion to its braking over its priority, and turns round the
+    /// other (the deflection) in proportion to the other's priority. Equal priorities (the
+    /// default, 1) share as the paper's law does; a body of priority 10 facing one of 1
+    /// leaves most of the giving way to it. Finite and `> 0`.
+    pub priority: f32,
+}
+
+impl Default for BodySettings {
+    /// The default gains and no actuator limits, without gravity compensation, at
+    /// priority 1.
+    fn default() -> Self {
+        Self {
+            gains: Gains::default(),
+            limits: ActuatorLimits::default(),
+            gravity_compensation: false,
+            priority: 1.0,
+        }
+    }
 }
 
 impl BodySettings {
@@ -221,5 +240,24 @@ pub(super) fn validate_settings(
             scope,
             context: "limits",
             source,
-        })
+        })?;
+    let priority = settings.priority;
+    let source = if !priority.is_finite() {
+        ParameterError::NotFinite {
+            field: "priority",
+            value: priority,
+        }
+    } else if priority <= 0.0 {
+        ParameterError::NotPositive {
+            field: "priority",
+            value: priority,
+        }
+    } else {
+        return Ok(());
+    };
+    Err(GuidanceError::Parameter {
+        scope,
+        context: "settings",
+        source,
+    })
 }

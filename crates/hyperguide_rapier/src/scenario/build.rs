@@ -151,6 +151,7 @@ impl Scenario {
                 .map_err(fail("gains".into()))?,
             limits: self.limits.limits(),
             gravity_compensation: false,
+            ..BodySettings::default()
         };
         let config = GuidanceConfig {
             barrier: self.barrier,
@@ -189,6 +190,7 @@ impl Scenario {
                         gains: gains.map_err(&fail)?,
                         limits: spec.limits.map_or(defaults.limits, |l| l.limits()),
                         gravity_compensation: spec.gravity_compensation,
+                        ..BodySettings::default()
                     },
                 })
             })

@@ -9,6 +9,7 @@ mod faults;
 mod guidance;
 mod moving_goals;
 mod never_touch;
+mod priorities;
 mod properties;
 mod random_scenes;
 mod scenario_files;

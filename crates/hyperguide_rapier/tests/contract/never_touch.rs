@@ -125,6 +125,7 @@ fn closest_pass(case: &Case) -> (f32, f32) {
             max_torque: f32::INFINITY,
         },
         gravity_compensation: false,
+        ..BodySettings::default()
     };
     let far = 50.0 * case.direction;
     let mover_settings = settings(mover, &world);

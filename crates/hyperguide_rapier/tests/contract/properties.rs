@@ -51,6 +51,7 @@ proptest! {
             gains: Tuning { max_accel, coast_speed, smoothing_length: 1.0, ..Tuning::default() }.gains().unwrap(),
             limits: ActuatorLimits { max_force, max_torque },
             gravity_compensation: false,
+            ..BodySettings::default()
         };
         let mut guidance = Guidance::new(config).unwrap();
         for case in &bodies {

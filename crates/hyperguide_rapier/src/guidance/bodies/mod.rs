@@ -25,7 +25,7 @@ use super::{Guidance, GuidedBody, StepWorld};
 use crate::escape::pushes_back;
 use crate::parallel::fill;
 use crate::report::BodyReport;
-use push::{Push, obstacle_push};
+use push::{Own, Push, obstacle_push};
 
 impl Guidance {
     /// The body stage: each body's command from its snapshot and its pairs' pushes (in
@@ -56,7 +56,10 @@ impl Guidance {
                 snapshot,
                 &deflection,
                 &safety,
-                brakings[i],
+                Own {
+                    braking: brakings[i],
+                    priority: guided[i].settings.priority,
+                },
                 world.dt,
                 |k, second| partners.of(&neighbours.pairs[k], second),
             );

@@ -82,8 +82,27 @@ struct Seen {
 struct Guard<'a> {
     snap: &'a Snapshot,
     safety: &'a Safety,
-    braking: f32,
+    own: Own,
     dt: f32,
+}
+
+/// The body's own part in giving way.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Own {
+    /// Its braking by force, m/s².
+    pub braking: f32,
+    /// Its priority (see [`BodySettings::priority`](super::super::BodySettings::priority)).
+    pub priority: f32,
+}
+
+impl Own {
+    /// How much of the turning round a guided partner of `priority` this body does, as a
+    /// factor of its turn rate: 1 between equals, up to 2 for a body that gives way.
+    fn deflection_share(&self, partner: &Partner) -> f32 {
+        partner
+            .priority
+            .map_or(1.0, |theirs| 2.0 * theirs / (self.priority + theirs))
+    }
 }
 
 /// The pushes of a body's pairs within `d0`, added up in list order, each at its witness
@@ -98,14 +117,14 @@ pub(super) fn obstacle_push(
     snap: &Snapshot,
     deflection: &Deflection,
     safety: &Safety,
-    braking: f32,
+    own: Own,
     dt: f32,
     partner_of: impl Fn(usize, bool) -> Partner,
 ) -> Push {
-    let guard = (safety.enabled && braking.is_finite()).then_some(Guard {
+    let guard = (safety.enabled && own.braking.is_finite()).then_some(Guard {
         snap,
         safety,
-        braking,
+        own,
         dt,
     });
     let state = &snap.state;
@@ -145,7 +164,11 @@ pub(super) fn obstacle_push(
         }
         if deflection.enabled {
             let closing = -(state.velocity - partner.velocity).dot(seen.normal);
-            push.turn += deflection.turn_rate(seen.distance, seen.normal, closing);
+            let turn = deflection.turn_rate(seen.distance, seen.normal, closing);
+            push.turn += match partner.priority {
+                Some(theirs) if theirs != own.priority => own.deflection_share(&partner) * turn,
+                _ => turn,
+            };
         }
         if let Some(guarded) = guard.as_ref().and_then(|g| g.pair(&seen, &partner)) {
             push.keep(guarded);
@@ -186,7 +209,8 @@ impl Guard<'_> {
         // distance. The filter brakes with the torque only a turn that carries the witness
         // point in (`HalfSpace::turn_cap`).
         let lever = self.snap.mass.world_inverse_inertia * arm.cross(normal);
-        let total = self.braking + partner.braking;
+        let braking = self.own.braking;
+        let total = braking + partner.braking;
         // An unguided body accelerating toward this one eats into the braking.
         let toward = partner.accel.dot(normal).max(0.0);
         let pair = PairState {
@@ -194,8 +218,15 @@ impl Guard<'_> {
             normal,
             closing_speed: closing,
             braking: total - toward,
+            // Each takes a share in proportion to its braking over its priority.
             share: if total > 0.0 && !partner.strained {
-                self.braking / total
+                let theirs = partner.priority.unwrap_or(1.0);
+                if theirs == self.own.priority {
+                    braking / total
+                } else {
+                    let (mine, theirs) = (braking / self.own.priority, partner.braking / theirs);
+                    mine / (mine + theirs)
+                }
             } else {
                 1.0
             },
