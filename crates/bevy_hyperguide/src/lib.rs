@@ -13,6 +13,7 @@
 //! | [`HyperguideSystems`] | `Follow → Register → Guide → Publish`, between rapier's sync and step |
 //! | [`GuidanceGoal`] | marks an entity guided, with its goal pose and its motion |
 //! | [`GoalFollows`] | ties the goal to a pose in another entity's frame: follow, formations |
+//! | [`GuidancePath`] | flies a path of waypoints without stopping at the corners, then holds or loops |
 //! | [`DockWith`] | docks with a port on another entity's body, along a corridor |
 //! | [`GuidanceGains`], [`GuidanceLimits`], [`GravityCompensation`], [`GuidancePriority`] | optional per entity |
 //! | [`GuidanceSettings`] | safety, escape, deflection and tolerances, changed while the game runs |
@@ -49,6 +50,7 @@ mod components;
 mod debug;
 mod docking;
 mod follow;
+mod path;
 mod plugin;
 #[cfg(feature = "scenario")]
 mod scenario;
@@ -63,6 +65,8 @@ pub use components::{
 pub use debug::{HyperguideDebugPlugin, HyperguideGizmos};
 pub use docking::DockWith;
 pub use follow::GoalFollows;
+pub use hyperguide_rapier::PathHeading;
+pub use path::GuidancePath;
 pub use plugin::{HyperguidePlugin, HyperguideSystems};
 #[cfg(feature = "scenario")]
 pub use scenario::{
@@ -71,5 +75,5 @@ pub use scenario::{
 pub use state::{GuidanceSettings, GuidanceState, SharedObstacleFilter};
 pub use telemetry::{
     BodyConverged, BodyDocked, BodyStalled, FollowTargetLost, GuidanceDropped, GuidanceRejected,
-    GuidanceTelemetry,
+    GuidanceTelemetry, WaypointReached,
 };

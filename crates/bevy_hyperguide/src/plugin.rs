@@ -18,18 +18,20 @@ use crate::docking::DockWith;
 use crate::follow::GoalFollows;
 use crate::state::{DockingBook, GuidanceSettings, GuidanceState};
 use crate::systems::{
-    apply_settings, dock_entities, follow_targets, guide, ignore_colliders, publish, register_goals,
+    apply_settings, dock_entities, follow_paths, follow_targets, guide, ignore_colliders, publish,
+    register_goals,
 };
 use crate::telemetry::{
     BodyConverged, BodyDocked, BodyStalled, FollowTargetLost, GuidanceDropped, GuidanceRejected,
-    GuidanceTelemetry,
+    GuidanceTelemetry, WaypointReached,
 };
 
 /// The plugin's systems, in order, between bevy_rapier's `PhysicsSet::SyncBackend` and
 /// `PhysicsSet::StepSimulation`. Order your own systems around them.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum HyperguideSystems {
-    /// Moves the goals of [`GoalFollows`] entities to their targets' poses.
+    /// Moves the goals of [`GoalFollows`] entities to their targets' poses, and of
+    /// [`GuidancePath`](crate::GuidancePath) entities along their paths.
     Follow,
     /// Registers new and changed `GuidanceGoal`s, and removes the removed ones.
     Register,
@@ -175,6 +177,7 @@ impl Plugin for HyperguidePlugin {
             .add_message::<GuidanceRejected>()
             .add_message::<FollowTargetLost>()
             .add_message::<BodyDocked>()
+            .add_message::<WaypointReached>()
             .init_resource::<GuidanceTelemetry>()
             .insert_resource(GuidanceSettings::of(guidance.config()))
             .insert_resource(GuidanceState::new(guidance))
@@ -194,7 +197,9 @@ impl Plugin for HyperguidePlugin {
             .add_systems(
                 self.schedule,
                 (
-                    follow_targets.in_set(HyperguideSystems::Follow),
+                    (follow_targets, follow_paths)
+                        .chain()
+                        .in_set(HyperguideSystems::Follow),
                     (
                         apply_settings,
                         ignore_colliders,

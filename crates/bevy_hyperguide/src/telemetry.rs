@@ -43,6 +43,16 @@ pub struct BodyDocked(pub Entity);
 #[derive(Message, EntityEvent, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BodyStalled(pub Entity);
 
+/// A [`GuidancePath`](crate::GuidancePath) entity passed waypoint `index` (the last one
+/// when it finishes a path that holds).
+#[derive(Message, EntityEvent, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WaypointReached {
+    /// The entity.
+    pub entity: Entity,
+    /// The waypoint's index in the path.
+    pub index: usize,
+}
+
 /// A guided entity left guidance without the user removing its goal: despawned, its rigid
 /// body removed, non-finite, or no longer dynamic.
 #[derive(Message, EntityEvent, Clone, Copy, Debug, PartialEq, Eq)]

@@ -50,6 +50,7 @@
 //! | `neighbours/` | the candidate search: the neighbour list over rapier's BVH, its ranges, rebuilds and tracking |
 //! | `separation/` | exact (and superquadric) pair distances: the dispatcher, closed forms, cuboids, GJK, bounds |
 //! | `parallel` | the one code path for serial and parallel evaluation |
+//! | `path` | [`PathFollower`]: a goal that leads a body through waypoints |
 //! | `report` | the step report |
 //! | [`scenario`] | scene descriptions, files, and the one builder for rapier and bevy |
 
@@ -59,6 +60,7 @@ mod escape;
 mod guidance;
 mod neighbours;
 mod parallel;
+mod path;
 mod report;
 #[cfg(feature = "scenario")]
 pub mod scenario;
@@ -70,6 +72,7 @@ pub use escape::Escape;
 pub use guidance::{BodySettings, Guidance, GuidanceConfig, Tolerances, centre_of_mass_goal};
 pub use hyperguide_field::{Deflection, Safety};
 pub use neighbours::{CandidateSearch, ObstacleFilter};
+pub use path::{PathFollower, PathHeading, PathStep};
 pub use report::{BodyReport, ColliderPair, DropReason, DroppedBody, StallEvent, StepReport};
 pub use separation::ObstacleModel;
 // For the benchmarks and the tests that check the models against each other.

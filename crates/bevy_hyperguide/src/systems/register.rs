@@ -14,6 +14,7 @@ use crate::components::{
     GuidanceStatus,
 };
 use crate::follow::GoalFollows;
+use crate::path::GuidancePath;
 use crate::state::{DockingBook, GuidanceState};
 use crate::telemetry::{GuidanceDropped, GuidanceRejected, announce};
 
@@ -29,6 +30,7 @@ type GoalQuery<'w, 's> = Query<
         Option<&'static GuidancePriority>,
         Has<GravityCompensation>,
         Has<GoalFollows>,
+        Has<GuidancePath>,
     ),
 >;
 
@@ -40,6 +42,7 @@ type GoalRow<'a> = (
     Option<&'a GuidanceGains>,
     Option<&'a GuidanceLimits>,
     Option<&'a GuidancePriority>,
+    bool,
     bool,
     bool,
 );
@@ -140,7 +143,7 @@ fn register(
     state: &mut GuidanceState,
     book: &mut DockingBook,
     bodies: &mut RigidBodySet,
-    (entity, goal, handle, gains, limits, priority, compensation, follows): GoalRow<'_>,
+    (entity, goal, handle, gains, limits, priority, compensation, follows, on_path): GoalRow<'_>,
     messages: &mut RegisterMessages,
 ) {
     let Some(&RapierRigidBodyHandle(handle)) = handle else {
@@ -149,6 +152,8 @@ fn register(
         messages.rejected(GuidanceRejected { entity, error });
         return;
     };
+    // A goal that a target or a path moves moves on, without starting over.
+    let follows = follows || on_path;
     let defaults = state.guidance().config().default_settings;
     let settings = BodySettings {
         gains: gains.map_or(defaults.gains, |g| g.0),

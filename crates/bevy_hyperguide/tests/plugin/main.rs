@@ -7,6 +7,7 @@ mod bevy_truss;
 mod defects;
 mod docking;
 mod follow;
+mod paths;
 mod settings;
 mod status;
 

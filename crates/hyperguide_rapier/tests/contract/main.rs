@@ -9,6 +9,7 @@ mod faults;
 mod guidance;
 mod moving_goals;
 mod never_touch;
+mod paths;
 mod priorities;
 mod properties;
 mod random_scenes;

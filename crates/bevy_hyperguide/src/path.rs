@@ -1,0 +1,70 @@
+//! Paths of waypoints as a component: a patrol, or a route from a navmesh crate.
+
+use bevy::prelude::*;
+use hyperguide_rapier::{PathFollower, PathHeading};
+
+use crate::components::GuidanceGoal;
+
+/// Flies this guided entity through `waypoints` without stopping at each corner, then
+/// holds at the last or, `looped`, goes round for ever. Each physics step the plugin
+/// rewrites its [`GuidanceGoal`] (which it requires): a point `lookahead` ahead along the
+/// path, moving at `speed` as the goal's feed-forward (`hyperguide_rapier::PathFollower`).
+/// [`WaypointReached`](crate::WaypointReached) is sent as each waypoint is passed, the
+/// last one when the path is finished; a path that cannot be flown (fewer than two
+/// waypoints, a non-finite one) is rejected with
+/// [`GuidanceRejected`](crate::GuidanceRejected).
+///
+/// A `Vec<Vec3>`, as a navmesh crate returns a route, converts into one.
+#[derive(Component, Clone, Debug, PartialEq)]
+#[require(GuidanceGoal)]
+pub struct GuidancePath {
+    /// The waypoints, in order.
+    pub waypoints: Vec<Vec3>,
+    /// Back to the first waypoint after the last, for ever; otherwise hold at the last.
+    pub looped: bool,
+    /// The speed along the path, m/s; `None`: the entity's coast speed.
+    pub speed: Option<f32>,
+    /// How far ahead of the body its goal leads it, m.
+    pub lookahead: f32,
+    /// How close to a waypoint counts as passing it, m.
+    pub pass_radius: f32,
+    /// The goal's attitude along the path.
+    pub heading: PathHeading,
+    /// The follower built from the fields above.
+    pub(crate) follower: Option<PathFollower>,
+    /// The waypoints last rejected: tried again once they change.
+    pub(crate) rejected: Option<Vec<Vec3>>,
+}
+
+impl GuidancePath {
+    /// A path through `waypoints` that holds at the last, at the entity's coast speed,
+    /// with a lookahead of 1 m and a pass radius of 0.5 m, and the attitude it had.
+    #[must_use]
+    pub fn new(waypoints: Vec<Vec3>) -> Self {
+        Self {
+            waypoints,
+            looped: false,
+            speed: None,
+            lookahead: 1.0,
+            pass_radius: 0.5,
+            heading: PathHeading::Fixed(Quat::IDENTITY),
+            follower: None,
+            rejected: None,
+        }
+    }
+
+    /// The same path, going round for ever.
+    #[must_use]
+    pub fn looped(self) -> Self {
+        Self {
+            looped: true,
+            ..self
+        }
+    }
+}
+
+impl From<Vec<Vec3>> for GuidancePath {
+    fn from(waypoints: Vec<Vec3>) -> Self {
+        Self::new(waypoints)
+    }
+}

@@ -1,0 +1,207 @@
+//! Paths of waypoints: a goal that leads a body through them without stopping at each
+//! corner, then holds at the last or loops.
+//!
+//! Each step the body is projected on the path, and its goal is the point `lookahead`
+//! further along (pure pursuit), moving along the path at `speed` as the goal's
+//! feed-forward: the law tracks a moving goal (SPEC §12), so the body keeps its speed
+//! through the corners and cuts them by about the lookahead. Toward the end of a path that
+//! holds, the feed-forward falls to zero over the last `lookahead`, and the body arrives
+//! and stops at the last waypoint.
+
+use glam::{Quat, Vec3};
+use hyperguide_field::{Goal, ParameterError};
+
+/// How the goal's attitude follows the path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PathHeading {
+    /// One attitude all along.
+    Fixed(Quat),
+    /// Turn the body's `forward` axis (its own frame) onto the path's direction.
+    Along {
+        /// The body axis that points along the path.
+        forward: Vec3,
+    },
+}
+
+/// A path of waypoints and how a body flies it. Give its goal with
+/// [`PathFollower::goal`] each step, through `Guidance::move_goal` (which keeps the stall
+/// detection going); `bevy_hyperguide::GuidancePath` does that for you.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PathFollower {
+    waypoints: Vec<Vec3>,
+    /// Back to the first waypoint after the last, for ever; otherwise hold at the last.
+    pub looped: bool,
+    /// The speed along the path, m/s (the body's coast speed is a good choice).
+    pub speed: f32,
+    /// How far ahead of the body, along the path, its goal leads it, m.
+    pub lookahead: f32,
+    /// How close the body must come to a waypoint for it to count as passed, m (it also
+    /// counts once the body's projection is beyond it).
+    pub pass_radius: f32,
+    /// The goal's attitude.
+    pub heading: PathHeading,
+    /// The segment the body is along: `waypoints[segment]..waypoints[segment + 1]`.
+    segment: usize,
+    /// A path that holds was finished.
+    done: bool,
+}
+
+/// One step's goal on a path, and the waypoint passed this step, if any.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathStep {
+    /// The goal to hand to `Guidance::move_goal`.
+    pub goal: Goal,
+    /// The index of a waypoint the body passed this step (the last one when it finishes).
+    pub passed: Option<usize>,
+    /// A path that holds has led the body to within `pass_radius` of its last waypoint,
+    /// where its goal now rests.
+    pub finished: bool,
+}
+
+impl PathFollower {
+    /// A path through `waypoints` (at least two, all finite), flown at `speed` with the
+    /// goal `lookahead` ahead, passing each waypoint within `pass_radius`; it holds at the
+    /// last waypoint, with the attitude `Fixed(Quat::IDENTITY)`.
+    ///
+    /// # Errors
+    /// [`ParameterError`] naming the bad field: fewer than two waypoints, a non-finite
+    /// waypoint, or a speed, lookahead or pass radius that is not finite and positive.
+    pub fn new(
+        waypoints: Vec<Vec3>,
+        speed: f32,
+        lookahead: f32,
+        pass_radius: f32,
+    ) -> Result<Self, ParameterError> {
+        if waypoints.len() < 2 {
+            return Err(ParameterError::OutOfRange {
+                field: "waypoints",
+                value: waypoints.len() as f32,
+                range: "at least 2 waypoints",
+            });
+        }
+        if let Some(bad) = waypoints.iter().find(|w| !w.is_finite()) {
+            let value = [bad.x, bad.y, bad.z]
+                .into_iter()
+                .find(|v| !v.is_finite())
+                .unwrap_or(f32::NAN);
+            return Err(ParameterError::NotFinite {
+                field: "waypoints",
+                value,
+            });
+        }
+        for (field, value) in [
+            ("speed", speed),
+            ("lookahead", lookahead),
+            ("pass_radius", pass_radius),
+        ] {
+            hyperguide_field::error::positive(field, value)?;
+        }
+        Ok(Self {
+            waypoints,
+            looped: false,
+            speed,
+            lookahead,
+            pass_radius,
+            heading: PathHeading::Fixed(Quat::IDENTITY),
+            segment: 0,
+            done: false,
+        })
+    }
+
+    /// The waypoints.
+    #[must_use]
+    pub fn waypoints(&self) -> &[Vec3] {
+        &self.waypoints
+    }
+
+    /// The number of segments: one fewer than the waypoints, or as many on a loop.
+    fn segments(&self) -> usize {
+        self.waypoints.len() - usize::from(!self.looped)
+    }
+
+    fn ends(&self, segment: usize) -> (Vec3, Vec3) {
+        let n = self.waypoints.len();
+        (
+            self.waypoints[segment % n],
+            self.waypoints[(segment + 1) % n],
+        )
+    }
+
+    /// This step's goal for a body at `position`.
+    pub fn goal(&mut self, position: Vec3) -> PathStep {
+        let mut passed = None;
+        // Move on past the waypoints the body has reached, or whose segment it is beyond.
+        for _ in 0..self.segments() {
+            if !self.looped && self.segment + 1 >= self.segments() {
+                break;
+            }
+            let (a, b) = self.ends(self.segment);
+            let t = (position - a).dot(b - a) / (b - a).length_squared().max(1e-12);
+            if t < 1.0 && position.distance(b) > self.pass_radius {
+                break;
+            }
+            self.segment = (self.segment + 1) % self.segments();
+            passed = Some(self.segment % self.waypoints.len());
+        }
+        let (a, b) = self.ends(self.segment);
+        let t = ((position - a).dot(b - a) / (b - a).length_squared().max(1e-12)).clamp(0.0, 1.0);
+        // Walk `lookahead` along the path from the body's projection.
+        let (mut point, mut segment, mut left) = (a.lerp(b, t), self.segment, self.lookahead);
+        let mut remaining = None;
+        loop {
+            let (_, end) = self.ends(segment);
+            let to_end = point.distance(end);
+            if left <= to_end {
+                point += (end - point).normalize_or_zero() * left;
+                break;
+            }
+            left -= to_end;
+            point = end;
+            if !self.looped && segment + 1 >= self.segments() {
+                remaining = Some(0.0);
+                break;
+            }
+            segment = (segment + 1) % self.segments();
+        }
+        let (start, end) = self.ends(segment);
+        let tangent = (end - start).normalize_or_zero();
+        // Toward the end of a path that holds, the feed-forward falls to zero over the last
+        // lookahead, so the body arrives and stops.
+        let to_finish = remaining.unwrap_or_else(|| {
+            if self.looped {
+                f32::INFINITY
+            } else {
+                point.distance(end)
+                    + (segment + 1..self.segments())
+                        .map(|k| {
+                            let (a, b) = self.ends(k);
+                            a.distance(b)
+                        })
+                        .sum::<f32>()
+            }
+        });
+        let speed = self.speed * (to_finish / self.lookahead).min(1.0);
+        let rotation = match self.heading {
+            PathHeading::Fixed(rotation) => rotation,
+            PathHeading::Along { forward } => match forward.try_normalize() {
+                Some(forward) if tangent != Vec3::ZERO => Quat::from_rotation_arc(forward, tangent),
+                _ => Quat::IDENTITY,
+            },
+        };
+        let finished =
+            !self.looped && to_finish == 0.0 && position.distance(point) <= self.pass_radius;
+        if finished && !self.done {
+            // The last waypoint counts as passed when the path is finished.
+            passed = Some(self.waypoints.len() - 1);
+        }
+        self.done |= finished;
+        PathStep {
+            goal: Goal {
+                velocity: speed * tangent,
+                ..Goal::at(point, rotation)
+            },
+            passed,
+            finished,
+        }
+    }
+}
