@@ -96,3 +96,14 @@ fn swarm_reports_its_frame_rate_and_guidance_share() {
     assert!(number(&s, "/frames_per_second") > 0.0, "{s}");
     assert_eq!(number(&s, "/contact_steps"), 0.0, "{s}");
 }
+
+#[test]
+fn patrol_goes_round_the_room_without_stopping_at_a_corner() {
+    let s = summary("patrol");
+    let cruise = number(&s, "/cruise_m_s");
+    for guard in 0..2 {
+        assert!(number(&s, &format!("/laps/{guard}")) >= 5.0, "{s}");
+    }
+    assert!(number(&s, "/slowest_corner_m_s") > 0.5 * cruise, "{s}");
+    assert_eq!(number(&s, "/contact_steps"), 0.0, "{s}");
+}

@@ -159,7 +159,7 @@ fn truss_window_renders_the_assembled_truss() {
 #[test]
 #[ignore = "needs Xvfb and Mesa's Vulkan driver (Debian xvfb, mesa-vulkan-drivers); run with `-- --ignored`"]
 fn examples_render_in_a_window() {
-    for example in ["follow", "formation", "docking", "swarm"] {
+    for example in ["follow", "formation", "docking", "swarm", "patrol"] {
         let out = temporary(example);
         let fraction = screenshot(example, &out);
         assert!(

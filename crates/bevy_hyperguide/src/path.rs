@@ -61,6 +61,27 @@ impl GuidancePath {
             ..self
         }
     }
+
+    /// The same path, flown at `speed` m/s.
+    #[must_use]
+    pub fn with_speed(self, speed: f32) -> Self {
+        Self {
+            speed: Some(speed),
+            ..self
+        }
+    }
+
+    /// The same path, with the goal `lookahead` m ahead of the body.
+    #[must_use]
+    pub fn with_lookahead(self, lookahead: f32) -> Self {
+        Self { lookahead, ..self }
+    }
+
+    /// The same path, with this attitude rule.
+    #[must_use]
+    pub fn with_heading(self, heading: PathHeading) -> Self {
+        Self { heading, ..self }
+    }
 }
 
 impl From<Vec<Vec3>> for GuidancePath {

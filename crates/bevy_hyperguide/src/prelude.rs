@@ -13,9 +13,9 @@ pub use hyperguide_rapier::{
 pub use crate::{
     BodyConverged, BodyDocked, BodyStalled, DockWith, FollowTargetLost, GoalFollows,
     GravityCompensation, GuidanceDropped, GuidanceGains, GuidanceGoal, GuidanceLimits,
-    GuidancePhase, GuidancePriority, GuidanceRejected, GuidanceSettings, GuidanceState,
-    GuidanceStatus, GuidanceTelemetry, HyperguideDebugPlugin, HyperguideGizmos, HyperguidePlugin,
-    HyperguideSystems, IgnoredByGuidance,
+    GuidancePath, GuidancePhase, GuidancePriority, GuidanceRejected, GuidanceSettings,
+    GuidanceState, GuidanceStatus, GuidanceTelemetry, HyperguideDebugPlugin, HyperguideGizmos,
+    HyperguidePlugin, HyperguideSystems, IgnoredByGuidance, PathHeading, WaypointReached,
 };
 #[cfg(feature = "scenario")]
 pub use crate::{ScenarioEntities, ScenarioPlugins, ScenarioResource};

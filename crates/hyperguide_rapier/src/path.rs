@@ -119,6 +119,13 @@ impl PathFollower {
         self.waypoints.len() - usize::from(!self.looped)
     }
 
+    /// How far `position` is from segment `segment`, m.
+    fn distance_to(&self, segment: usize, position: Vec3) -> f32 {
+        let (a, b) = self.ends(segment % self.segments());
+        let t = ((position - a).dot(b - a) / (b - a).length_squared().max(1e-12)).clamp(0.0, 1.0);
+        position.distance(a.lerp(b, t))
+    }
+
     fn ends(&self, segment: usize) -> (Vec3, Vec3) {
         let n = self.waypoints.len();
         (
@@ -130,14 +137,17 @@ impl PathFollower {
     /// This step's goal for a body at `position`.
     pub fn goal(&mut self, position: Vec3) -> PathStep {
         let mut passed = None;
-        // Move on past the waypoints the body has reached, or whose segment it is beyond.
+        // Move on past the waypoints the body has reached, whose segment it is beyond, or
+        // whose next segment it is nearer (a fast body cuts a corner wide of its waypoint).
         for _ in 0..self.segments() {
             if !self.looped && self.segment + 1 >= self.segments() {
                 break;
             }
             let (a, b) = self.ends(self.segment);
             let t = (position - a).dot(b - a) / (b - a).length_squared().max(1e-12);
-            if t < 1.0 && position.distance(b) > self.pass_radius {
+            let nearer_next = self.distance_to(self.segment + 1, position)
+                < self.distance_to(self.segment, position);
+            if t < 1.0 && position.distance(b) > self.pass_radius && !nearer_next {
                 break;
             }
             self.segment = (self.segment + 1) % self.segments();
