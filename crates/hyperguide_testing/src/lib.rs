@@ -178,3 +178,17 @@ pub fn run(world: &mut PhysicsWorld, guidance: &mut hyperguide_rapier::Guidance,
         world.step();
     }
 }
+
+/// The paths tests' patrol: six waypoints in a staircase, five 5 m legs with 90° corners
+/// between them (25 m).
+#[must_use]
+pub fn staircase_patrol() -> Vec<Vec3> {
+    vec![
+        Vec3::ZERO,
+        Vec3::new(5.0, 0.0, 0.0),
+        Vec3::new(5.0, 5.0, 0.0),
+        Vec3::new(10.0, 5.0, 0.0),
+        Vec3::new(10.0, 10.0, 0.0),
+        Vec3::new(15.0, 10.0, 0.0),
+    ]
+}

@@ -127,18 +127,8 @@ fn a_docking_without_a_station_body_is_rejected_once() {
 
     #[derive(Resource, Default)]
     struct Rejections(Vec<String>);
-    let mut app = App::new();
-    app.add_plugins((
-        MinimalPlugins,
-        TransformPlugin,
-        RapierPhysicsPlugin::<NoUserData>::default(),
-        HyperguidePlugin::default(),
-    ))
-    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(
-        1.0 / 60.0,
-    )))
-    .init_resource::<Rejections>()
-    .add_systems(
+    let mut app = crate::headless_app();
+    app.init_resource::<Rejections>().add_systems(
         Last,
         |mut seen: ResMut<Rejections>, mut rejected: MessageReader<GuidanceRejected>| {
             seen.0.extend(rejected.read().map(|r| r.error.clone()));

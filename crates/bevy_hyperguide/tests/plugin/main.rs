@@ -11,9 +11,14 @@ mod paths;
 mod settings;
 mod status;
 
+use std::time::Duration;
+
 use bevy::prelude::*;
-use bevy_hyperguide::GuidanceGoal;
-use bevy_rapier3d::prelude::{Collider, RapierConfiguration, RigidBody};
+use bevy::time::TimeUpdateStrategy;
+use bevy_hyperguide::{GuidanceGoal, HyperguidePlugin};
+use bevy_rapier3d::prelude::{
+    Collider, NoUserData, RapierConfiguration, RapierPhysicsPlugin, RigidBody,
+};
 
 /// Spawns a dynamic ball of radius 0.25 m at `at`, guided to `goal`.
 fn guided_ball(world: &mut World, at: Vec3, goal: Vec3) -> Entity {
@@ -25,6 +30,22 @@ fn guided_ball(world: &mut World, at: Vec3, goal: Vec3) -> Entity {
             GuidanceGoal::new(goal, Quat::IDENTITY),
         ))
         .id()
+}
+
+/// A headless app with bevy_rapier and the plugin in their default schedule, stepping
+/// 1/60 s per update.
+fn headless_app() -> App {
+    let mut app = App::new();
+    app.add_plugins((
+        MinimalPlugins,
+        TransformPlugin,
+        RapierPhysicsPlugin::<NoUserData>::default(),
+        HyperguidePlugin::default(),
+    ))
+    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(
+        1.0 / 60.0,
+    )));
+    app
 }
 
 /// Runs the first update, which creates rapier's context, and turns its gravity off: the

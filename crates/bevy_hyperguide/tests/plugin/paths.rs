@@ -2,13 +2,8 @@
 //! without stopping at a corner; `WaypointReached` for each waypoint, in order, to an
 //! observer and as a message; a path that cannot be flown is rejected.
 
-use std::time::Duration;
-
 use bevy::prelude::*;
-use bevy::time::TimeUpdateStrategy;
-use bevy_hyperguide::{
-    GuidancePath, GuidanceRejected, GuidanceTelemetry, HyperguidePlugin, WaypointReached,
-};
+use bevy_hyperguide::{GuidancePath, GuidanceRejected, GuidanceTelemetry, WaypointReached};
 use bevy_rapier3d::prelude::*;
 
 #[derive(Resource, Default)]
@@ -18,29 +13,22 @@ struct Passed(Vec<(usize, f32)>);
 struct Rejected(Vec<String>);
 
 fn app() -> App {
-    let mut app = App::new();
-    app.add_plugins((
-        MinimalPlugins,
-        TransformPlugin,
-        RapierPhysicsPlugin::<NoUserData>::default(),
-        HyperguidePlugin::default(),
-    ))
-    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(
-        1.0 / 60.0,
-    )))
-    .init_resource::<Passed>()
-    .init_resource::<Rejected>()
-    .add_observer(
-        |reached: On<WaypointReached>, velocities: Query<&Velocity>, mut passed: ResMut<Passed>| {
-            let speed = velocities
-                .get(reached.entity)
-                .map_or(0.0, |v| v.linear.length());
-            passed.0.push((reached.index, speed));
-        },
-    )
-    .add_observer(|e: On<GuidanceRejected>, mut seen: ResMut<Rejected>| {
-        seen.0.push(e.error.clone());
-    });
+    let mut app = crate::headless_app();
+    app.init_resource::<Passed>()
+        .init_resource::<Rejected>()
+        .add_observer(
+            |reached: On<WaypointReached>,
+             velocities: Query<&Velocity>,
+             mut passed: ResMut<Passed>| {
+                let speed = velocities
+                    .get(reached.entity)
+                    .map_or(0.0, |v| v.linear.length());
+                passed.0.push((reached.index, speed));
+            },
+        )
+        .add_observer(|e: On<GuidanceRejected>, mut seen: ResMut<Rejected>| {
+            seen.0.push(e.error.clone());
+        });
     crate::start_in_free_space(&mut app);
     app
 }
@@ -48,14 +36,7 @@ fn app() -> App {
 #[test]
 fn a_patrol_is_flown_without_stopping_at_its_corners() {
     let mut app = app();
-    let waypoints = vec![
-        Vec3::ZERO,
-        Vec3::new(5.0, 0.0, 0.0),
-        Vec3::new(5.0, 5.0, 0.0),
-        Vec3::new(10.0, 5.0, 0.0),
-        Vec3::new(10.0, 10.0, 0.0),
-        Vec3::new(15.0, 10.0, 0.0),
-    ];
+    let waypoints = hyperguide_testing::staircase_patrol();
     let world = app.world_mut();
     let ball = crate::guided_ball(world, Vec3::ZERO, Vec3::ZERO);
     world

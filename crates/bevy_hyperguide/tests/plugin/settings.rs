@@ -3,29 +3,17 @@
 //! colliders are left out by `IgnoredByGuidance` and by a filter closure.
 
 use std::sync::Arc;
-use std::time::Duration;
 
 use bevy::prelude::*;
-use bevy::time::TimeUpdateStrategy;
 use bevy_hyperguide::{
-    GuidanceLimits, GuidanceSettings, GuidanceState, GuidanceTelemetry, HyperguidePlugin,
-    IgnoredByGuidance,
+    GuidanceLimits, GuidanceSettings, GuidanceState, GuidanceTelemetry, IgnoredByGuidance,
 };
 use bevy_rapier3d::prelude::*;
 use hyperguide_field::ActuatorLimits;
 use hyperguide_rapier::Safety;
 
 fn app() -> App {
-    let mut app = App::new();
-    app.add_plugins((
-        MinimalPlugins,
-        TransformPlugin,
-        RapierPhysicsPlugin::<NoUserData>::default(),
-        HyperguidePlugin::default(),
-    ))
-    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(
-        1.0 / 60.0,
-    )));
+    let mut app = crate::headless_app();
     crate::start_in_free_space(&mut app);
     app
 }

@@ -8,9 +8,8 @@ use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use bevy_hyperguide::{
     BodyConverged, BodyStalled, GuidanceDropped, GuidanceGoal, GuidancePhase, GuidanceRejected,
-    GuidanceStatus, HyperguidePlugin, ScenarioEntities, ScenarioPlugins,
+    GuidanceStatus, ScenarioEntities, ScenarioPlugins,
 };
-use bevy_rapier3d::prelude::*;
 use hyperguide_rapier::Escape;
 use hyperguide_testing::traps::scene;
 
@@ -94,16 +93,7 @@ fn without_the_escape_the_cup_stalls_and_observers_see_it() {
 
 #[test]
 fn rejected_and_dropped_entities_are_announced_to_observers() {
-    let mut app = App::new();
-    app.add_plugins((
-        MinimalPlugins,
-        TransformPlugin,
-        RapierPhysicsPlugin::<NoUserData>::default(),
-        HyperguidePlugin::default(),
-    ))
-    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(
-        1.0 / 60.0,
-    )));
+    let mut app = crate::headless_app();
     observe_everything(&mut app);
     crate::start_in_free_space(&mut app);
     let world = app.world_mut();

@@ -8,14 +8,7 @@ use rapier3d::prelude::{ColliderBuilder, PhysicsWorld, RigidBodyBuilder};
 
 #[test]
 fn a_patrol_with_square_corners_does_not_stop_at_them() {
-    let waypoints = vec![
-        Vec3::ZERO,
-        Vec3::new(5.0, 0.0, 0.0),
-        Vec3::new(5.0, 5.0, 0.0),
-        Vec3::new(10.0, 5.0, 0.0),
-        Vec3::new(10.0, 10.0, 0.0),
-        Vec3::new(15.0, 10.0, 0.0),
-    ];
+    let waypoints = hyperguide_testing::staircase_patrol();
     let length: f32 = waypoints.windows(2).map(|w| w[0].distance(w[1])).sum();
     let config = hyperguide_testing::small_scene_config();
     let coast = config.default_settings.gains.coast_speed();
