@@ -3,6 +3,7 @@
 
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::RapierColliderHandle;
+use hyperguide_rapier::GuidanceError;
 
 use crate::components::IgnoredByGuidance;
 use crate::state::{GuidanceSettings, GuidanceState};
@@ -16,17 +17,31 @@ pub(crate) fn apply_settings(
         return;
     }
     let guidance = &mut state.guidance;
-    let wanted = *settings;
-    let results = [
-        ("safety", guidance.set_safety(wanted.safety)),
-        ("escape", guidance.set_escape(wanted.escape)),
-        ("deflection", guidance.set_deflection(wanted.deflection)),
-        ("tolerances", guidance.set_tolerances(wanted.tolerances)),
-    ];
-    for (part, result) in results {
-        if let Err(error) = result {
-            warn!("GuidanceSettings.{part} refused: {error}; it keeps its last value");
-        }
+    let (wanted, running) = (*settings, GuidanceSettings::of(guidance.config()));
+    // Only the parts that changed: setting the escape drops every route under way, and the
+    // safety filter or the deflection rebuilds the neighbour list.
+    let refused = |part: &str, error: GuidanceError| {
+        warn!("GuidanceSettings.{part} refused: {error}; it keeps its last value");
+    };
+    if wanted.safety != running.safety
+        && let Err(error) = guidance.set_safety(wanted.safety)
+    {
+        refused("safety", error);
+    }
+    if wanted.escape != running.escape
+        && let Err(error) = guidance.set_escape(wanted.escape)
+    {
+        refused("escape", error);
+    }
+    if wanted.deflection != running.deflection
+        && let Err(error) = guidance.set_deflection(wanted.deflection)
+    {
+        refused("deflection", error);
+    }
+    if wanted.tolerances != running.tolerances
+        && let Err(error) = guidance.set_tolerances(wanted.tolerances)
+    {
+        refused("tolerances", error);
     }
     // What the guidance now runs with, without counting as a change.
     *settings.bypass_change_detection() = GuidanceSettings::of(guidance.config());
@@ -46,7 +61,9 @@ pub(crate) fn ignore_colliders(
     mut removed: RemovedComponents<IgnoredByGuidance>,
     ignored: Query<&RapierColliderHandle, With<IgnoredByGuidance>>,
 ) {
-    if changed.is_empty() && removed.read().next().is_none() {
+    // Read every removal, so that none is left for the next run.
+    let removed_any = removed.read().count() > 0;
+    if changed.is_empty() && !removed_any {
         return;
     }
     let handles = ignored.iter().map(|handle| handle.0).collect();
