@@ -119,11 +119,22 @@ impl PathFollower {
         self.waypoints.len() - usize::from(!self.looped)
     }
 
+    /// Where `position` projects on the line of segment `segment`: 0 at its start, 1 at
+    /// its end (not clamped).
+    fn along(&self, segment: usize, position: Vec3) -> f32 {
+        let (a, b) = self.ends(segment);
+        (position - a).dot(b - a) / (b - a).length_squared().max(1e-12)
+    }
+
+    /// The point of segment `segment` nearest `position`.
+    fn nearest_on(&self, segment: usize, position: Vec3) -> Vec3 {
+        let (a, b) = self.ends(segment);
+        a.lerp(b, self.along(segment, position).clamp(0.0, 1.0))
+    }
+
     /// How far `position` is from segment `segment`, m.
     fn distance_to(&self, segment: usize, position: Vec3) -> f32 {
-        let (a, b) = self.ends(segment % self.segments());
-        let t = ((position - a).dot(b - a) / (b - a).length_squared().max(1e-12)).clamp(0.0, 1.0);
-        position.distance(a.lerp(b, t))
+        position.distance(self.nearest_on(segment % self.segments(), position))
     }
 
     fn ends(&self, segment: usize) -> (Vec3, Vec3) {
@@ -143,8 +154,8 @@ impl PathFollower {
             if !self.looped && self.segment + 1 >= self.segments() {
                 break;
             }
-            let (a, b) = self.ends(self.segment);
-            let t = (position - a).dot(b - a) / (b - a).length_squared().max(1e-12);
+            let b = self.ends(self.segment).1;
+            let t = self.along(self.segment, position);
             let nearer_next = self.distance_to(self.segment + 1, position)
                 < self.distance_to(self.segment, position);
             if t < 1.0 && position.distance(b) > self.pass_radius && !nearer_next {
@@ -153,10 +164,12 @@ impl PathFollower {
             self.segment = (self.segment + 1) % self.segments();
             passed = Some(self.segment % self.waypoints.len());
         }
-        let (a, b) = self.ends(self.segment);
-        let t = ((position - a).dot(b - a) / (b - a).length_squared().max(1e-12)).clamp(0.0, 1.0);
         // Walk `lookahead` along the path from the body's projection.
-        let (mut point, mut segment, mut left) = (a.lerp(b, t), self.segment, self.lookahead);
+        let (mut point, mut segment, mut left) = (
+            self.nearest_on(self.segment, position),
+            self.segment,
+            self.lookahead,
+        );
         let mut remaining = None;
         loop {
             let (_, end) = self.ends(segment);
