@@ -2,7 +2,7 @@
 
 use bevy::prelude::*;
 use hyperguide_field::{ActuatorLimits, Gains, Goal};
-use hyperguide_rapier::{BodyReport, DockingPhase};
+use hyperguide_rapier::{BodyReport, DockingPhase, StallReason};
 
 /// Guides this entity's dynamic rigid body to a goal pose. Adding it marks the entity
 /// guided; removing it stops the guidance and takes its force off the body.
@@ -121,6 +121,8 @@ pub struct GuidanceStatus {
     pub saturated: bool,
     /// The last escape plan found no route around the static colliders.
     pub no_route: bool,
+    /// It made its escape attempts without getting nearer its goal, and stopped trying.
+    pub escape_exhausted: bool,
 }
 
 /// Where a guided body is on its way (see [`GuidanceStatus`]).
@@ -137,6 +139,9 @@ pub enum GuidancePhase {
     Escaping,
     /// Stuck away from its goal (see [`BodyStalled`](crate::BodyStalled)).
     Stalled,
+    /// Its goal cannot be reached (see [`GoalBlocked`](crate::GoalBlocked)): it stays as
+    /// near as it safely can.
+    Blocked,
     /// Within its tolerances of its goal, and at rest.
     Arrived,
     /// Docking, on its way to the corridor's mouth.
@@ -156,6 +161,7 @@ impl From<&BodyReport> for GuidanceStatus {
             (Some(DockingPhase::Closing), _) => GuidancePhase::DockingClosing,
             (Some(DockingPhase::StationLost), _) => GuidancePhase::StationLost,
             (_, r) if r.converged => GuidancePhase::Arrived,
+            (_, r) if r.goal_blocked.is_some() => GuidancePhase::Blocked,
             (_, r) if r.stalled => GuidancePhase::Stalled,
             (_, r) if r.escaping => GuidancePhase::Escaping,
             (Some(DockingPhase::Approach), _) => GuidancePhase::DockingApproach,
@@ -171,6 +177,7 @@ impl From<&BodyReport> for GuidanceStatus {
             under_actuated: report.under_actuated,
             saturated: report.saturated,
             no_route: report.no_route,
+            escape_exhausted: report.stall_reason == Some(StallReason::EscapeExhausted),
         }
     }
 }

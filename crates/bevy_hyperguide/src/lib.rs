@@ -20,7 +20,7 @@
 //! | [`IgnoredByGuidance`] | marks colliders the guidance leaves out |
 //! | [`GuidanceStatus`] | on every guided entity: its phase, errors and flags after the last step |
 //! | [`GuidanceTelemetry`] | the latest step report, with entities |
-//! | [`BodyConverged`], [`BodyStalled`], [`GuidanceDropped`], [`GuidanceRejected`], [`FollowTargetLost`], [`BodyDocked`] | messages, and entity events for observers (`On<BodyConverged>`) |
+//! | [`BodyConverged`], [`BodyStalled`], [`GoalBlocked`], [`GuidanceDropped`], [`GuidanceRejected`], [`FollowTargetLost`], [`BodyDocked`] | messages, and entity events for observers (`On<BodyConverged>`) |
 //! | [`HyperguideDebugPlugin`] | goal ghosts, commanded-acceleration arrows, the closest pair |
 //! | `ScenarioPlugins` | a whole scenario: bevy_rapier, the guidance and the entities (the `scenario` feature) |
 //!
@@ -74,6 +74,6 @@ pub use scenario::{
 };
 pub use state::{GuidanceSettings, GuidanceState, SharedObstacleFilter};
 pub use telemetry::{
-    BodyConverged, BodyDocked, BodyStalled, FollowTargetLost, GuidanceDropped, GuidanceRejected,
-    GuidanceTelemetry, WaypointReached,
+    BodyConverged, BodyDocked, BodyStalled, FollowTargetLost, GoalBlocked, GuidanceDropped,
+    GuidanceRejected, GuidanceTelemetry, WaypointReached,
 };

@@ -22,8 +22,8 @@ use crate::systems::{
     register_goals,
 };
 use crate::telemetry::{
-    BodyConverged, BodyDocked, BodyStalled, FollowTargetLost, GuidanceDropped, GuidanceRejected,
-    GuidanceTelemetry, WaypointReached,
+    BodyConverged, BodyDocked, BodyStalled, FollowTargetLost, GoalBlocked, GuidanceDropped,
+    GuidanceRejected, GuidanceTelemetry, WaypointReached,
 };
 
 /// The plugin's systems, in order, between bevy_rapier's `PhysicsSet::SyncBackend` and
@@ -173,6 +173,7 @@ impl Plugin for HyperguidePlugin {
             .register_type::<DockWith>()
             .add_message::<BodyConverged>()
             .add_message::<BodyStalled>()
+            .add_message::<GoalBlocked>()
             .add_message::<GuidanceDropped>()
             .add_message::<GuidanceRejected>()
             .add_message::<FollowTargetLost>()

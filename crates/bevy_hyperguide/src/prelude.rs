@@ -6,12 +6,12 @@
 
 pub use hyperguide_field::{ActuatorLimits, Barrier, Gains, Goal, Tuning};
 pub use hyperguide_rapier::{
-    BodyReport, BodySettings, Deflection, DockingPhase, Escape, GuidanceConfig, Safety, StepReport,
-    Tolerances,
+    BodyReport, BodySettings, Deflection, DockingPhase, Escape, GoalBlock, GuidanceConfig, Safety,
+    StallReason, StepReport, Tolerances,
 };
 
 pub use crate::{
-    BodyConverged, BodyDocked, BodyStalled, DockWith, FollowTargetLost, GoalFollows,
+    BodyConverged, BodyDocked, BodyStalled, DockWith, FollowTargetLost, GoalBlocked, GoalFollows,
     GravityCompensation, GuidanceDropped, GuidanceGains, GuidanceGoal, GuidanceLimits,
     GuidancePath, GuidancePhase, GuidancePriority, GuidanceRejected, GuidanceSettings,
     GuidanceState, GuidanceStatus, GuidanceTelemetry, HyperguideDebugPlugin, HyperguideGizmos,

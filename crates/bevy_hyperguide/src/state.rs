@@ -20,6 +20,8 @@ pub struct GuidanceState {
     handles: HashMap<Entity, RigidBodyHandle>,
     pub(crate) converged: HashSet<Entity>,
     pub(crate) stalled: HashSet<Entity>,
+    /// The entities whose goal is blocked, told once.
+    pub(crate) blocked: HashSet<Entity>,
     /// Whether the guidance stepped this run of the schedule (not while physics is paused).
     pub(crate) stepped: bool,
     /// The colliders of entities marked [`IgnoredByGuidance`](crate::IgnoredByGuidance).
@@ -35,6 +37,7 @@ impl GuidanceState {
             handles: HashMap::new(),
             converged: HashSet::new(),
             stalled: HashSet::new(),
+            blocked: HashSet::new(),
             stepped: false,
             ignored: HashSet::new(),
             filter: None,
@@ -93,6 +96,7 @@ impl GuidanceState {
         self.entities.remove(&handle);
         self.converged.remove(&entity);
         self.stalled.remove(&entity);
+        self.blocked.remove(&entity);
         Some(handle)
     }
 
@@ -109,6 +113,7 @@ impl GuidanceState {
         self.entities.insert(handle, entity);
         self.converged.remove(&entity);
         self.stalled.remove(&entity);
+        self.blocked.remove(&entity);
         old
     }
 }

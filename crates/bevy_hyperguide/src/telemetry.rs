@@ -43,6 +43,20 @@ pub struct BodyDocked(pub Entity);
 #[derive(Message, EntityEvent, Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BodyStalled(pub Entity);
 
+/// A guided body's goal cannot be reached: its shape at the goal overlaps a fixed
+/// collider, or comes within the safety margin of another guided body's shape at that
+/// body's goal (`hyperguide_rapier::GoalBlock`). Sent once when the guidance finds it; the
+/// goal is kept, and the body goes as near as it safely can. Its status reads
+/// [`GuidancePhase::Blocked`](crate::GuidancePhase::Blocked) until its goal changes.
+#[derive(Message, EntityEvent, Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GoalBlocked {
+    /// The entity.
+    pub entity: Entity,
+    /// What blocks it: the fixed collider's entity, or the other guided entity (`None` if
+    /// it has none).
+    pub by: Option<Entity>,
+}
+
 /// A [`GuidancePath`](crate::GuidancePath) entity passed waypoint `index` (the last one
 /// when it finishes a path that holds).
 #[derive(Message, EntityEvent, Clone, Copy, Debug, PartialEq, Eq)]

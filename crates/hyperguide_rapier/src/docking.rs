@@ -15,16 +15,21 @@
 //!    and the rest); the goal holds the body there as the station moves.
 //!
 //! While closing or docked, inside the corridor and closing no faster than
-//! `contact_speed`, a pair between the body and the station whose witness points both lie
-//! on the docking faces (within `face_radius` of the face centres) is exempt: no barrier,
-//! no safety constraint and no deflection, and it does not count as a contact in the report.
-//! Every other pair, including the body and the rest of the station, stays guarded.
+//! `contact_speed`, the one pair of colliders that carry the two faces (named in the
+//! [`Docking`], or found as the collider that meets each face's centre) is exempt while
+//! its witness points both lie on the faces (within `face_radius` of their centres): no
+//! barrier, no safety constraint and no deflection, and it is counted apart in the report
+//! (`docking_pairs`, `docking_contacts`). Every other pair, including the body and every
+//! other collider of the station, stays guarded.
 
 use glam::{Quat, Vec3};
 use hyperguide_field::error::positive;
 use hyperguide_field::{Goal, ParameterError, error_angle, error_quaternion};
 use rapier3d::dynamics::{RigidBody, RigidBodyHandle};
+use rapier3d::geometry::{ColliderHandle, ColliderSet};
 use rapier3d::math::Pose;
+
+use crate::error::GuidanceError;
 
 /// A docking: which port on which body, and which face of the guided body meets it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -44,6 +49,12 @@ pub struct Docking {
     pub face_radius: f32,
     /// The approach corridor.
     pub corridor: Corridor,
+    /// The station's collider that carries the port: the only one of its colliders the
+    /// body may touch. `None`: the one that meets the port's centre.
+    pub port_collider: Option<ColliderHandle>,
+    /// The guided body's collider that carries its face. `None`: the one that meets the
+    /// face's centre.
+    pub face_collider: Option<ColliderHandle>,
 }
 
 /// The approach corridor of a docking: a cylinder about the port's axis.
@@ -120,7 +131,42 @@ impl Docking {
             face,
             face_radius: Self::DEFAULT_FACE_RADIUS,
             corridor: Corridor::default(),
+            port_collider: None,
+            face_collider: None,
         }
+    }
+
+    /// Names the colliders that carry the face (the guided body's) and the port (the
+    /// station's), instead of finding them.
+    #[must_use]
+    pub fn with_colliders(mut self, face: ColliderHandle, port: ColliderHandle) -> Self {
+        (self.face_collider, self.port_collider) = (Some(face), Some(port));
+        self
+    }
+
+    /// The colliders that carry the face and the port: the ones named, or the one of each
+    /// body's solid colliders that meets the face's centre (within [`FACE_DEPTH`]).
+    pub(crate) fn colliders(
+        &self,
+        body: (RigidBodyHandle, &RigidBody),
+        station: &RigidBody,
+        colliders: &ColliderSet,
+    ) -> Result<(ColliderHandle, ColliderHandle), GuidanceError> {
+        let face = carrier(
+            body,
+            self.face,
+            self.face_collider,
+            colliders,
+            "the face's collider",
+        )?;
+        let port = carrier(
+            (self.station, station),
+            self.port,
+            self.port_collider,
+            colliders,
+            "the port's collider",
+        )?;
+        Ok((face, port))
     }
 
     /// Checks the corridor, the face radius and the two frames.
@@ -175,6 +221,71 @@ impl Docking {
 /// witness points of touching or barely overlapping faces.
 const FACE_DEPTH: f32 = 0.005;
 
+/// The collider of `body` that carries the face at `frame` (in the body's frame): the
+/// one named, if it is the body's, or the only solid one that meets the face's centre.
+/// Not a compound shape, whose other parts the exemption would cover too.
+fn carrier(
+    (handle, body): (RigidBodyHandle, &RigidBody),
+    frame: Pose,
+    named: Option<ColliderHandle>,
+    colliders: &ColliderSet,
+    which: &'static str,
+) -> Result<ColliderHandle, GuidanceError> {
+    let error = |why: String| GuidanceError::DockingCollider {
+        body: handle,
+        which,
+        why,
+    };
+    let centre = *body.position() * frame.translation;
+    let chosen = match named {
+        Some(named) => {
+            let ours = colliders
+                .get(named)
+                .is_some_and(|c| c.parent() == Some(handle) && !c.is_sensor());
+            if !ours {
+                return Err(error(format!(
+                    "{named:?} is not one of its solid colliders"
+                )));
+            }
+            named
+        }
+        None => {
+            let meeting: Vec<(ColliderHandle, f32)> = body
+                .colliders()
+                .iter()
+                .filter_map(|&h| Some((h, colliders.get(h)?)))
+                .filter(|(_, c)| !c.is_sensor())
+                .map(|(h, c)| (h, c.shape().distance_to_point(c.position(), centre, true)))
+                .collect();
+            let near: Vec<_> = meeting.iter().filter(|(_, d)| *d <= FACE_DEPTH).collect();
+            match near.as_slice() {
+                [(only, _)] => *only,
+                [] => {
+                    let nearest = meeting
+                        .iter()
+                        .map(|(_, d)| *d)
+                        .fold(f32::INFINITY, f32::min);
+                    return Err(error(format!(
+                        "none meets the face's centre (the nearest is {nearest} m from it);                          name it with Docking::with_colliders"
+                    )));
+                }
+                several => {
+                    return Err(error(format!(
+                        "{} colliders meet the face's centre; name one with                          Docking::with_colliders",
+                        several.len()
+                    )));
+                }
+            }
+        }
+    };
+    if colliders[chosen].shape().as_compound().is_some() {
+        return Err(error(format!(
+            "{chosen:?} is a compound shape, so every part of it would be exempt; give the              face a collider of its own"
+        )));
+    }
+    Ok(chosen)
+}
+
 /// Where a docking stands.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DockingPhase {
@@ -210,6 +321,9 @@ pub struct DockingReport {
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct DockingState {
     pub docking: Docking,
+    /// The colliders that carry the face and the port: the only pair that may touch.
+    pub face_collider: ColliderHandle,
+    pub port_collider: ColliderHandle,
     /// How far out along the axis the goal is, m.
     standoff: f32,
     /// The station's velocities at the last step, and when: for its accelerations.
@@ -220,9 +334,14 @@ pub(crate) struct DockingState {
 }
 
 impl DockingState {
-    pub fn new(docking: Docking) -> Self {
+    pub fn new(
+        docking: Docking,
+        (face_collider, port_collider): (ColliderHandle, ColliderHandle),
+    ) -> Self {
         Self {
             docking,
+            face_collider,
+            port_collider,
             standoff: docking.corridor.length,
             last: None,
             acceleration: Vec3::ZERO,

@@ -42,6 +42,19 @@ pub enum GuidanceError {
     /// A body cannot dock with itself.
     #[error("rigid body {0:?} cannot dock with itself: `Docking::station` must be another body")]
     DockingWithItself(RigidBodyHandle),
+    /// The collider that carries a docking face cannot be told: the one named is not the
+    /// body's, none or several of the body's colliders meet the face's centre, or it is a
+    /// compound shape (the exemption would cover all of it).
+    #[error("docking: {which} of rigid body {body:?}: {why}")]
+    DockingCollider {
+        /// The body the face is on: the station (`which` is "the port's collider") or the
+        /// docking body ("the face's collider").
+        body: RigidBodyHandle,
+        /// "the port's collider" or "the face's collider".
+        which: &'static str,
+        /// What is wrong, with the figures.
+        why: String,
+    },
     /// `parallel` was asked for, but the crate was built without its `parallel` feature.
     #[error("parallel evaluation needs hyperguide_rapier's `parallel` cargo feature")]
     ParallelUnavailable,

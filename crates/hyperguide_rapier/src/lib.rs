@@ -73,7 +73,10 @@ pub use guidance::{BodySettings, Guidance, GuidanceConfig, Tolerances, centre_of
 pub use hyperguide_field::{Deflection, Safety};
 pub use neighbours::{CandidateSearch, ObstacleFilter};
 pub use path::{PathFollower, PathHeading, PathStep};
-pub use report::{BodyReport, ColliderPair, DropReason, DroppedBody, StallEvent, StepReport};
+pub use report::{
+    BodyReport, ColliderPair, DropReason, DroppedBody, GoalBlock, StallEvent, StallReason,
+    StepReport,
+};
 pub use separation::ObstacleModel;
 // For the benchmarks and the tests that check the models against each other.
 #[doc(hidden)]

@@ -39,6 +39,32 @@ pub struct ColliderPair {
     pub witness2: glam::Vec3,
 }
 
+/// Why a body's goal cannot be reached (SPEC §10): found when the goal is given, and kept
+/// until it changes. The goal is accepted: the body goes as near as its barrier lets it,
+/// makes no escape attempt, and reports its stall with [`StallReason::GoalBlocked`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GoalBlock {
+    /// The body's colliders, placed at its goal pose, overlap this fixed collider.
+    Obstacle(ColliderHandle),
+    /// The body's colliders at its goal pose come within the safety margin `d_s` of this
+    /// guided body's colliders at that body's goal pose: they cannot both arrive.
+    Goal(RigidBodyHandle),
+}
+
+/// Why a stalled body is stalled, as far as the guidance knows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StallReason {
+    /// Its goal is blocked (see [`BodyReport::goal_blocked`]).
+    GoalBlocked,
+    /// It made [`Escape::max_attempts`](crate::Escape::max_attempts) escape attempts
+    /// without getting nearer its goal, and has stopped trying.
+    EscapeExhausted,
+    /// The last plan found no route to its goal around the static colliders.
+    NoRoute,
+    /// Held by what is around it, with escape attempts left to make.
+    Held,
+}
+
 /// One guided body after the step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BodyReport {
@@ -84,6 +110,10 @@ pub struct BodyReport {
     pub escape_switches: u32,
     /// The last plan found no route to the goal around the static colliders.
     pub no_route: bool,
+    /// Its goal cannot be reached, and why (see [`GoalBlock`]).
+    pub goal_blocked: Option<GoalBlock>,
+    /// While stalled, why (`None` when it is not).
+    pub stall_reason: Option<StallReason>,
     /// The gyroscopic deflection turned this body this step.
     pub deflecting: bool,
     /// The safety filter changed this body's command this step, to keep a pair able to
@@ -156,6 +186,8 @@ pub struct StepReport {
     pub safety_active: usize,
     /// Bodies whose safety constraints could not all be met this step.
     pub infeasible: usize,
+    /// Bodies whose goal is blocked (see [`BodyReport::goal_blocked`]).
+    pub blocked_goals: usize,
     /// Pairs the safety filter had to leave out this step, over all bodies (see
     /// [`BodyReport::unguarded_pairs`]).
     pub unguarded_pairs: usize,
@@ -163,6 +195,8 @@ pub struct StepReport {
     /// [`Guidance::dock`](crate::Guidance::dock)): left out of `min_separation` and
     /// `overlapping_pairs`, which stay the contacts nobody planned.
     pub docking_pairs: usize,
+    /// Of `docking_pairs`, those touching or overlapping: the planned contacts.
+    pub docking_contacts: usize,
     /// Per guided body, in registration order.
     pub bodies: Vec<BodyReport>,
     /// Bodies dropped from guidance during this step.
@@ -201,8 +235,10 @@ impl Default for StepReport {
             escape_switches: 0,
             safety_active: 0,
             infeasible: 0,
+            blocked_goals: 0,
             unguarded_pairs: 0,
             docking_pairs: 0,
+            docking_contacts: 0,
             bodies: Vec::new(),
             dropped: Vec::new(),
             rebuilt_search_tree: false,

@@ -4,7 +4,9 @@ use std::collections::HashSet;
 
 use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
-use bevy_rapier3d::plugin::context::{DefaultRapierContext, RapierRigidBodySet};
+use bevy_rapier3d::plugin::context::{
+    DefaultRapierContext, RapierContextColliders, RapierRigidBodySet,
+};
 use bevy_rapier3d::prelude::RapierRigidBodyHandle;
 use bevy_rapier3d::rapier::math::Pose;
 use hyperguide_rapier::{Docking, DockingPhase};
@@ -37,13 +39,13 @@ fn pose(transform: &Transform) -> Pose {
 pub(crate) fn dock_entities(
     mut state: ResMut<GuidanceState>,
     mut book: ResMut<DockingBook>,
-    context: Query<&RapierRigidBodySet, With<DefaultRapierContext>>,
+    context: Query<(&RapierRigidBodySet, &RapierContextColliders), With<DefaultRapierContext>>,
     dockings: Query<(Entity, Ref<DockWith>)>,
     handles: Query<&RapierRigidBodyHandle>,
     mut removed: RemovedComponents<DockWith>,
     mut rejected: Rejections,
 ) {
-    let Ok(set) = context.single() else {
+    let Ok((set, colliders)) = context.single() else {
         return;
     };
     for entity in removed.read() {
@@ -76,8 +78,14 @@ pub(crate) fn dock_entities(
             face: pose(&dock.face),
             face_radius: dock.face_radius,
             corridor: dock.corridor,
+            port_collider: None,
+            face_collider: None,
         };
-        if let Err(error) = state.guidance_mut().dock(&set.bodies, handle, docking) {
+        let colliders = &colliders.colliders;
+        if let Err(error) = state
+            .guidance_mut()
+            .dock(&set.bodies, colliders, handle, docking)
+        {
             book.rejected.insert(entity);
             let event = GuidanceRejected {
                 entity,

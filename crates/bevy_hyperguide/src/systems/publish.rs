@@ -11,8 +11,10 @@ use super::dock::docked_messages;
 use crate::components::GuidanceStatus;
 use crate::state::{DockingBook, GuidanceState};
 use crate::telemetry::{
-    BodyConverged, BodyDocked, BodyStalled, GuidanceDropped, GuidanceTelemetry, announce,
+    BodyConverged, BodyDocked, BodyStalled, GoalBlocked, GuidanceDropped, GuidanceTelemetry,
+    announce,
 };
+use hyperguide_rapier::GoalBlock;
 
 /// What publishing reports.
 #[derive(SystemParam)]
@@ -21,6 +23,7 @@ pub(crate) struct PublishMessages<'w> {
     stalled: MessageWriter<'w, BodyStalled>,
     dropped: MessageWriter<'w, GuidanceDropped>,
     docked: MessageWriter<'w, BodyDocked>,
+    blocked: MessageWriter<'w, GoalBlocked>,
 }
 
 pub(crate) fn publish(
@@ -75,6 +78,21 @@ pub(crate) fn publish(
             &mut messages.docked,
             &mut commands,
         );
+        if let Some(block) = body.goal_blocked {
+            if state.blocked.insert(entity) {
+                let by = context
+                    .single()
+                    .ok()
+                    .and_then(|(set, colliders)| match block {
+                        GoalBlock::Obstacle(collider) => colliders.collider_entity(collider),
+                        GoalBlock::Goal(other) => set.rigid_body_entity(other),
+                    });
+                let event = GoalBlocked { entity, by };
+                announce(&mut messages.blocked, &mut commands, event);
+            }
+        } else {
+            state.blocked.remove(&entity);
+        }
         if body.stalled && state.stalled.insert(entity) {
             announce(&mut messages.stalled, &mut commands, BodyStalled(entity));
         } else if !body.stalled {

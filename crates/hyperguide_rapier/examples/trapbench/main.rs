@@ -52,7 +52,7 @@ fn figures(outcomes: &[Outcome]) -> Figures {
         .fold(f32::INFINITY, f32::min);
     Figures {
         runs,
-        success_rate: rate(&|o| o.arrived && !o.contact),
+        success_rate: rate(&|o| o.succeeded),
         contact_rate: rate(&|o| o.contact),
         min_separation_m: min.is_finite().then_some(f64::from(min)),
         median_time_ratio: median_ratio(outcomes),
@@ -121,7 +121,7 @@ fn parse() -> Result<Args, String> {
             "--verbose" => args.verbose = true,
             "--help" | "-h" => {
                 return Err(
-                    "usage: trapbench [--seeds N] [--family wall|cup|clutter|swap|tight|crossing|truss] [--json FILE] [--verbose]"
+                    "usage: trapbench [--seeds N] [--family wall|cup|clutter|swap|tight|crossing|truss|moving|blocked] [--json FILE] [--verbose]"
                         .into(),
                 );
             }

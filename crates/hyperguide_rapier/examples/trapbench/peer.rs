@@ -91,7 +91,8 @@ pub fn run_orca(scene: &Scene) -> Outcome {
             break;
         }
         world.world.step();
-        outcome.contact |= touching(&world.world);
+        outcome.contact |= touching(&world);
     }
+    outcome.succeeded = outcome.arrived && !outcome.contact;
     outcome
 }

@@ -19,6 +19,13 @@
 //! ([`sidestep`]). The paper's law resumes once it is clear. Of bodies that hold each
 //! other, one sidesteps at a time, the first in registration order, and the others wait.
 //!
+//! A body does not try forever. Each plan and each sidestep started is an *attempt*; after
+//! [`Escape::max_attempts`] of them without the body getting nearer its goal than it has
+//! been (by a twentieth of the distance, and at least 5 cm), it gives up: no more routes
+//! or sidesteps until it gets nearer again or its goal changes, and a stall is reported
+//! with [`StallReason::EscapeExhausted`](crate::StallReason::EscapeExhausted). A body
+//! whose goal is blocked ([`GoalBlock`](crate::GoalBlock)) makes no attempt at all.
+//!
 //! Each start, replan and end of a route or sidestep is a *switch*, counted in the report:
 //! `W` (with the real goals) is non-increasing between switches when no route or sidestep
 //! is active; while one is, the well pulls toward the sub-goal and `W` may rise.
@@ -52,11 +59,14 @@ pub struct Escape {
     /// Let a stalled body with no route, held back from its goal by what pushes it
     /// (other bodies, as a rule), sidestep.
     pub sidestep: bool,
+    /// How many plans and sidesteps a body may start without getting nearer its goal
+    /// before it gives up; `0` means no limit.
+    pub max_attempts: u32,
 }
 
 impl Default for Escape {
     /// On, 0.25 m beyond `d0`, the automatic lookahead, checking twice a second, with
-    /// sidesteps.
+    /// sidesteps, giving up after 16 attempts that bring the body no nearer.
     fn default() -> Self {
         Self {
             enabled: true,
@@ -64,6 +74,7 @@ impl Default for Escape {
             lookahead: 0.0,
             check_interval: 0.5,
             sidestep: true,
+            max_attempts: 16,
         }
     }
 }
@@ -76,6 +87,7 @@ impl Escape {
         lookahead: 0.0,
         check_interval: 0.5,
         sidestep: false,
+        max_attempts: 16,
     };
 
     /// Checks that the distances are finite and not negative and the interval positive.
@@ -140,6 +152,13 @@ pub(crate) struct EscapeState {
     /// The last plan found no route: the goal cannot be reached around the static
     /// colliders with the body's bounding sphere.
     pub no_route: bool,
+    /// Plans and sidesteps started since the body was last nearer its goal than ever.
+    attempts: u32,
+    /// The nearest the body has been to its goal since the goal was set, m.
+    nearest: f32,
+    /// It made [`Escape::max_attempts`] attempts that brought it no nearer: it tries no
+    /// more until it gets nearer or its goal changes.
+    pub gave_up: bool,
 }
 
 /// What one step of the escape needs besides the body.
@@ -162,6 +181,9 @@ impl EscapeState {
         next_check: 0.0,
         switches: 0,
         no_route: false,
+        attempts: 0,
+        nearest: f32::INFINITY,
+        gave_up: false,
     };
 
     /// Where the well leads the body instead of its goal, while it escapes.
@@ -182,14 +204,39 @@ impl EscapeState {
     /// Drops the route or sidestep (the goal changed); the next step checks the line of
     /// sight.
     pub fn reset(&mut self) {
+        self.abandon();
+        self.next_check = 0.0;
+        self.no_route = false;
+        self.attempts = 0;
+        self.nearest = f32::INFINITY;
+        self.gave_up = false;
+    }
+
+    /// Records how far the body is from its goal, m: nearer than ever (by a twentieth, and
+    /// at least 5 cm), its attempts start over; after `max_attempts` (`0`: no limit)
+    /// without that, it gives up, dropping any route or sidestep under way. Returns whether
+    /// it may try.
+    pub fn note_distance(&mut self, distance: f32, max_attempts: u32) -> bool {
+        if !self.nearest.is_finite() || distance < self.nearest - (0.05 * self.nearest).max(0.05) {
+            self.nearest = distance;
+            self.attempts = 0;
+            self.gave_up = false;
+        }
+        if max_attempts > 0 && self.attempts >= max_attempts && !self.gave_up {
+            self.gave_up = true;
+            self.abandon();
+        }
+        !self.gave_up
+    }
+
+    /// Drops the route or sidestep under way, if any (a switch), keeping the attempts.
+    pub fn abandon(&mut self) {
         if !self.route.is_empty() || self.sidestep.is_some() {
             self.switches += 1;
         }
         self.route.clear();
         self.sidestep = None;
         self.sub_goal = None;
-        self.next_check = 0.0;
-        self.no_route = false;
     }
 
     /// One step of a body's sidestep: ends the one under way when it is done, or starts
@@ -219,6 +266,7 @@ impl EscapeState {
             return false;
         };
         self.switches += 1;
+        self.attempts += 1;
         self.sub_goal = Some(sidestep.to);
         self.sidestep = Some(sidestep);
         true
@@ -258,6 +306,7 @@ impl EscapeState {
 
     fn replan(&mut self, sight: &Sight<'_>, step: &EscapeStep, position: Vec3, goal: Vec3) {
         self.switches += 1;
+        self.attempts += 1;
         let seed = step.seed.wrapping_mul(0x1_0000_0001) ^ u64::from(self.switches);
         match planner::plan(sight, position, goal, seed) {
             Some(route) => {

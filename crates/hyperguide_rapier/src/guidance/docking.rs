@@ -3,7 +3,7 @@
 
 use glam::Vec3;
 use rapier3d::dynamics::{RigidBodyHandle, RigidBodySet};
-use rapier3d::geometry::{Collider, ColliderSet};
+use rapier3d::geometry::ColliderSet;
 
 use super::Guidance;
 use super::pairs::PairOutcome;
@@ -19,11 +19,13 @@ impl Guidance {
     ///
     /// # Errors
     /// [`GuidanceError::NotGuided`], [`GuidanceError::UnknownBody`] for the station,
-    /// [`GuidanceError::DockingWithItself`], or [`GuidanceError::Parameter`] naming a bad
+    /// [`GuidanceError::DockingWithItself`], [`GuidanceError::DockingCollider`] when the
+    /// collider of a face cannot be told, or [`GuidanceError::Parameter`] naming a bad
     /// field of `docking`.
     pub fn dock(
         &mut self,
         bodies: &RigidBodySet,
+        colliders: &ColliderSet,
         handle: RigidBodyHandle,
         docking: Docking,
     ) -> Result<(), GuidanceError> {
@@ -31,9 +33,12 @@ impl Guidance {
         if docking.station == handle {
             return Err(GuidanceError::DockingWithItself(handle));
         }
-        if bodies.get(docking.station).is_none() {
-            return Err(GuidanceError::UnknownBody(docking.station));
-        }
+        let station = bodies
+            .get(docking.station)
+            .ok_or(GuidanceError::UnknownBody(docking.station))?;
+        let body = bodies
+            .get(handle)
+            .ok_or(GuidanceError::UnknownBody(handle))?;
         docking
             .validate()
             .map_err(|source| GuidanceError::Parameter {
@@ -41,9 +46,12 @@ impl Guidance {
                 context: "docking",
                 source,
             })?;
+        let carriers = docking.colliders((handle, body), station, colliders)?;
         let guided = &mut self.bodies[i];
-        guided.docking = Some(DockingState::new(docking));
+        guided.docking = Some(DockingState::new(docking, carriers));
         guided.escape.reset();
+        // Its goal is a contact, by design.
+        guided.goal_block = None;
         Ok(())
     }
 
@@ -108,10 +116,10 @@ impl Guidance {
         }
     }
 
-    /// Marks the measured pairs between a docking body and its station whose witness points
-    /// lie on the two docking faces, while the docking allows contact: nothing pushes,
-    /// guards or turns them, and the report counts them apart.
-    pub(super) fn exempt_docking_pairs(&mut self, bodies: &RigidBodySet, colliders: &ColliderSet) {
+    /// Marks the measured pair of the colliders that carry a docking body's face and its
+    /// station's port, when its witness points lie on the two faces and the docking allows
+    /// contact: nothing pushes, guards or turns it, and the report counts it apart.
+    pub(super) fn exempt_docking_pairs(&mut self, bodies: &RigidBodySet) {
         let (neighbours, slots) = (&self.neighbours, &mut self.pair_slots);
         for (i, guided) in self.bodies.iter().enumerate() {
             let Some(state) = &guided.docking else {
@@ -128,16 +136,16 @@ impl Guidance {
             };
             for &(k, second) in neighbours.pairs_of(i) {
                 let pair = &neighbours.pairs[k];
-                let other = if second {
-                    pair.collider1
+                let (mine, other) = if second {
+                    (pair.collider2, pair.collider1)
                 } else {
-                    pair.collider2
+                    (pair.collider1, pair.collider2)
                 };
                 let slot = &mut slots[k];
                 let PairOutcome::Within(separation) = slot.outcome else {
                     continue;
                 };
-                if colliders.get(other).and_then(Collider::parent) != Some(docking.station) {
+                if (mine, other) != (state.face_collider, state.port_collider) {
                     continue;
                 }
                 let (mine, theirs) = if second {
@@ -146,7 +154,7 @@ impl Guidance {
                     (separation.witness1, separation.witness2)
                 };
                 if docking.faces_meet(body, station, mine, theirs) {
-                    slot.outcome = PairOutcome::Docking;
+                    slot.outcome = PairOutcome::Docking(separation.distance);
                     (slot.force, slot.energy) = (Vec3::ZERO, 0.0);
                 }
             }

@@ -80,6 +80,16 @@ impl Guidance {
             if docking.is_some_and(|phase| phase != DockingPhase::Approach) {
                 continue;
             }
+            // A blocked goal cannot be reached by any route; a body that tried long
+            // enough without getting nearer stops trying.
+            if guided.goal_block.is_some() {
+                guided.escape.abandon();
+                continue;
+            }
+            let distance = snapshot.state.position.distance(guided.goal.position);
+            if !guided.escape.note_distance(distance, escape.max_attempts) {
+                continue;
+            }
             if has_static && guided.escape.due(shared.time) {
                 shared.follow_route(&statics, guided, snapshot, i);
             }

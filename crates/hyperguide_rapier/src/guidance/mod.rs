@@ -6,6 +6,7 @@
 //! | stage | file | what |
 //! |---|---|---|
 //! | snapshot | `snapshot.rs` | read every guided body (in parallel if asked); drop the ones that can no longer be guided; each one's braking |
+//! | goals | `goals.rs` | whether the goals given since the last check can be reached |
 //! | docking | `docking.rs` | each docking body's goal from its station |
 //! | candidates | `candidates.rs` | bring the neighbour list up to date |
 //! | escape | `escape.rs` | routes around static colliders that block the way, and sidesteps |
@@ -21,6 +22,7 @@ mod bodies;
 mod candidates;
 mod docking;
 mod escape;
+mod goals;
 mod movers;
 mod pairs;
 mod partners;
@@ -40,8 +42,9 @@ use rapier3d::pipeline::PhysicsWorld;
 use crate::error::{GuidanceError, ParameterScope};
 use crate::escape::{Escape, EscapeState};
 use crate::neighbours::{CandidateSearch, Neighbours, ObstacleFilter};
-use crate::report::{StallEvent, StepReport, record_stall};
+use crate::report::{GoalBlock, StallEvent, StepReport, record_stall};
 use bodies::BodyStep;
+use goals::GoalCheck;
 use movers::Movers;
 use pairs::PairSlot;
 use partners::Partner;
@@ -99,6 +102,36 @@ struct GuidedBody {
     strained: bool,
     /// Its docking, if it is docking.
     docking: Option<crate::docking::DockingState>,
+    /// Why its goal cannot be reached, if it cannot.
+    goal_block: Option<GoalBlock>,
+    /// When its goal is next checked.
+    goal_check: GoalCheck,
+}
+
+impl GuidedBody {
+    /// A body just registered: nothing applied yet, its progress and escape at the start,
+    /// its goal to be checked.
+    fn new(
+        handle: RigidBodyHandle,
+        goal: Goal,
+        settings: BodySettings,
+        under_actuated: bool,
+    ) -> Self {
+        Self {
+            handle,
+            goal,
+            settings,
+            applied: Wrench::default(),
+            progress: Progress::START,
+            escape: EscapeState::START,
+            held: Vec3::ZERO,
+            under_actuated,
+            strained: false,
+            docking: None,
+            goal_block: None,
+            goal_check: GoalCheck::Given,
+        }
+    }
 }
 
 /// Guides dynamic rapier bodies to goal poses, without collisions.
@@ -153,6 +186,11 @@ pub struct Guidance {
     stall_history: Vec<StallEvent>,
     /// Simulated time of the next step's state, s.
     elapsed: f64,
+    /// Some goal was given, or moved on, since the last goal check.
+    goals_given: bool,
+    goals_moved: bool,
+    /// The earliest time at which moved goals are checked again, s.
+    next_goal_check: f64,
 }
 
 impl Guidance {
@@ -175,6 +213,9 @@ impl Guidance {
             report: StepReport::default(),
             stall_history: Vec::new(),
             elapsed: 0.0,
+            goals_given: false,
+            goals_moved: false,
+            next_goal_check: 0.0,
         })
     }
 
@@ -334,23 +375,15 @@ impl Guidance {
             guided.escape.reset();
             guided.under_actuated = under_actuated;
             guided.docking = None;
+            guided.goal_check = GoalCheck::Given;
         } else {
             self.neighbours.invalidate();
             self.index.insert(handle.0, self.bodies.len());
             self.handles.push(handle);
-            self.bodies.push(GuidedBody {
-                handle,
-                goal,
-                settings,
-                applied: Wrench::default(),
-                progress: Progress::START,
-                escape: EscapeState::START,
-                held: Vec3::ZERO,
-                under_actuated,
-                strained: false,
-                docking: None,
-            });
+            self.bodies
+                .push(GuidedBody::new(handle, goal, settings, under_actuated));
         }
+        self.goals_given = true;
         Ok(())
     }
 
@@ -366,6 +399,8 @@ impl Guidance {
         self.bodies[i].docking = None;
         self.bodies[i].progress = Progress::START;
         self.bodies[i].escape.reset();
+        self.bodies[i].goal_check = GoalCheck::Given;
+        self.goals_given = true;
         Ok(())
     }
 
@@ -380,6 +415,10 @@ impl Guidance {
         let i = self.guided_index(handle)?;
         self.bodies[i].goal = validate_goal(handle, &goal)?;
         self.bodies[i].docking = None;
+        if self.bodies[i].goal_check == GoalCheck::Done {
+            self.bodies[i].goal_check = GoalCheck::Moved;
+        }
+        self.goals_moved = true;
         Ok(())
     }
 
@@ -430,8 +469,9 @@ impl Guidance {
         if let Some(body) = bodies.get_mut(handle) {
             replace_applied(body, guided.applied, Wrench::default(), false);
         }
-        // A body no longer guided is no longer stalled.
+        // A body no longer guided is no longer stalled, and its goal blocks no other.
         record_stall(&mut self.stall_history, handle, false, self.elapsed);
+        self.goals_given = true;
         self.reindex();
         Ok(())
     }
@@ -506,6 +546,7 @@ impl Guidance {
         };
         self.report.start(self.elapsed);
         self.snapshot(bodies, gravity);
+        self.check_goals(&world, bodies);
         self.update_docking(bodies, world.dt);
         self.list_candidates(&world, bodies);
         self.update_escapes(&world, bodies);

@@ -67,7 +67,7 @@ impl Guidance {
                 braking: braking.is_finite().then_some(braking + other.braking),
             })
         });
-        self.exempt_docking_pairs(bodies, world.colliders);
+        self.exempt_docking_pairs(bodies);
     }
 }
 
@@ -85,8 +85,9 @@ pub(super) enum PairOutcome {
     /// parry cannot measure this pair of shapes.
     Unsupported,
     /// Measured exactly, between two docking faces allowed to touch: nothing pushes,
-    /// guards or turns the pair (see [`Guidance::dock`](crate::Guidance::dock)).
-    Docking,
+    /// guards or turns the pair (see [`Guidance::dock`](crate::Guidance::dock)). Their
+    /// separation, m.
+    Docking(f32),
 }
 
 /// A candidate pair's measurement this step, and what the next step starts from.
@@ -196,7 +197,10 @@ fn measure_slots(
             slot.outcome = estimate();
         } else {
             // A pair measured within range last step very likely still is: skip the axis test.
-            let test_axis = !matches!(slot.outcome, PairOutcome::Within(_) | PairOutcome::Docking);
+            let test_axis = !matches!(
+                slot.outcome,
+                PairOutcome::Within(_) | PairOutcome::Docking(_)
+            );
             let beyond;
             (slot.outcome, beyond) =
                 measure(context, pair, exact_within, &mut slot.axis, test_axis);

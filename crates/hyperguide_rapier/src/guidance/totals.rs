@@ -10,7 +10,7 @@ use super::settings::Tolerances;
 use super::snapshot::replace_applied;
 use super::{Guidance, GuidedBody};
 use crate::neighbours::Neighbours;
-use crate::report::{ColliderPair, StallEvent, StepReport, record_stall};
+use crate::report::{ColliderPair, StallEvent, StallReason, StepReport, record_stall};
 
 impl Guidance {
     /// The totals stage: the pairs' figures and `Σ φ(d)`, then each body's command applied
@@ -59,8 +59,9 @@ fn pair_totals(
                 report.unsupported_pairs += 1;
                 continue;
             }
-            PairOutcome::Docking => {
+            PairOutcome::Docking(distance) => {
                 report.docking_pairs += 1;
+                report.docking_contacts += usize::from(distance <= 0.0);
                 continue;
             }
             PairOutcome::Within(separation) => separation,
@@ -102,6 +103,17 @@ fn apply_and_total(
         let mut body_report = step.report;
         let was_stalled = guided.progress.stalled;
         body_report.stalled = guided.progress.judge(&body_report, step, tolerances, dt);
+        body_report.stall_reason = body_report.stalled.then(|| {
+            if body_report.goal_blocked.is_some() {
+                StallReason::GoalBlocked
+            } else if guided.escape.gave_up {
+                StallReason::EscapeExhausted
+            } else if body_report.no_route {
+                StallReason::NoRoute
+            } else {
+                StallReason::Held
+            }
+        });
         if body_report.stalled != was_stalled {
             record_stall(
                 stall_history,
@@ -145,6 +157,7 @@ fn apply_and_total(
         report.escape_switches += u64::from(body_report.escape_switches);
         report.safety_active += usize::from(body_report.safety_active);
         report.infeasible += usize::from(body_report.infeasible);
+        report.blocked_goals += usize::from(body_report.goal_blocked.is_some());
         report.unguarded_pairs += body_report.unguarded_pairs as usize;
         report.bodies.push(body_report);
     }

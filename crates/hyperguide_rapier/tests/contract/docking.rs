@@ -94,7 +94,9 @@ fn docking_guidance(
     guidance
         .register_with(&world.bodies, ship, start, settings)
         .unwrap();
-    guidance.dock(&world.bodies, ship, docking).unwrap();
+    guidance
+        .dock(&world.bodies, &world.colliders, ship, docking)
+        .unwrap();
     guidance
 }
 
@@ -215,7 +217,7 @@ fn bad_dockings_are_typed_errors() {
     let mut guidance = guidance();
     let docking = Docking::new(station.body, station.port, face());
     assert_eq!(
-        guidance.dock(&world.bodies, ship, docking),
+        guidance.dock(&world.bodies, &world.colliders, ship, docking),
         Err(GuidanceError::NotGuided(ship))
     );
     guidance
@@ -228,6 +230,7 @@ fn bad_dockings_are_typed_errors() {
     assert_eq!(
         guidance.dock(
             &world.bodies,
+            &world.colliders,
             ship,
             Docking {
                 station: ship,
@@ -238,7 +241,9 @@ fn bad_dockings_are_typed_errors() {
     );
     let mut slow = docking;
     slow.corridor.approach_speed = 0.5;
-    let error = guidance.dock(&world.bodies, ship, slow).unwrap_err();
+    let error = guidance
+        .dock(&world.bodies, &world.colliders, ship, slow)
+        .unwrap_err();
     assert!(
         error.to_string().contains("corridor.approach_speed") && error.to_string().contains("0.5"),
         "{error}"
@@ -247,7 +252,7 @@ fn bad_dockings_are_typed_errors() {
     bad.face_radius = f32::NAN;
     assert!(
         guidance
-            .dock(&world.bodies, ship, bad)
+            .dock(&world.bodies, &world.colliders, ship, bad)
             .unwrap_err()
             .to_string()
             .contains("face_radius")
@@ -302,4 +307,117 @@ fn a_station_that_is_not_finite_is_lost() {
         Some(DockingPhase::StationLost)
     );
     assert!(guidance.goal(ship).unwrap().position.is_finite());
+}
+
+/// Issue 21, hole 3: the exemption was decided by where the witness points lay, so a
+/// station collider flush with the port's plane, within the face radius, was exempt too,
+/// and a touch there was invisible. Only the pair of the face's and the port's colliders
+/// is exempt now: a plate flush with the port, 2 cm beside where the docked ship's edge
+/// would be, is guarded like any obstacle, and the ship keeps the margin from it.
+#[test]
+fn a_station_collider_flush_with_the_port_stays_guarded() {
+    let mut world = free_space();
+    let station = station(&mut world, 0.0);
+    // Its outer face in the port's plane (x = 1), from 2 cm above the docked ship's top.
+    let plate = world.colliders.insert_with_parent(
+        ColliderBuilder::cuboid(0.05, 0.1, 0.3).translation(Vec3::new(
+            0.95,
+            ship::HALF_EXTENTS.y + 0.02 + 0.1,
+            0.0,
+        )),
+        station.body,
+        &mut world.bodies,
+    );
+    let (ship, ship_collider) = ship(&mut world, Vec3::new(3.0, 0.0, 0.0), Quat::IDENTITY);
+    let docking = Docking {
+        face_radius: ship::FACE_RADIUS,
+        ..Docking::new(station.body, station.port, face())
+    };
+    let mut guidance = docking_guidance(&world, ship, docking, None);
+    let margin = guidance.config().safety.margin;
+    let (mut closest_plate, mut allowed_steps) = (f32::INFINITY, 0);
+    for _ in 0..(200.0 / world.integration_parameters.dt) as usize {
+        let report = guidance.step_world(&mut world);
+        allowed_steps += usize::from(report.bodies[0].docking.unwrap().contact_allowed);
+        world.step();
+        closest_plate = closest_plate.min(distance(&world, ship_collider, plate));
+    }
+    eprintln!("plate ≥ {closest_plate:.4} m; contact allowed in {allowed_steps} steps");
+    assert!(allowed_steps > 0, "the ship never reached the corridor");
+    assert!(
+        closest_plate >= margin - 2e-3,
+        "the plate came within {closest_plate} m"
+    );
+}
+
+/// The collider of each face is found, or named, or refused with a typed error: a
+/// station whose two colliders both meet the port's centre, a named collider that is not
+/// the station's, and a compound port collider.
+#[test]
+fn the_faces_colliders_are_told_or_refused() {
+    let mut world = free_space();
+    let station = station(&mut world, 0.0);
+    let (ship, ship_collider) = ship(&mut world, Vec3::new(4.0, 0.0, 0.0), Quat::IDENTITY);
+    let mut guidance = docking_guidance(
+        &world,
+        ship,
+        Docking::new(station.body, station.port, face()),
+        None,
+    );
+    let docking = Docking::new(station.body, station.port, face());
+    let refused = |guidance: &mut Guidance, world: &PhysicsWorld, docking: Docking| match guidance
+        .dock(&world.bodies, &world.colliders, ship, docking)
+    {
+        Err(GuidanceError::DockingCollider { which, why, .. }) => format!("{which}: {why}"),
+        other => panic!("{other:?}"),
+    };
+    // Named: the ship's collider as the port's.
+    let why = refused(
+        &mut guidance,
+        &world,
+        docking.with_colliders(ship_collider, ship_collider),
+    );
+    assert!(
+        why.contains("port's collider") && why.contains("not one of"),
+        "{why}"
+    );
+    // A second collider of the station meeting the port's centre.
+    let second = world.colliders.insert_with_parent(
+        ColliderBuilder::ball(0.1).translation(Vec3::new(1.0, 0.0, 0.0)),
+        station.body,
+        &mut world.bodies,
+    );
+    let why = refused(&mut guidance, &world, docking);
+    assert!(why.contains("2 colliders meet"), "{why}");
+    // Naming the hull settles it.
+    guidance
+        .dock(
+            &world.bodies,
+            &world.colliders,
+            ship,
+            docking.with_colliders(ship_collider, station.hull),
+        )
+        .unwrap();
+    // A compound port collider is refused.
+    world.remove_collider(second);
+    let compound = ColliderBuilder::compound(vec![
+        (
+            Pose::IDENTITY,
+            rapier3d::prelude::SharedShape::cuboid(0.05, 0.3, 0.3),
+        ),
+        (
+            Pose::from_translation(Vec3::new(0.0, 0.5, 0.0)),
+            rapier3d::prelude::SharedShape::cuboid(0.05, 0.1, 0.1),
+        ),
+    ])
+    .translation(Vec3::new(1.0, 0.0, 0.0));
+    let compound = world
+        .colliders
+        .insert_with_parent(compound, station.body, &mut world.bodies);
+    let why = refused(
+        &mut guidance,
+        &world,
+        docking.with_colliders(ship_collider, compound),
+    );
+    assert!(why.contains("compound"), "{why}");
 }

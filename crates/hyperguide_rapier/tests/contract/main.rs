@@ -2,6 +2,7 @@
 //! `Guidance` and the scenarios without building bevy.
 
 mod arrive;
+mod blocked_goals;
 mod candidates;
 mod defects;
 mod docking;

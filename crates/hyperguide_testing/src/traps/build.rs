@@ -147,6 +147,9 @@ pub(super) fn finish(scenario: Scenario) -> Scene {
         straight_distance,
         coast_speed,
         balls_only,
+        unreachable: false,
+        movers: Vec::new(),
+        arrive_after: 0.0,
     }
 }
 

@@ -7,10 +7,14 @@
 //! | `build.rs` | the bodies, obstacles and gains the scenes are made of |
 //! | `obstacles.rs` | static traps: a wall, a cup, clutter |
 //! | `crowds.rs` | bodies that trap each other: swaps, tight crowds, crossing beams, the truss |
+//! | `movers.rs` | obstacles that move: kinematic patrols, falling debris |
+//! | `unreachable.rs` | goals that cannot be reached: inside a box, in a wall, overlapping, caged |
 
 mod build;
 mod crowds;
+mod movers;
 mod obstacles;
+mod unreachable;
 
 use hyperguide_field::{Deflection, Safety};
 use hyperguide_rapier::scenario::{BodySpec, Scenario, ScenarioWorld};
@@ -18,13 +22,15 @@ use hyperguide_rapier::{Escape, StepReport};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rapier3d::parry::query;
-use rapier3d::pipeline::PhysicsWorld;
 
 use build::finish;
 pub use build::{Kind, TUNING};
 use crowds::{crossing, swap, tight, truss_order};
 pub use crowds::{crossing_beams, crossing_pair, symmetric_swap};
+use movers::moving;
+pub use movers::{Motion, Mover, MoverShape};
 use obstacles::{clutter, cup, wall};
+use unreachable::blocked;
 
 /// Closer than this counts as a contact, m.
 pub const CONTACT: f32 = 0.01;
@@ -48,6 +54,16 @@ pub struct Outcome {
     /// and that did not end with a body that held it making way (see
     /// `BodyReport::waiting`).
     pub false_stalls: u32,
+    /// In a scene whose goals cannot all be reached: every body that had not arrived at
+    /// the end said why (its goal blocked, or stalled with a reason).
+    pub reported: bool,
+    /// The most escape switches of any body at the end.
+    pub max_switches: u32,
+    /// No contact, and every body arrived by the deadline; in a scene whose goals cannot
+    /// all be reached, every body that did not arrive reported why, and no body made more
+    /// than `2 · 16 + 2` switches (the default `Escape::max_attempts`, each attempt a start
+    /// and an end).
+    pub succeeded: bool,
 }
 
 /// Which guidance runs a scene.
@@ -77,6 +93,11 @@ pub fn run_guided(
     }
     let dt = scenario.dt;
     let mut world: ScenarioWorld = scenario.build().expect("a generated scene builds");
+    let movers: Vec<_> = scene
+        .movers
+        .iter()
+        .map(|mover| (mover, mover.insert(&mut world.world)))
+        .collect();
     let steps = (scene.deadline() / dt).ceil() as usize;
     let count = world.bodies.len();
     let mut outcome = Outcome {
@@ -89,7 +110,10 @@ pub fn run_guided(
     let mut arrived: Vec<Option<u32>> = vec![None; count];
     let mut was_stalled = vec![false; count];
     let mut resting = 0usize;
-    for _ in 0..steps {
+    for step in 0..steps {
+        for &(mover, handle) in &movers {
+            mover.drive(&mut world.world, handle, (step + 1) as f32 * dt, dt);
+        }
         world.guidance.step_world(&mut world.world);
         if let Some(observe) = observe.as_mut() {
             observe(&world, world.guidance.report());
@@ -123,23 +147,25 @@ pub fn run_guided(
                 arrived[i] = Some(body.escape_switches);
             }
         }
-        if report.converged {
+        if report.converged && !scene.unreachable && report.time >= f64::from(scene.arrive_after) {
             outcome.arrived = true;
             outcome.time_ratio = Some(report.time / f64::from(scene.straight_time()));
             break;
         }
-        // The plain law in a static scene at rest stays at rest: its run is decided.
+        // The plain law in a static scene at rest stays at rest: its run is decided (not so
+        // with movers).
         let at_rest = report
             .bodies
             .iter()
             .all(|b| b.speed < 1e-5 && b.angular_speed < 1e-5);
         resting = if at_rest { resting + 1 } else { 0 };
-        if variant == Variant::Plain && resting > 60 {
+        if variant == Variant::Plain && resting > 60 && scene.movers.is_empty() {
             break;
         }
         world.world.step();
-        outcome.contact |= touching(&world.world);
+        outcome.contact |= touching(&world);
     }
+    conclude(&mut outcome, scene, world.guidance.report());
     for (starts, arrival) in stall_starts.iter().zip(&arrived) {
         outcome.stalls += starts.len() as u32;
         if let Some(at) = arrival {
@@ -152,13 +178,39 @@ pub fn run_guided(
     outcome
 }
 
-/// Whether rapier's narrow phase has any pair in contact.
+/// The run's verdict from its last report: whether the bodies that did not arrive said
+/// why, the most escape switches, and success.
+fn conclude(outcome: &mut Outcome, scene: &Scene, last: &StepReport) {
+    outcome.reported = last
+        .bodies
+        .iter()
+        .all(|b| b.converged || b.goal_blocked.is_some() || b.stall_reason.is_some());
+    outcome.max_switches = last
+        .bodies
+        .iter()
+        .map(|b| b.escape_switches)
+        .max()
+        .unwrap_or(0);
+    // The default's bound, whatever the scene sets: a start and an end per attempt.
+    let bounded = outcome.max_switches <= 2 * Escape::default().max_attempts + 2;
+    outcome.succeeded = !outcome.contact
+        && if scene.unreachable {
+            outcome.reported && bounded
+        } else {
+            outcome.arrived
+        };
+}
+
+/// Whether rapier's narrow phase has a pair in contact that involves one of the scene's
+/// bodies: movers and obstacles touching each other are not the guidance's contacts.
 #[must_use]
-pub fn touching(world: &PhysicsWorld) -> bool {
+pub fn touching(world: &ScenarioWorld) -> bool {
+    let guided = |handle| world.body_colliders.contains(&handle);
     world
+        .world
         .narrow_phase
         .contact_pairs()
-        .any(|pair| pair.has_any_active_contact())
+        .any(|pair| pair.has_any_active_contact() && (guided(pair.collider1) || guided(pair.collider2)))
 }
 
 /// The smallest exact distance between a body's collider and any other collider, m.
@@ -180,8 +232,8 @@ fn min_separation_of_all(world: &ScenarioWorld) -> f32 {
 }
 
 /// The families, in the order of the table.
-pub const FAMILIES: [&str; 7] = [
-    "wall", "cup", "clutter", "swap", "tight", "crossing", "truss",
+pub const FAMILIES: [&str; 9] = [
+    "wall", "cup", "clutter", "swap", "tight", "crossing", "truss", "moving", "blocked",
 ];
 
 /// One generated scene, and what the time ratio is measured against.
@@ -194,6 +246,12 @@ pub struct Scene {
     pub coast_speed: f32,
     /// Every body is a ball (the scenes the ORCA peer can run).
     pub balls_only: bool,
+    /// Some goal cannot be reached: success is saying so (see [`Outcome::succeeded`]).
+    pub unreachable: bool,
+    /// Bodies the guidance does not guide, added to the built world and moved each step.
+    pub movers: Vec<Mover>,
+    /// Arrival counts from this time on, s (after the last debris has passed).
+    pub arrive_after: f32,
 }
 
 impl Scene {
@@ -239,6 +297,8 @@ pub fn scene(family: &str, seed: u64) -> Scene {
         "tight" => tight(&mut rng, seed),
         "crossing" => crossing(&mut rng, seed),
         "truss" => truss_order(&mut rng, seed),
+        "moving" => moving(&mut rng, seed),
+        "blocked" => blocked(&mut rng, seed),
         other => panic!("unknown family `{other}`"),
     }
 }

@@ -112,6 +112,8 @@ impl BodyStep {
                 sub_goal: None,
                 escape_switches: 0,
                 no_route: false,
+                goal_blocked: None,
+                stall_reason: None,
                 deflecting: false,
                 safety_active: false,
                 infeasible: false,
@@ -185,6 +187,8 @@ fn evaluate(
             sub_goal,
             escape_switches: guided.escape.switches,
             no_route: guided.escape.no_route,
+            goal_blocked: guided.goal_block,
+            stall_reason: None,
             deflecting: command.deflecting,
             safety_active: filtered.active,
             infeasible: filtered.infeasible,
@@ -207,31 +211,23 @@ fn evaluate(
 #[cfg(test)]
 mod tests {
     use glam::Quat;
-    use hyperguide_field::{BodyState, Goal, MassProperties, Wrench};
+    use hyperguide_field::{BodyState, Goal, MassProperties};
     use rapier3d::dynamics::RigidBodyHandle;
 
-    use super::super::progress::Progress;
     use super::super::settings::BodySettings;
     use super::*;
-    use crate::escape::EscapeState;
 
     /// Two pairs pushing opposite ends of a body the opposite way add up to a couple: no
     /// net force, but a torque. That still presses on the body, which must stay awake to
     /// turn out of the way even when it is settled at its goal.
     #[test]
     fn a_torque_alone_presses_a_body() {
-        let guided = GuidedBody {
-            handle: RigidBodyHandle::invalid(),
-            goal: Goal::at(Vec3::ZERO, Quat::IDENTITY),
-            settings: BodySettings::default(),
-            applied: Wrench::default(),
-            progress: Progress::START,
-            escape: EscapeState::START,
-            held: Vec3::ZERO,
-            under_actuated: false,
-            strained: false,
-            docking: None,
-        };
+        let guided = GuidedBody::new(
+            RigidBodyHandle::invalid(),
+            Goal::at(Vec3::ZERO, Quat::IDENTITY),
+            BodySettings::default(),
+            false,
+        );
         let snap = Snapshot {
             state: BodyState::at_rest(Vec3::ZERO, Quat::IDENTITY),
             mass: MassProperties::from_principal(1.0, Vec3::ONE, Quat::IDENTITY).unwrap(),

@@ -149,7 +149,7 @@ pub(super) fn obstacle_push(
                 normal: sign * normal,
                 witnesses: None,
             },
-            PairOutcome::Apart | PairOutcome::Unsupported | PairOutcome::Docking => continue,
+            PairOutcome::Apart | PairOutcome::Unsupported | PairOutcome::Docking(_) => continue,
         };
         let pushing = slot.force != Vec3::ZERO;
         if !(pushing || deflection.enabled || guard.is_some()) {
