@@ -148,6 +148,7 @@ pub(super) fn finish(scenario: Scenario) -> Scene {
         coast_speed,
         balls_only,
         unreachable: false,
+        goals_blocked: false,
         movers: Vec::new(),
         arrive_after: 0.0,
     }

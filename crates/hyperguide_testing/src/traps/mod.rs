@@ -55,7 +55,8 @@ pub struct Outcome {
     /// `BodyReport::waiting`).
     pub false_stalls: u32,
     /// In a scene whose goals cannot all be reached: every body that had not arrived at
-    /// the end said why (its goal blocked, or stalled with a reason).
+    /// the end said why (its goal blocked; or, where the goal itself is free, stalled with
+    /// a reason).
     pub reported: bool,
     /// The most escape switches of any body at the end.
     pub max_switches: u32,
@@ -153,13 +154,17 @@ pub fn run_guided(
             break;
         }
         // The plain law in a static scene at rest stays at rest: its run is decided (not so
-        // with movers).
+        // with movers, and a body that cannot arrive has its stall yet to report).
         let at_rest = report
             .bodies
             .iter()
             .all(|b| b.speed < 1e-5 && b.angular_speed < 1e-5);
         resting = if at_rest { resting + 1 } else { 0 };
-        if variant == Variant::Plain && resting > 60 && scene.movers.is_empty() {
+        if variant == Variant::Plain
+            && resting > 60
+            && scene.movers.is_empty()
+            && !scene.unreachable
+        {
             break;
         }
         world.world.step();
@@ -181,10 +186,11 @@ pub fn run_guided(
 /// The run's verdict from its last report: whether the bodies that did not arrive said
 /// why, the most escape switches, and success.
 fn conclude(outcome: &mut Outcome, scene: &Scene, last: &StepReport) {
-    outcome.reported = last
-        .bodies
-        .iter()
-        .all(|b| b.converged || b.goal_blocked.is_some() || b.stall_reason.is_some());
+    outcome.reported = last.bodies.iter().all(|b| {
+        b.converged
+            || b.goal_blocked.is_some()
+            || (!scene.goals_blocked && b.stall_reason.is_some())
+    });
     outcome.max_switches = last
         .bodies
         .iter()
@@ -206,11 +212,9 @@ fn conclude(outcome: &mut Outcome, scene: &Scene, last: &StepReport) {
 #[must_use]
 pub fn touching(world: &ScenarioWorld) -> bool {
     let guided = |handle| world.body_colliders.contains(&handle);
-    world
-        .world
-        .narrow_phase
-        .contact_pairs()
-        .any(|pair| pair.has_any_active_contact() && (guided(pair.collider1) || guided(pair.collider2)))
+    world.world.narrow_phase.contact_pairs().any(|pair| {
+        pair.has_any_active_contact() && (guided(pair.collider1) || guided(pair.collider2))
+    })
 }
 
 /// The smallest exact distance between a body's collider and any other collider, m.
@@ -248,6 +252,9 @@ pub struct Scene {
     pub balls_only: bool,
     /// Some goal cannot be reached: success is saying so (see [`Outcome::succeeded`]).
     pub unreachable: bool,
+    /// The goals are blocked where they are (inside an obstacle, or overlapping): a body
+    /// that does not arrive must say so with `goal_blocked`, not only with a stall.
+    pub goals_blocked: bool,
     /// Bodies the guidance does not guide, added to the built world and moved each step.
     pub movers: Vec<Mover>,
     /// Arrival counts from this time on, s (after the last debris has passed).

@@ -118,5 +118,6 @@ pub(super) fn blocked(rng: &mut StdRng, seed: u64) -> Scene {
     };
     let mut scene = finish(scenario(format!("blocked {seed}"), bodies, obstacles));
     scene.unreachable = true;
+    scene.goals_blocked = seed % 4 != 3;
     scene
 }
