@@ -20,8 +20,8 @@ use std::process::ExitCode;
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
 use demo::{Clock, Demo, Measure, Orbit, Tint};
-use hyperguide::bevy::{DockWith, GuidanceGains, GuidanceTelemetry};
-use hyperguide::rapier::{DockingPhase, DockingReport, GuidanceConfig};
+use hyperguide::prelude::*;
+use hyperguide::rapier::DockingReport;
 use hyperguide_testing::ship;
 
 /// The station's turn, rad/s.

@@ -19,7 +19,7 @@ use std::process::ExitCode;
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
 use demo::{Clock, Demo, Focus, Measure, Orbit, Steer, Tint};
-use hyperguide::bevy::{GoalFollows, GuidanceTelemetry};
+use hyperguide::prelude::*;
 
 /// The figure-eight: `(A sin θ, 0, B sin 2θ)` with `θ = ω t`, at 0.42–0.59 m/s.
 const A: f32 = 6.0;

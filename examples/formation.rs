@@ -19,8 +19,7 @@ use std::process::ExitCode;
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
 use demo::{Clock, Demo, Focus, Measure, Orbit, Steer, Tint};
-use hyperguide::bevy::{GoalFollows, GuidanceTelemetry};
-use hyperguide::rapier::Safety;
+use hyperguide::prelude::*;
 
 const RADIUS: f32 = 10.0;
 const SPEED: f32 = 0.5;

@@ -4,8 +4,7 @@
 //! Run with `cargo run --release --example rapier_only`.
 
 use glam::{Quat, Vec3};
-use hyperguide::field::{Barrier, Goal, Tuning};
-use hyperguide::rapier::{BodySettings, Guidance, GuidanceConfig};
+use hyperguide::prelude::*;
 use rapier3d::prelude::*;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -21,7 +21,7 @@ use std::time::Instant;
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
 use demo::{Clock, Demo, Orbit, Steer, Tint};
-use hyperguide::bevy::{GuidanceGoal, GuidanceTelemetry, HyperguideSystems};
+use hyperguide::prelude::*;
 
 const SIDE: usize = 10;
 const SPACING: f32 = 1.5;

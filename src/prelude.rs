@@ -11,6 +11,6 @@ pub use hyperguide_field::{
 };
 #[cfg(feature = "rapier")]
 pub use hyperguide_rapier::{
-    BodyReport, BodySettings, Escape, Guidance, GuidanceConfig, GuidanceError, StepReport,
-    Tolerances,
+    BodyReport, BodySettings, Escape, GoalBlock, Guidance, GuidanceConfig, GuidanceError,
+    StallReason, StepReport, Tolerances,
 };

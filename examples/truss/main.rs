@@ -23,7 +23,8 @@ use std::process::ExitCode;
 use bevy::prelude::*;
 use clap::Parser;
 use demo::{Demo, Orbit};
-use hyperguide::bevy::{GuidanceTelemetry, ScenarioResource, spawn_scenario};
+use hyperguide::bevy::spawn_scenario;
+use hyperguide::prelude::*;
 use hyperguide::rapier::scenario::{Scenario, truss};
 use record::{Recording, stalled_now};
 

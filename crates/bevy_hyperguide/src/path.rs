@@ -32,8 +32,8 @@ pub struct GuidancePath {
     pub heading: PathHeading,
     /// The follower built from the fields above.
     pub(crate) follower: Option<PathFollower>,
-    /// The waypoints last rejected: tried again once they change.
-    pub(crate) rejected: Option<Vec<Vec3>>,
+    /// The path was rejected: it is tried again once it changes.
+    pub(crate) rejected: bool,
 }
 
 impl GuidancePath {
@@ -49,7 +49,7 @@ impl GuidancePath {
             pass_radius: 0.5,
             heading: PathHeading::Fixed(Quat::IDENTITY),
             follower: None,
-            rejected: None,
+            rejected: false,
         }
     }
 

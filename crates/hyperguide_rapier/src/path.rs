@@ -89,13 +89,7 @@ impl PathFollower {
                 value,
             });
         }
-        for (field, value) in [
-            ("speed", speed),
-            ("lookahead", lookahead),
-            ("pass_radius", pass_radius),
-        ] {
-            hyperguide_field::error::positive(field, value)?;
-        }
+        check_tuning(speed, lookahead, pass_radius)?;
         Ok(Self {
             waypoints,
             looped: false,
@@ -106,6 +100,21 @@ impl PathFollower {
             segment: 0,
             done: false,
         })
+    }
+
+    /// Changes the speed, lookahead and pass radius, keeping the body's place on the path.
+    ///
+    /// # Errors
+    /// [`ParameterError`] naming the one that is not finite and positive; nothing changes.
+    pub fn retune(
+        &mut self,
+        speed: f32,
+        lookahead: f32,
+        pass_radius: f32,
+    ) -> Result<(), ParameterError> {
+        check_tuning(speed, lookahead, pass_radius)?;
+        (self.speed, self.lookahead, self.pass_radius) = (speed, lookahead, pass_radius);
+        Ok(())
     }
 
     /// The waypoints.
@@ -227,4 +236,16 @@ impl PathFollower {
             finished,
         }
     }
+}
+
+/// Checks that a path's speed, lookahead and pass radius are finite and positive.
+fn check_tuning(speed: f32, lookahead: f32, pass_radius: f32) -> Result<(), ParameterError> {
+    for (field, value) in [
+        ("speed", speed),
+        ("lookahead", lookahead),
+        ("pass_radius", pass_radius),
+    ] {
+        hyperguide_field::error::positive(field, value)?;
+    }
+    Ok(())
 }

@@ -3,6 +3,7 @@
 use bevy::prelude::*;
 use bevy_rapier3d::plugin::context::{DefaultRapierContext, RapierRigidBodySet};
 use bevy_rapier3d::prelude::RapierRigidBodyHandle;
+use hyperguide_field::ParameterError;
 use hyperguide_rapier::PathFollower;
 
 use crate::components::GuidanceGoal;
@@ -33,50 +34,35 @@ pub(crate) fn follow_paths(
         let Some(body) = set.bodies.get(handle.0) else {
             continue;
         };
-        let current = path.follower.as_ref().is_some_and(|f| {
-            f.waypoints() == path.waypoints.as_slice()
-                && f.looped == path.looped
-                && path.speed.is_none_or(|s| s == f.speed)
-        });
-        if !current {
-            if path.rejected.as_ref() == Some(&path.waypoints) {
-                continue;
-            }
-            // The entity's coast speed, once the guidance knows its gains.
-            let coast = state
-                .guidance()
-                .settings(handle.0)
-                .map(|s| s.gains.coast_speed());
-            let Some(speed) = path.speed.or(coast) else {
-                continue;
-            };
-            match PathFollower::new(
-                path.waypoints.clone(),
-                speed,
-                path.lookahead,
-                path.pass_radius,
-            ) {
-                Ok(mut follower) => {
-                    follower.looped = path.looped;
-                    follower.heading = path.heading;
-                    path.follower = Some(follower);
-                    path.rejected = None;
-                }
-                Err(error) => {
-                    path.follower = None;
-                    path.rejected = Some(path.waypoints.clone());
-                    let error = format!("its GuidancePath: {error}");
-                    warn!("{entity}: {error}");
-                    announce(
-                        &mut rejected,
-                        &mut commands,
-                        GuidanceRejected { entity, error },
-                    );
-                    continue;
-                }
-            }
+        // The entity's coast speed, once the guidance knows its gains.
+        let coast = state
+            .guidance()
+            .settings(handle.0)
+            .map(|s| s.gains.coast_speed());
+        let Some(speed) = path.speed.or(coast) else {
+            continue;
+        };
+        // A rejected path is tried again once the user changes it. The plugin's own
+        // bookkeeping bypasses change detection, so that only the user's edits count.
+        if path.is_changed() {
+            path.bypass_change_detection().rejected = false;
+        } else if path.rejected {
+            continue;
         }
-        let Some(follower) = path.bypass_change_detection().follower.as_mut() else {
+        let path = path.bypass_change_detection();
+        if let Err(error) = bring_up_to_date(path, speed) {
+            path.follower = None;
+            path.rejected = true;
+            let error = format!("its GuidancePath: {error}");
+            warn!("{entity}: {error}");
+            announce(
+                &mut rejected,
+                &mut commands,
+                GuidanceRejected { entity, error },
+            );
+            continue;
+        }
+        let Some(follower) = path.follower.as_mut() else {
             continue;
         };
         // The path is the entity frame's, as its `GuidanceGoal` is.
@@ -96,4 +82,27 @@ pub(crate) fn follow_paths(
         };
         goal.set_if_neq(next);
     }
+}
+
+/// Builds the follower afresh when the waypoints or the loop changed, and otherwise
+/// retunes it (speed, lookahead, pass radius, heading) where it is on the path.
+fn bring_up_to_date(path: &mut GuidancePath, speed: f32) -> Result<(), ParameterError> {
+    let (lookahead, pass_radius, heading) = (path.lookahead, path.pass_radius, path.heading);
+    let same_path = path
+        .follower
+        .as_ref()
+        .is_some_and(|f| f.waypoints() == path.waypoints.as_slice() && f.looped == path.looped);
+    if !same_path {
+        let mut follower =
+            PathFollower::new(path.waypoints.clone(), speed, lookahead, pass_radius)?;
+        follower.looped = path.looped;
+        path.follower = Some(follower);
+    }
+    let follower = path.follower.as_mut().expect("built above");
+    if (follower.speed, follower.lookahead, follower.pass_radius) != (speed, lookahead, pass_radius)
+    {
+        follower.retune(speed, lookahead, pass_radius)?;
+    }
+    follower.heading = heading;
+    Ok(())
 }

@@ -78,3 +78,79 @@ fn a_path_that_cannot_be_flown_is_rejected() {
     assert_eq!(rejected.len(), 1, "rejected once: {rejected:?}");
     assert!(rejected[0].contains("waypoints"), "{rejected:?}");
 }
+
+/// Changing a path's speed or lookahead on the way retunes it where the body is: the
+/// waypoints are still passed once each, in order, and the goal leads the body by the new
+/// lookahead. (A change of speed used to start the path over; one of lookahead, pass
+/// radius or heading was ignored.)
+#[test]
+fn a_path_retuned_on_the_way_keeps_its_place() {
+    let mut app = app();
+    let world = app.world_mut();
+    let ball = crate::guided_ball(world, Vec3::ZERO, Vec3::ZERO);
+    world.entity_mut(ball).insert((
+        GuidancePath::from(hyperguide_testing::staircase_patrol()),
+        Velocity::default(),
+    ));
+    let mut retuned = false;
+    let mut leads = Vec::new();
+    for _ in 0..120 * 60 {
+        app.update();
+        let world = app.world_mut();
+        let passed: Vec<usize> = world.resource::<Passed>().0.iter().map(|p| p.0).collect();
+        if !retuned && passed == [1] {
+            let mut path = world.get_mut::<GuidancePath>(ball).unwrap();
+            (path.lookahead, path.speed) = (2.0, Some(0.8));
+            retuned = true;
+        } else if retuned && passed.len() == 2 {
+            // Along the third leg, away from its corners: the goal 2 m ahead.
+            let goal = world
+                .get::<bevy_hyperguide::GuidanceGoal>(ball)
+                .unwrap()
+                .position;
+            let at = world.get::<Transform>(ball).unwrap().translation;
+            leads.push(goal.distance(at));
+        }
+        if passed.len() == 5 {
+            break;
+        }
+    }
+    let order: Vec<usize> = app
+        .world()
+        .resource::<Passed>()
+        .0
+        .iter()
+        .map(|p| p.0)
+        .collect();
+    assert_eq!(order, [1, 2, 3, 4, 5]);
+    leads.sort_by(f32::total_cmp);
+    let median = leads[leads.len() / 2];
+    assert!((median - 2.0).abs() < 0.3, "the goal leads by {median} m");
+}
+
+/// A path rejected for its pass radius is tried again once that is fixed (it used to be
+/// retried only when its waypoints changed).
+#[test]
+fn a_rejected_path_is_tried_again_once_fixed() {
+    let mut app = app();
+    let world = app.world_mut();
+    let ball = crate::guided_ball(world, Vec3::ZERO, Vec3::ZERO);
+    let mut path = GuidancePath::from(vec![Vec3::ZERO, Vec3::new(2.0, 0.0, 0.0)]);
+    path.pass_radius = -1.0;
+    world.entity_mut(ball).insert(path);
+    for _ in 0..5 {
+        app.update();
+    }
+    assert_eq!(app.world().resource::<Rejected>().0.len(), 1);
+    app.world_mut()
+        .get_mut::<GuidancePath>(ball)
+        .unwrap()
+        .pass_radius = 0.5;
+    for _ in 0..30 * 60 {
+        app.update();
+    }
+    let world = app.world();
+    assert_eq!(world.resource::<Rejected>().0.len(), 1, "rejected again");
+    let order: Vec<usize> = world.resource::<Passed>().0.iter().map(|p| p.0).collect();
+    assert_eq!(order, [1], "the fixed path was not flown");
+}

@@ -79,6 +79,10 @@ pub struct HalfSpace {
     /// not braking to count on; without this cap the filter would meet one corner's
     /// constraint by turning the body and bring the other corner in.
     pub turn_cap: f32,
+    /// Inside the margin, closing faster than the body's whole braking can stop within
+    /// the step: the bound asks for all the braking there is, and the pair still closes.
+    /// The filter reports such a command `infeasible`, met or not.
+    pub short: bool,
 }
 
 /// One pair as the filter sees it, from one of its bodies.
@@ -206,10 +210,12 @@ impl Safety {
         let room = pair.distance - self.margin - step_margin;
         let root = (2.0 * braking * room.max(0.0)).sqrt();
         let slack = root - v_c;
+        let mut short = false;
         let required = if root > 0.0 {
             braking * v_c / root - self.decay * slack
         } else if v_c > 0.0 {
             let stop = v_c / dt;
+            short = whole > 0.0 && stop > whole;
             if whole > 0.0 { stop.min(whole) } else { stop }
         } else {
             self.decay * v_c
@@ -220,6 +226,7 @@ impl Safety {
             bound: pair.share * required - pair.normal.dot(pair.bias),
             slack,
             turn_cap: self.decay * pair.turn_in.max(0.0),
+            short,
         })
     }
 
@@ -270,6 +277,9 @@ impl Safety {
             }
         }
         let (u, w, outcome) = problem.solve();
+        // A pair inside its margin that cannot stop closing within the step is not safe,
+        // whatever the solver makes of its bound.
+        let short = constraints.iter().take(MAX_CONSTRAINTS).any(|c| c.short);
         let pick = |x: DVec3, v: Vec3, free: bool, cap: f64| {
             if free { (x * cap).as_vec3() } else { v }
         };
@@ -278,13 +288,13 @@ impl Safety {
                 accel: accel.clamp_length_max(max_accel),
                 torque: torque.clamp_length_max(max_torque),
                 active: false,
-                infeasible: overflow,
+                infeasible: overflow || short,
             },
             Outcome::Optimal | Outcome::Infeasible => Filtered {
                 accel: pick(u, accel, free_accel, a_max),
                 torque: pick(w, torque, free_torque, t_max),
                 active: true,
-                infeasible: overflow || outcome == Outcome::Infeasible,
+                infeasible: overflow || short || outcome == Outcome::Infeasible,
             },
         }
     }
@@ -411,6 +421,24 @@ mod tests {
         assert!(out.accel.distance(0.05 * Vec3::X) < 1e-6, "{}", out.accel);
     }
 
+    /// Issue 21: a pair inside the margin closing faster than the body's whole braking can
+    /// stop within the step. Its bound is capped at that braking, which the command can
+    /// meet; the filter used to call that feasible, and a weak body crossed its margin at
+    /// 0.75 m/s with no flag. It is infeasible now, met or not.
+    #[test]
+    fn a_pair_that_cannot_stop_inside_the_margin_is_infeasible() {
+        let safety = Safety::default();
+        // 4 cm apart (inside the 5 cm margin), closing at 0.5 m/s, 0.1 m/s² of braking.
+        let c = safety.constraint(&closing(0.04, 0.5, 0.1), DT).unwrap();
+        assert!(c.short && (c.bound - 0.1).abs() < 1e-6, "{c:?}");
+        // Already braking at all it has: nothing to change, and still not safe.
+        let out = linear(0.1 * Vec3::X, &[c], 0.1);
+        assert!(out.infeasible, "{out:?}");
+        // Slow enough to stop within the step: safe.
+        let slow = safety.constraint(&closing(0.04, 0.001, 0.1), DT).unwrap();
+        assert!(!slow.short && !linear(0.1 * Vec3::X, &[slow], 0.1).infeasible);
+    }
+
     /// The end of a beam turning into an obstacle: its force alone cannot meet the bound,
     /// its torque can help brake the turn. The filter uses both, each within its limit;
     /// with no turn to brake it may not turn the body outward to meet the bound.
@@ -424,6 +452,7 @@ mod tests {
             bound: 0.012,
             slack: 0.0,
             turn_cap: Safety::default().decay * 0.01,
+            short: false,
         };
         let (max_accel, max_torque) = (0.005, 0.05);
         assert!(max_accel < c.bound, "the force alone cannot");

@@ -29,6 +29,9 @@ struct Figures {
     median_time_ratio: Option<f64>,
     stalls: u32,
     false_stalls: u32,
+    /// Runs whose closest pair came within `d_s` − 2 mm, and of them those nothing announced.
+    within_margin_rate: f64,
+    unannounced_rate: f64,
 }
 
 fn median_ratio(outcomes: &[Outcome]) -> Option<f64> {
@@ -58,6 +61,8 @@ fn figures(outcomes: &[Outcome]) -> Figures {
         median_time_ratio: median_ratio(outcomes),
         stalls: outcomes.iter().map(|o| o.stalls).sum(),
         false_stalls: outcomes.iter().map(|o| o.false_stalls).sum(),
+        within_margin_rate: rate(&|o| o.within_margin),
+        unannounced_rate: rate(&|o| o.unannounced),
     }
 }
 
@@ -137,10 +142,12 @@ fn cell(value: Option<f64>, digits: usize) -> String {
 
 fn row(name: &str, who: &str, f: &Figures) -> String {
     format!(
-        "| {name} | {who} | {} | {:.3} | {:.3} | {} | {} | {} | {} |",
+        "| {name} | {who} | {} | {:.3} | {:.3} | {:.3} ({:.3}) | {} | {} | {} | {} |",
         f.runs,
         f.success_rate,
         f.contact_rate,
+        f.within_margin_rate,
+        f.unannounced_rate,
         cell(f.min_separation_m, 3),
         cell(f.median_time_ratio, 2),
         f.stalls,
@@ -201,9 +208,9 @@ fn main() {
     }
 
     println!(
-        "| family | guidance | runs | success | contact | min sep (m) | median time ratio | stalls | false stalls |"
+        "| family | guidance | runs | success | contact | within d_s (unannounced) | min sep (m) | median time ratio | stalls | false stalls |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for f in &families {
         println!("{}", row(&f.name, "plain law", &f.plain));
         println!("{}", row(&f.name, "full", &f.full));

@@ -94,5 +94,8 @@ pub fn run_orca(scene: &Scene) -> Outcome {
         outcome.contact |= touching(&world);
     }
     outcome.succeeded = outcome.arrived && !outcome.contact;
+    // ORCA announces nothing: every pass within the guidance's margin is unannounced.
+    outcome.within_margin = outcome.min_separation < scenario.safety.margin - 2e-3;
+    outcome.unannounced = outcome.within_margin;
     outcome
 }

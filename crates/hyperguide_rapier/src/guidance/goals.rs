@@ -44,31 +44,7 @@ impl Guidance {
         (self.goals_given, self.goals_moved) = (false, false);
         self.next_goal_check = self.elapsed + f64::from(self.config.escape.check_interval);
         let margin = self.config.safety.margin;
-        let placed: Vec<Placed<'_>> = self
-            .bodies
-            .iter()
-            .enumerate()
-            .filter(|(_, g)| g.docking.is_none())
-            .filter_map(|(i, g)| Some((i, g, bodies.get(g.handle)?)))
-            .flat_map(|(i, guided, body)| {
-                let frame = goal_frame(body, guided.goal.position, guided.goal.rotation);
-                body.colliders()
-                    .iter()
-                    .filter_map(|&c| world.colliders.get(c))
-                    .filter(|c| !c.is_sensor() && c.is_enabled())
-                    .map(move |collider| {
-                        let pose =
-                            frame * collider.position_wrt_parent().copied().unwrap_or_default();
-                        let aabb = collider.shape().compute_aabb(&pose);
-                        Placed {
-                            body: i,
-                            pose,
-                            collider,
-                            aabb,
-                        }
-                    })
-            })
-            .collect();
+        let placed = self.placed_at_goals(world, bodies);
         let fixed = self.fixed_colliders(world, bodies);
         let fixed_tree = Bvh::from_iter(
             BvhBuildStrategy::default(),
@@ -133,6 +109,41 @@ impl Guidance {
             guided.goal_block = block;
             guided.goal_check = GoalCheck::Done;
         }
+    }
+
+    /// Every solid collider of every guided body that is not docking, placed at its body's
+    /// goal pose.
+    fn placed_at_goals<'c>(
+        &self,
+        world: &StepWorld<'c>,
+        bodies: &'c RigidBodySet,
+    ) -> Vec<Placed<'c>> {
+        let mut placed = Vec::new();
+        for (i, guided) in self.bodies.iter().enumerate() {
+            let Some(body) = bodies.get(guided.handle) else {
+                continue;
+            };
+            if guided.docking.is_some() {
+                continue;
+            }
+            let frame = goal_frame(body, guided.goal.position, guided.goal.rotation);
+            let solid = body
+                .colliders()
+                .iter()
+                .filter_map(|&c| world.colliders.get(c))
+                .filter(|c| !c.is_sensor() && c.is_enabled());
+            for collider in solid {
+                let pose = frame * collider.position_wrt_parent().copied().unwrap_or_default();
+                let aabb = collider.shape().compute_aabb(&pose);
+                placed.push(Placed {
+                    body: i,
+                    pose,
+                    collider,
+                    aabb,
+                });
+            }
+        }
+        placed
     }
 
     /// The solid colliders on no body or on a fixed one that the obstacle filter accepts.

@@ -10,6 +10,7 @@ mod faults;
 mod guidance;
 mod moving_goals;
 mod never_touch;
+mod never_touch_crowds;
 mod paths;
 mod priorities;
 mod properties;

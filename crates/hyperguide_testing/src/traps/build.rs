@@ -60,11 +60,16 @@ impl Kind {
     }
 
     pub(super) fn mass(self) -> MassSpec {
-        MassSpec::Total(match self {
+        MassSpec::Total(self.total_mass())
+    }
+
+    /// Its mass, kg.
+    pub fn total_mass(self) -> f32 {
+        match self {
             Self::Ball => 1.0,
             Self::Beam => 10.0,
             Self::Capsule => 2.0,
-        })
+        }
     }
 
     /// The bounding radius about the centre, m.

@@ -60,6 +60,12 @@ pub struct Outcome {
     pub reported: bool,
     /// The most escape switches of any body at the end.
     pub max_switches: u32,
+    /// The closest measured pair came within the safety margin `d_s` (less 2 mm) at some
+    /// step.
+    pub within_margin: bool,
+    /// … and at some such step no guided body of the pair had warned in the second before
+    /// (`infeasible`, or pairs left unguarded).
+    pub unannounced: bool,
     /// No contact, and every body arrived by the deadline; in a scene whose goals cannot
     /// all be reached, every body that did not arrive reported why, and no body made more
     /// than `2 · 16 + 2` switches (the default `Escape::max_attempts`, each attempt a start
@@ -105,11 +111,7 @@ pub fn run_guided(
         min_separation: f32::INFINITY,
         ..Outcome::default()
     };
-    // Per body: the escape switches at each stall's start, and whether the stall ended
-    // with a body that held it making way; and the switches at its arrival.
-    let mut stall_starts: Vec<Vec<(u32, bool)>> = vec![Vec::new(); count];
-    let mut arrived: Vec<Option<u32>> = vec![None; count];
-    let mut was_stalled = vec![false; count];
+    let mut watch = Watch::new(count, scene.scenario.safety.margin, dt);
     let mut resting = 0usize;
     for step in 0..steps {
         for &(mover, handle) in &movers {
@@ -132,22 +134,7 @@ pub fn run_guided(
         };
         outcome.min_separation = outcome.min_separation.min(closest);
         outcome.contact |= report.min_separation < CONTACT || report.overlapping_pairs > 0;
-        for (i, body) in report.bodies.iter().enumerate() {
-            if body.stalled && !was_stalled[i] {
-                stall_starts[i].push((body.escape_switches, false));
-            }
-            if !body.stalled
-                && was_stalled[i]
-                && body.waiting
-                && let Some(last) = stall_starts[i].last_mut()
-            {
-                last.1 = true;
-            }
-            was_stalled[i] = body.stalled;
-            if body.converged && arrived[i].is_none() {
-                arrived[i] = Some(body.escape_switches);
-            }
-        }
+        watch.see(report, step, &world, &mut outcome);
         if report.converged && !scene.unreachable && report.time >= f64::from(scene.arrive_after) {
             outcome.arrived = true;
             outcome.time_ratio = Some(report.time / f64::from(scene.straight_time()));
@@ -171,16 +158,91 @@ pub fn run_guided(
         outcome.contact |= touching(&world);
     }
     conclude(&mut outcome, scene, world.guidance.report());
-    for (starts, arrival) in stall_starts.iter().zip(&arrived) {
-        outcome.stalls += starts.len() as u32;
-        if let Some(at) = arrival {
-            outcome.false_stalls += starts
-                .iter()
-                .filter(|&&(switches, given_way)| switches == *at && !given_way)
-                .count() as u32;
+    watch.count_stalls(&mut outcome);
+    outcome
+}
+
+/// What a run keeps per body from step to step: for its stalls, the escape switches at
+/// each stall's start and whether the stall ended with a body that held it making way;
+/// the switches at its arrival; and the last step it warned that it could not keep its
+/// margin (infeasible, or pairs left unguarded).
+struct Watch {
+    stall_starts: Vec<Vec<(u32, bool)>>,
+    arrived: Vec<Option<u32>>,
+    was_stalled: Vec<bool>,
+    warned: Vec<Option<usize>>,
+    margin: f32,
+    /// A warning this many steps before a pass within the margin announces it (1 s).
+    recent: usize,
+}
+
+impl Watch {
+    fn new(count: usize, margin: f32, dt: f32) -> Self {
+        Self {
+            stall_starts: vec![Vec::new(); count],
+            arrived: vec![None; count],
+            was_stalled: vec![false; count],
+            warned: vec![None; count],
+            margin,
+            recent: (1.0 / dt) as usize,
         }
     }
-    outcome
+
+    /// Reads one step's report: stalls, arrivals, warnings, and whether the closest pair
+    /// is within the margin (less 2 mm), announced or not.
+    fn see(
+        &mut self,
+        report: &StepReport,
+        step: usize,
+        world: &ScenarioWorld,
+        outcome: &mut Outcome,
+    ) {
+        for (i, body) in report.bodies.iter().enumerate() {
+            if body.stalled && !self.was_stalled[i] {
+                self.stall_starts[i].push((body.escape_switches, false));
+            }
+            if !body.stalled
+                && self.was_stalled[i]
+                && body.waiting
+                && let Some(last) = self.stall_starts[i].last_mut()
+            {
+                last.1 = true;
+            }
+            self.was_stalled[i] = body.stalled;
+            if body.converged && self.arrived[i].is_none() {
+                self.arrived[i] = Some(body.escape_switches);
+            }
+            if body.infeasible || body.unguarded_pairs > 0 {
+                self.warned[i] = Some(step);
+            }
+        }
+        let Some(pair) = report.min_separation_pair else {
+            return;
+        };
+        if report.min_separation >= self.margin - 2e-3 {
+            return;
+        }
+        outcome.within_margin = true;
+        let index = |body| world.bodies.iter().position(|&b| b == body);
+        let announced = [Some(pair.body1), pair.body2]
+            .into_iter()
+            .flatten()
+            .filter_map(index)
+            .any(|i| self.warned[i].is_some_and(|at| step - at <= self.recent));
+        outcome.unannounced |= !announced;
+    }
+
+    fn count_stalls(&self, outcome: &mut Outcome) {
+        for (starts, arrival) in self.stall_starts.iter().zip(&self.arrived) {
+            outcome.stalls += starts.len() as u32;
+            if let Some(at) = arrival {
+                outcome.false_stalls += starts
+                    .iter()
+                    .filter(|&&(switches, given_way)| switches == *at && !given_way)
+                    .count() as u32;
+            }
+        }
+    }
 }
 
 /// The run's verdict from its last report: whether the bodies that did not arrive said

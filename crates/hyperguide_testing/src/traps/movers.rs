@@ -9,7 +9,8 @@ use rand::rngs::StdRng;
 use rapier3d::prelude::{ColliderBuilder, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle};
 
 use super::Scene;
-use super::build::{Kind, body, finish, scenario, yaw};
+use super::build::{Kind, TUNING, body, finish, scenario, yaw};
+use hyperguide_rapier::scenario::LimitsSpec;
 
 /// A body the guidance does not guide, and how it moves.
 #[derive(Clone, Copy, Debug)]
@@ -104,14 +105,16 @@ impl Mover {
     }
 }
 
-/// One of three, by seed:
+/// One of four, by seed:
 ///
 /// 0. a box patrolling across the straight way, 0.1–0.3 m/s at its fastest;
 /// 1. a ball patrolling through the goal, its period 60–120 s, which the body must have
 ///    sat out (arrival counts after one period);
 /// 2. a body 1–2 m from its goal, arriving and holding it, and two to four pieces of debris
 ///    dropped from rest 4–8 m above, from 15 s on, 5 s apart, falling past the goal at
-///    1–9.81 m/s², 0.1–0.8 m clear of the body's bounding sphere there.
+///    1–9.81 m/s², 0.1–0.8 m clear of the body's bounding sphere there;
+/// 3. the same body, and one piece dropped from 4–8 m straight onto its goal (0–0.3 m off
+///    its centre) at 0.1–1 m/s², from 15 s on: the body must get out of its way.
 ///
 /// Every body must arrive (at rest at its goal, once the movers have passed or are away)
 /// without any contact.
@@ -124,7 +127,7 @@ pub(super) fn moving(rng: &mut StdRng, seed: u64) -> Scene {
     };
     let start = Vec3::new(0.0, 0.0, -rng.random_range(5.0..8.0));
     let goal = Vec3::new(0.0, 0.0, rng.random_range(4.0..7.0));
-    let (start, movers, arrive_after) = match seed % 3 {
+    let (start, movers, arrive_after) = match seed % 4 {
         0 => {
             let (amplitude, speed) = (rng.random_range(2.0..4.0f32), rng.random_range(0.1..0.3));
             let mover = Mover {
@@ -155,43 +158,79 @@ pub(super) fn moving(rng: &mut StdRng, seed: u64) -> Scene {
             // It must hold its goal through a whole beat: the guard passes it twice.
             (start, vec![mover], period)
         }
-        _ => {
-            let count = rng.random_range(2..=4);
-            let mut last = 0.0f32;
-            let debris = (0..count)
-                .map(|k| {
-                    let radius = rng.random_range(0.1..0.3f32);
-                    let gap = kind.radius() + radius + rng.random_range(0.1..0.8);
-                    let angle = rng.random_range(0.0..std::f32::consts::TAU);
-                    let accel = rng.random_range(1.0..9.81f32);
-                    // Dropped from rest 4–8 m above, one after another, once the body
-                    // holds its goal (it arrives in about 10 s).
-                    let height = rng.random_range(4.0..8.0f32);
-                    let release = 15.0 + 5.0 * k as f32;
-                    last = last.max(release + (2.0 * height / accel).sqrt());
-                    Mover {
-                        shape: MoverShape::Ball(radius),
-                        motion: Motion::Falling {
-                            start: goal + Vec3::new(angle.cos() * gap, height, angle.sin() * gap),
-                            release,
-                            accel,
-                        },
-                    }
-                })
-                .collect();
-            (
-                goal - Vec3::Z * rng.random_range(1.0..2.0),
-                debris,
-                last + 2.0,
-            )
-        }
+        2 => debris_past(rng, kind, goal),
+        _ => debris_onto(rng, goal),
     };
-    let mut scene = finish(scenario(
-        format!("moving {seed}"),
-        vec![body("body".into(), kind, start, goal, rotation)],
-        Vec::new(),
-    ));
+    // Force limited to twice what the field asks for: without a limit the safety filter
+    // counts on unlimited braking and never acts (SPEC §11), and only the barrier stands
+    // between the body and a fast mover.
+    let mut guided = body("body".into(), kind, start, goal, rotation);
+    guided.limits = Some(LimitsSpec {
+        max_force: Some(2.0 * TUNING.max_accel * kind.total_mass()),
+        max_torque: None,
+    });
+    let mut scene = finish(scenario(format!("moving {seed}"), vec![guided], Vec::new()));
     scene.movers = movers;
     scene.arrive_after = arrive_after;
     scene
+}
+
+/// Two to four pieces of debris falling past `goal` (the `moving` family's third kind):
+/// the body's start, the debris, and when arrival counts.
+fn debris_past(rng: &mut StdRng, kind: Kind, goal: Vec3) -> (Vec3, Vec<Mover>, f32) {
+    let count = rng.random_range(2..=4);
+    let mut last = 0.0f32;
+    // Each piece on its own side, so that none falls onto another still waiting
+    // (a collision between them throws one at the body within a step, which
+    // nothing can foresee).
+    let base = rng.random_range(0.0..std::f32::consts::TAU);
+    let debris = (0..count)
+        .map(|k| {
+            let radius = rng.random_range(0.1..0.3f32);
+            let gap = kind.radius() + radius + rng.random_range(0.1..0.8);
+            let angle = base + std::f32::consts::TAU * k as f32 / count as f32;
+            let accel = rng.random_range(1.0..9.81f32);
+            // Dropped from rest 4–8 m above, one after another, once the body
+            // holds its goal (it arrives in about 10 s).
+            let height = rng.random_range(4.0..8.0f32);
+            let release = 15.0 + 5.0 * k as f32;
+            last = last.max(release + (2.0 * height / accel).sqrt());
+            Mover {
+                shape: MoverShape::Ball(radius),
+                motion: Motion::Falling {
+                    start: goal + Vec3::new(angle.cos() * gap, height, angle.sin() * gap),
+                    release,
+                    accel,
+                },
+            }
+        })
+        .collect();
+    (
+        goal - Vec3::Z * rng.random_range(1.0..2.0),
+        debris,
+        last + 2.0,
+    )
+}
+
+/// One piece of debris falling onto `goal` (the fourth kind).
+fn debris_onto(rng: &mut StdRng, goal: Vec3) -> (Vec3, Vec<Mover>, f32) {
+    let height = rng.random_range(4.0..8.0f32);
+    let accel = rng.random_range(0.1..1.0f32);
+    let angle = rng.random_range(0.0..std::f32::consts::TAU);
+    let off = rng.random_range(0.0..0.3) * Vec3::new(angle.cos(), 0.0, angle.sin());
+    let release = 15.0;
+    let mover = Mover {
+        shape: MoverShape::Ball(rng.random_range(0.1..0.3)),
+        motion: Motion::Falling {
+            start: goal + off + Vec3::Y * height,
+            release,
+            accel,
+        },
+    };
+    let fall = release + (2.0 * (height + 4.0) / accel).sqrt();
+    (
+        goal - Vec3::Z * rng.random_range(1.0..2.0),
+        vec![mover],
+        fall,
+    )
 }

@@ -7,6 +7,7 @@ use rand::rngs::StdRng;
 
 use super::Scene;
 use super::build::{Kind, body, finish, plate, scenario, yaw};
+use hyperguide_rapier::scenario::{BodySpec, ObstacleSpec};
 
 /// One of four, by seed:
 ///
@@ -87,37 +88,35 @@ pub(super) fn blocked(rng: &mut StdRng, seed: u64) -> Scene {
                 Vec::new(),
             )
         }
-        _ => {
-            let (half, thickness) = (rng.random_range(0.9..1.5f32), 0.05);
-            let cage = [Vec3::X, Vec3::Y, Vec3::Z]
-                .into_iter()
-                .flat_map(|axis| [axis, -axis])
-                .enumerate()
-                .map(|(i, side)| {
-                    let extents = Vec3::splat(half + 2.0 * thickness) - side.abs() * half;
-                    plate(
-                        &format!("cage {i}"),
-                        side * (half + thickness),
-                        Quat::IDENTITY,
-                        extents,
-                    )
-                })
-                .collect();
-            let goal = start_at(rng);
-            (
-                vec![body(
-                    "ball".into(),
-                    Kind::Ball,
-                    Vec3::ZERO,
-                    goal,
-                    Quat::IDENTITY,
-                )],
-                cage,
-            )
-        }
+        _ => caged(rng, start_at),
     };
     let mut scene = finish(scenario(format!("blocked {seed}"), bodies, obstacles));
     scene.unreachable = true;
     scene.goals_blocked = seed % 4 != 3;
     scene
+}
+
+/// A ball shut in a closed cage of six plates (0.9–1.5 m inside), its goal outside.
+fn caged(
+    rng: &mut StdRng,
+    start_at: impl Fn(&mut StdRng) -> Vec3,
+) -> (Vec<BodySpec>, Vec<ObstacleSpec>) {
+    let (half, thickness) = (rng.random_range(0.9..1.5f32), 0.05);
+    let cage = [Vec3::X, Vec3::Y, Vec3::Z]
+        .into_iter()
+        .flat_map(|axis| [axis, -axis])
+        .enumerate()
+        .map(|(i, side)| {
+            let extents = Vec3::splat(half + 2.0 * thickness) - side.abs() * half;
+            plate(
+                &format!("cage {i}"),
+                side * (half + thickness),
+                Quat::IDENTITY,
+                extents,
+            )
+        })
+        .collect();
+    let goal = start_at(rng);
+    let ball = body("ball".into(), Kind::Ball, Vec3::ZERO, goal, Quat::IDENTITY);
+    (vec![ball], cage)
 }
