@@ -155,6 +155,18 @@ pub fn free_space() -> PhysicsWorld {
     world
 }
 
+/// A random direction: a point of the cube `[-1, 1]³`, normalised (`x` at the centre).
+pub fn random_axis(rng: &mut rand::rngs::StdRng) -> Vec3 {
+    use rand::Rng;
+    Vec3::new(
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+    )
+    .try_normalize()
+    .unwrap_or(Vec3::X)
+}
+
 /// A static goal at `(x, y, z)` with the identity attitude.
 pub fn goal(x: f32, y: f32, z: f32) -> Goal {
     Goal::at(Vec3::new(x, y, z), Quat::IDENTITY)

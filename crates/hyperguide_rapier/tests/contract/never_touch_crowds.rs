@@ -51,13 +51,7 @@ fn random_shape(rng: &mut StdRng) -> SharedShape {
 }
 
 fn random_rotation(rng: &mut StdRng) -> Quat {
-    let axis = Vec3::new(
-        rng.random_range(-1.0..1.0),
-        rng.random_range(-1.0..1.0),
-        rng.random_range(-1.0..1.0),
-    )
-    .try_normalize()
-    .unwrap_or(Vec3::Y);
+    let axis = hyperguide_testing::random_axis(rng);
     Quat::from_axis_angle(axis, rng.random_range(-3.1..3.1))
 }
 

@@ -14,13 +14,7 @@ use rand::{Rng, SeedableRng, rngs::StdRng};
 const RING_RADIUS: f32 = 6.0;
 
 fn random_rotation(rng: &mut StdRng) -> Quat {
-    let axis = Vec3::new(
-        rng.random_range(-1.0..1.0),
-        rng.random_range(-1.0..1.0),
-        rng.random_range(-1.0..1.0),
-    )
-    .try_normalize()
-    .unwrap_or(Vec3::X);
+    let axis = hyperguide_testing::random_axis(rng);
     Quat::from_axis_angle(axis, rng.random_range(0.0..std::f32::consts::PI))
 }
 
