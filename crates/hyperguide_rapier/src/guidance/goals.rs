@@ -75,6 +75,8 @@ impl Guidance {
                 blocks[p.body] = fixed_tree
                     .leaves(|node| node.aabb().intersects(&p.aabb))
                     .map(|k| fixed[k as usize])
+                    // A pair of shapes parry cannot test does not block: the pair
+                    // stage counts it as unsupported once the body is near.
                     .find(|(_, c)| {
                         let pos12 = p.pose.inv_mul(c.position());
                         world
