@@ -32,6 +32,15 @@ pub struct DockWith {
     pub face_radius: f32,
     /// The approach corridor.
     pub corridor: Corridor,
+    /// The station's collider entity that carries the port: the only one of its colliders
+    /// this entity may touch. `None`: the one that meets the port's centre (see
+    /// `hyperguide_rapier::Docking::port_collider`).
+    #[entities]
+    pub port_collider: Option<Entity>,
+    /// This entity's collider entity that carries its face. `None`: the one that meets
+    /// the face's centre.
+    #[entities]
+    pub face_collider: Option<Entity>,
 }
 
 impl DockWith {
@@ -45,6 +54,8 @@ impl DockWith {
             face,
             face_radius: Docking::DEFAULT_FACE_RADIUS,
             corridor: Corridor::default(),
+            port_collider: None,
+            face_collider: None,
         }
     }
 }

@@ -72,14 +72,33 @@ pub(crate) fn dock_entities(
             book.rejected.insert(entity);
             continue;
         };
+        // Named colliders by their entities; one with no rapier collider is refused.
+        let named = |entity: Option<Entity>, which: &str| match entity {
+            None => Ok(None),
+            Some(e) => colliders
+                .entity2collider()
+                .get(&e)
+                .map(|&h| Some(h))
+                .ok_or(format!("its DockWith::{which} {e} has no rapier collider")),
+        };
+        let carriers = named(dock.port_collider, "port_collider")
+            .and_then(|port| Ok((port, named(dock.face_collider, "face_collider")?)));
+        let (port_collider, face_collider) = match carriers {
+            Ok(carriers) => carriers,
+            Err(error) => {
+                rejected.report(GuidanceRejected { entity, error });
+                book.rejected.insert(entity);
+                continue;
+            }
+        };
         let docking = Docking {
             station: station.0,
             port: pose(&dock.port),
             face: pose(&dock.face),
             face_radius: dock.face_radius,
             corridor: dock.corridor,
-            port_collider: None,
-            face_collider: None,
+            port_collider,
+            face_collider,
         };
         let colliders = &colliders.colliders;
         if let Err(error) = state

@@ -166,4 +166,29 @@ fn a_docking_without_a_station_body_is_rejected_once() {
     let docking = telemetry.body(ship).and_then(|b| b.docking);
     assert!(docking.is_some(), "docking after the fix");
     assert_eq!(app.world().resource::<Rejections>().0.len(), 1);
+    // The port's collider named by an entity that has none: rejected, by name; named by
+    // the station's own collider entity, it docks again.
+    app.world_mut()
+        .get_mut::<DockWith>(ship)
+        .unwrap()
+        .port_collider = Some(nothing);
+    for _ in 0..3 {
+        app.update();
+    }
+    let rejections = &app.world().resource::<Rejections>().0;
+    assert_eq!(rejections.len(), 2, "{rejections:?}");
+    assert!(
+        rejections[1].contains("port_collider") && rejections[1].contains("no rapier collider"),
+        "{rejections:?}"
+    );
+    app.world_mut()
+        .get_mut::<DockWith>(ship)
+        .unwrap()
+        .port_collider = Some(station);
+    for _ in 0..3 {
+        app.update();
+    }
+    let telemetry = app.world().resource::<GuidanceTelemetry>();
+    assert!(telemetry.body(ship).and_then(|b| b.docking).is_some());
+    assert_eq!(app.world().resource::<Rejections>().0.len(), 2);
 }
