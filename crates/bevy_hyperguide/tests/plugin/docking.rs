@@ -1,13 +1,9 @@
 //! Docking through the plugin (`DockWith`): a ship docks with a port on a station turning
 //! at 0.05 rad/s, `BodyDocked` is sent once, and no pair touches but the docking faces.
 
-use std::time::Duration;
-
 use bevy::prelude::*;
-use bevy::time::TimeUpdateStrategy;
 use bevy_hyperguide::{
     BodyDocked, DockWith, GuidanceGains, GuidancePhase, GuidanceStatus, GuidanceTelemetry,
-    HyperguidePlugin,
 };
 use bevy_rapier3d::prelude::*;
 use hyperguide_rapier::DockingPhase;
@@ -22,20 +18,11 @@ fn collect(mut seen: ResMut<Docked>, mut docked: MessageReader<BodyDocked>) {
 
 #[test]
 fn a_ship_docks_with_a_turning_station_in_bevy() {
-    let mut app = App::new();
-    app.add_plugins((
-        MinimalPlugins,
-        TransformPlugin,
-        RapierPhysicsPlugin::<NoUserData>::default(),
-        HyperguidePlugin::default(),
-    ))
-    .insert_resource(TimestepMode::Fixed {
+    let mut app = crate::headless_app();
+    app.insert_resource(TimestepMode::Fixed {
         dt: 1.0 / 60.0,
         substeps: 1,
     })
-    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(
-        1.0 / 60.0,
-    )))
     .init_resource::<Docked>()
     .init_resource::<ObservedDocks>()
     .add_systems(Last, collect);
