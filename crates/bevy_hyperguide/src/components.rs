@@ -81,13 +81,11 @@ impl GuidanceGoal {
 
 /// This entity's own gains, replacing the plugin's defaults.
 #[derive(Component, Reflect, Clone, Copy, Debug, PartialEq)]
-#[reflect(opaque)]
 #[reflect(Component, Debug, PartialEq, Clone)]
 pub struct GuidanceGains(pub Gains);
 
 /// This entity's own actuator limits, replacing the plugin's defaults.
 #[derive(Component, Reflect, Clone, Copy, Debug, PartialEq)]
-#[reflect(opaque)]
 #[reflect(Component, Debug, PartialEq, Clone)]
 pub struct GuidanceLimits(pub ActuatorLimits);
 

@@ -16,7 +16,6 @@ use crate::components::GuidanceGoal;
 /// [`BodyDocked`](crate::BodyDocked) is sent when it docks, and the telemetry's body report
 /// carries the docking's figures.
 #[derive(Component, Reflect, Clone, Copy, Debug, PartialEq)]
-#[reflect(opaque)]
 #[reflect(Component, Debug, PartialEq, Clone)]
 #[require(GuidanceGoal)]
 pub struct DockWith {

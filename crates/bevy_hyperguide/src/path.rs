@@ -14,8 +14,11 @@ use crate::components::GuidanceGoal;
 /// waypoints, a non-finite one) is rejected with
 /// [`GuidanceRejected`](crate::GuidanceRejected).
 ///
-/// A `Vec<Vec3>`, as a navmesh crate returns a route, converts into one.
-#[derive(Component, Clone, Debug, PartialEq)]
+/// A `Vec<Vec3>`, as a navmesh crate returns a route, converts into one; so does a
+/// `Vec<Transform>` of waypoint poses, whose attitudes the goal turns through
+/// ([`PathHeading::Waypoints`]).
+#[derive(Component, Reflect, Clone, Debug, PartialEq)]
+#[reflect(Component, Debug, PartialEq, Clone)]
 #[require(GuidanceGoal)]
 pub struct GuidancePath {
     /// The waypoints, in order.
@@ -30,9 +33,12 @@ pub struct GuidancePath {
     pub pass_radius: f32,
     /// The goal's attitude along the path.
     pub heading: PathHeading,
-    /// The follower built from the fields above.
+    /// The follower built from the fields above (the body's place on the path is not
+    /// saved: a path loaded from a scene starts at its beginning).
+    #[reflect(ignore)]
     pub(crate) follower: Option<PathFollower>,
     /// The path was rejected: it is tried again once it changes.
+    #[reflect(ignore)]
     pub(crate) rejected: bool,
 }
 
@@ -87,5 +93,12 @@ impl GuidancePath {
 impl From<Vec<Vec3>> for GuidancePath {
     fn from(waypoints: Vec<Vec3>) -> Self {
         Self::new(waypoints)
+    }
+}
+
+impl From<Vec<Transform>> for GuidancePath {
+    fn from(poses: Vec<Transform>) -> Self {
+        let (waypoints, attitudes) = poses.iter().map(|p| (p.translation, p.rotation)).unzip();
+        Self::new(waypoints).with_heading(PathHeading::Waypoints(attitudes))
     }
 }

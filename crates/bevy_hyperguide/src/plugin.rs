@@ -16,6 +16,7 @@ use crate::components::{
 };
 use crate::docking::DockWith;
 use crate::follow::GoalFollows;
+use crate::path::GuidancePath;
 use crate::state::{DockingBook, GuidanceSettings, GuidanceState};
 use crate::systems::{
     apply_settings, dock_entities, follow_paths, follow_targets, guide, ignore_colliders, publish,
@@ -171,6 +172,8 @@ impl Plugin for HyperguidePlugin {
             .register_type::<GravityCompensation>()
             .register_type::<GoalFollows>()
             .register_type::<DockWith>()
+            .register_type::<GuidancePath>()
+            .register_type::<GuidanceSettings>()
             .add_message::<BodyConverged>()
             .add_message::<BodyStalled>()
             .add_message::<GoalBlocked>()

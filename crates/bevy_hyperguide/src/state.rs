@@ -136,7 +136,8 @@ impl DockingBook {
 /// The guidance-wide settings a game may change while it runs. Change a field and the
 /// plugin hands it to the guidance before its next step; a value the guidance refuses is
 /// logged, naming the field, and the resource goes back to what the guidance runs with.
-#[derive(Resource, Clone, Copy, Debug, PartialEq)]
+#[derive(Resource, Reflect, Clone, Copy, Debug, PartialEq)]
+#[reflect(Resource, Debug, PartialEq, Clone)]
 pub struct GuidanceSettings {
     /// The braking-aware safety filter (`Safety::OFF` for the barrier alone).
     pub safety: Safety,

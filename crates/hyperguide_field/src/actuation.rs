@@ -48,6 +48,7 @@ pub struct Wrench {
 }
 
 /// Per-body actuator limits. `f32::INFINITY` (the default) means no limit.
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ActuatorLimits {
     /// The largest force magnitude, N.

@@ -5,6 +5,7 @@ use glam::Vec3;
 use crate::error::{ParameterError, positive};
 
 /// The shape of the translational well `V(e)`, with `e = r - r_G`.
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
     feature = "serde",

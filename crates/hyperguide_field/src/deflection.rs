@@ -18,6 +18,7 @@ use glam::Vec3;
 use crate::error::{ParameterError, positive};
 
 /// The settings of the gyroscopic deflection.
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
 #[derive(Clone, Copy, Debug, PartialEq)]

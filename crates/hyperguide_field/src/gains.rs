@@ -13,6 +13,7 @@ use crate::body::{BodyState, Goal, MassProperties};
 use crate::error::{ParameterError, positive};
 
 /// The weight `λω` of the rotational kinetic term `½ ωᵀ λω ω`.
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
     feature = "serde",
@@ -29,6 +30,7 @@ pub enum AngularWeight {
 }
 
 /// The rotational damping `K` of the law, `ω̇ = … - K ω` (erratum 15-b, SPEC §3).
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(
     feature = "serde",
@@ -57,6 +59,7 @@ pub enum AngularDamping {
 /// | `attitude_gain` | `λq` | m²/s² (scalar `λω`: 1/s²) | depth of the attitude well |
 /// | `angular_weight` | `λω` | m² or 1 | weight of `½ ωᵀλω ω` in `W` |
 /// | `angular_damping` | `K` | 1/s, or a ratio | rotational damping (erratum 15-b) |
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -58,6 +58,7 @@ pub struct Docking {
 }
 
 /// The approach corridor of a docking: a cylinder about the port's axis.
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Corridor {
     /// Its radius, m: the face's centre must stay within it while closing.

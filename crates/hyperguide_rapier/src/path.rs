@@ -12,7 +12,8 @@ use glam::{Quat, Vec3};
 use hyperguide_field::{Goal, ParameterError};
 
 /// How the goal's attitude follows the path.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
+#[derive(Clone, Debug, PartialEq)]
 pub enum PathHeading {
     /// One attitude all along.
     Fixed(Quat),
@@ -21,6 +22,10 @@ pub enum PathHeading {
         /// The body axis that points along the path.
         forward: Vec3,
     },
+    /// One attitude per waypoint (body to world, as many as the waypoints): along each
+    /// segment the goal turns from its start's attitude to its end's, the shorter way, at
+    /// the rate its speed along the segment gives, which is its angular feed-forward.
+    Waypoints(Vec<Quat>),
 }
 
 /// A path of waypoints and how a body flies it. Give its goal with
@@ -38,8 +43,8 @@ pub struct PathFollower {
     /// How close the body must come to a waypoint for it to count as passed, m (it also
     /// counts once the body's projection is beyond it).
     pub pass_radius: f32,
-    /// The goal's attitude.
-    pub heading: PathHeading,
+    /// The goal's attitude (checked against the waypoints by [`PathFollower::set_heading`]).
+    heading: PathHeading,
     /// The segment the body is along: `waypoints[segment]..waypoints[segment + 1]`.
     segment: usize,
     /// A path that holds was finished.
@@ -115,6 +120,65 @@ impl PathFollower {
         check_tuning(speed, lookahead, pass_radius)?;
         (self.speed, self.lookahead, self.pass_radius) = (speed, lookahead, pass_radius);
         Ok(())
+    }
+
+    /// The same path, with the goal's attitude following `heading`.
+    ///
+    /// # Errors
+    /// As [`PathFollower::set_heading`].
+    pub fn with_heading(mut self, heading: PathHeading) -> Result<Self, ParameterError> {
+        self.set_heading(heading)?;
+        Ok(self)
+    }
+
+    /// Changes how the goal's attitude follows the path, keeping the body's place on it.
+    ///
+    /// # Errors
+    /// [`ParameterError`] naming the bad field, and nothing changes: a non-finite or
+    /// unnormalised attitude (`heading`, off by more than 1e-3), a `forward` axis that is
+    /// zero or not finite, or `Waypoints` with not one attitude per waypoint.
+    pub fn set_heading(&mut self, heading: PathHeading) -> Result<(), ParameterError> {
+        let attitudes = match &heading {
+            PathHeading::Fixed(rotation) => std::slice::from_ref(rotation),
+            PathHeading::Along { forward } => {
+                if !forward.is_finite() || forward.length_squared() < 1e-12 {
+                    return Err(ParameterError::OutOfRange {
+                        field: "heading.forward",
+                        value: forward.length(),
+                        range: "a finite, non-zero axis",
+                    });
+                }
+                &[]
+            }
+            PathHeading::Waypoints(attitudes) => {
+                if attitudes.len() != self.waypoints.len() {
+                    return Err(ParameterError::OutOfRange {
+                        field: "heading.waypoints",
+                        value: attitudes.len() as f32,
+                        range: "one attitude per waypoint",
+                    });
+                }
+                attitudes.as_slice()
+            }
+        };
+        for rotation in attitudes {
+            let norm = rotation.length();
+            if !norm.is_finite() || (norm - 1.0).abs() > 1e-3 {
+                return Err(ParameterError::OutOfRange {
+                    field: "heading",
+                    value: norm,
+                    range: "unit quaternions (norm 1 ± 1e-3)",
+                });
+            }
+        }
+        self.heading = heading;
+        Ok(())
+    }
+
+    /// How the goal's attitude follows the path.
+    #[must_use]
+    pub fn heading(&self) -> &PathHeading {
+        &self.heading
     }
 
     /// The waypoints.
@@ -213,13 +277,7 @@ impl PathFollower {
             }
         });
         let speed = self.speed * (to_finish / self.lookahead).min(1.0);
-        let rotation = match self.heading {
-            PathHeading::Fixed(rotation) => rotation,
-            PathHeading::Along { forward } => match forward.try_normalize() {
-                Some(forward) if tangent != Vec3::ZERO => Quat::from_rotation_arc(forward, tangent),
-                _ => Quat::IDENTITY,
-            },
-        };
+        let (rotation, angular_velocity) = self.attitude(segment, position, speed);
         let finished =
             !self.looped && to_finish == 0.0 && position.distance(point) <= self.pass_radius;
         if finished && !self.done {
@@ -230,10 +288,54 @@ impl PathFollower {
         PathStep {
             goal: Goal {
                 velocity: speed * tangent,
+                angular_velocity,
                 ..Goal::at(point, rotation)
             },
             passed,
             finished,
+        }
+    }
+}
+
+impl PathFollower {
+    /// The goal's attitude, for the goal on segment `segment` and the body at `position`,
+    /// and its rate when the goal moves along at `speed`.
+    fn attitude(&self, segment: usize, position: Vec3, speed: f32) -> (Quat, Vec3) {
+        let (start, end) = self.ends(segment);
+        match &self.heading {
+            PathHeading::Fixed(rotation) => (rotation.normalize(), Vec3::ZERO),
+            PathHeading::Along { forward } => {
+                let tangent = (end - start).normalize_or_zero();
+                let rotation = if tangent == Vec3::ZERO {
+                    Quat::IDENTITY
+                } else {
+                    Quat::from_rotation_arc(forward.normalize(), tangent)
+                };
+                (rotation, Vec3::ZERO)
+            }
+            // Where the body is, not where its goal leads it: the body passes each waypoint
+            // with the waypoint's attitude.
+            PathHeading::Waypoints(attitudes) => {
+                let n = self.waypoints.len();
+                let (from, to) = (
+                    attitudes[self.segment % n].normalize(),
+                    attitudes[(self.segment + 1) % n].normalize(),
+                );
+                let (start, end) = self.ends(self.segment);
+                let length = start.distance(end);
+                if length < 1e-6 {
+                    return (to, Vec3::ZERO);
+                }
+                let fraction = self.along(self.segment, position).clamp(0.0, 1.0);
+                // slerp(from, to, s) = turn^s · from: a turn about a world axis.
+                let mut turn = to * from.inverse();
+                if turn.w < 0.0 {
+                    turn = -turn;
+                }
+                let (axis, angle) = turn.to_axis_angle();
+                let rate = if fraction < 1.0 { speed / length } else { 0.0 };
+                (from.slerp(to, fraction), axis * angle * rate)
+            }
         }
     }
 }

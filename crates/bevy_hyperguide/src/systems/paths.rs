@@ -78,6 +78,7 @@ pub(crate) fn follow_paths(
             position: step.goal.position,
             rotation: step.goal.rotation,
             velocity: step.goal.velocity,
+            angular_velocity: step.goal.angular_velocity,
             ..GuidanceGoal::default()
         };
         goal.set_if_neq(next);
@@ -87,7 +88,7 @@ pub(crate) fn follow_paths(
 /// Builds the follower afresh when the waypoints or the loop changed, and otherwise
 /// retunes it (speed, lookahead, pass radius, heading) where it is on the path.
 fn bring_up_to_date(path: &mut GuidancePath, speed: f32) -> Result<(), ParameterError> {
-    let (lookahead, pass_radius, heading) = (path.lookahead, path.pass_radius, path.heading);
+    let (lookahead, pass_radius) = (path.lookahead, path.pass_radius);
     let same_path = path
         .follower
         .as_ref()
@@ -103,6 +104,8 @@ fn bring_up_to_date(path: &mut GuidancePath, speed: f32) -> Result<(), Parameter
     {
         follower.retune(speed, lookahead, pass_radius)?;
     }
-    follower.heading = heading;
+    if follower.heading() != &path.heading {
+        follower.set_heading(path.heading.clone())?;
+    }
     Ok(())
 }

@@ -8,6 +8,7 @@ mod defects;
 mod docking;
 mod follow;
 mod paths;
+mod reflect;
 mod settings;
 mod status;
 

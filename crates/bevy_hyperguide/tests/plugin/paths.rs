@@ -1,6 +1,7 @@
 //! `GuidancePath` through the plugin: a six-waypoint patrol with 90° corners, flown
 //! without stopping at a corner; `WaypointReached` for each waypoint, in order, to an
-//! observer and as a message; a path that cannot be flown is rejected.
+//! observer and as a message; a path that cannot be flown is rejected; a path of poses turns
+//! through their attitudes.
 
 use bevy::prelude::*;
 use bevy_hyperguide::{GuidancePath, GuidanceRejected, GuidanceTelemetry, WaypointReached};
@@ -153,4 +154,44 @@ fn a_rejected_path_is_tried_again_once_fixed() {
     assert_eq!(world.resource::<Rejected>().0.len(), 1, "rejected again");
     let order: Vec<usize> = world.resource::<Passed>().0.iter().map(|p| p.0).collect();
     assert_eq!(order, [1], "the fixed path was not flown");
+}
+
+/// Waypoint poses (`Vec<Transform>`): the goal turns through their attitudes, and the body
+/// ends at the last one's, having turned half-way round by the middle waypoint.
+#[test]
+fn a_path_of_poses_turns_through_their_attitudes() {
+    let mut app = app();
+    let world = app.world_mut();
+    let ball = crate::guided_ball(world, Vec3::ZERO, Vec3::ZERO);
+    let poses = vec![
+        Transform::IDENTITY,
+        Transform::from_xyz(3.0, 0.0, 0.0).with_rotation(Quat::from_rotation_y(0.8)),
+        Transform::from_xyz(6.0, 0.0, 0.0).with_rotation(Quat::from_rotation_y(1.6)),
+    ];
+    world
+        .entity_mut(ball)
+        .insert((GuidancePath::from(poses), Velocity::default()));
+    let mut at_middle = None;
+    for _ in 0..60 * 60 {
+        app.update();
+        let world = app.world();
+        let passed = &world.resource::<Passed>().0;
+        let rotation = world.get::<Transform>(ball).unwrap().rotation;
+        if at_middle.is_none() && passed.iter().any(|p| p.0 == 1) {
+            at_middle = Some(rotation.angle_between(Quat::from_rotation_y(0.8)));
+        }
+        if passed.iter().any(|p| p.0 == 2) && world.resource::<GuidanceTelemetry>().report.converged
+        {
+            break;
+        }
+    }
+    let end = app.world().get::<Transform>(ball).unwrap().rotation;
+    let end = end.angle_between(Quat::from_rotation_y(1.6));
+    let at_middle = at_middle.expect("the middle waypoint was not passed");
+    eprintln!("off the middle waypoint's attitude by {at_middle} rad, the last's by {end} rad");
+    assert!(
+        at_middle < 0.2,
+        "{at_middle} rad off at the middle waypoint"
+    );
+    assert!(end < 0.02, "{end} rad off at the end");
 }

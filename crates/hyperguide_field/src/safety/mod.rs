@@ -32,6 +32,7 @@ use crate::error::{ParameterError, positive};
 use solver::{MAX_ROWS, Outcome, Problem};
 
 /// The settings of the safety filter.
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields, default))]
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -41,6 +41,7 @@ pub(crate) use sidestep::{Sidestep, SidestepStep, pushes_back};
 pub(crate) use sight::Sight;
 
 /// The settings of the escape from static traps.
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "scenario", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "scenario", serde(deny_unknown_fields, default))]

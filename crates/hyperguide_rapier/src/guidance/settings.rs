@@ -10,6 +10,7 @@ use crate::neighbours::CandidateSearch;
 use crate::separation::ObstacleModel;
 
 /// When a body counts as arrived, at rest, or stalled.
+#[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "scenario", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "scenario", serde(deny_unknown_fields, default))]

@@ -1,9 +1,11 @@
 //! Paths (`PathFollower`): a patrol of six waypoints with 90° corners is flown without
-//! stopping at any corner, and finished in good time.
+//! stopping at any corner, and finished in good time; waypoint attitudes are turned through.
+
+use std::f32::consts::FRAC_PI_2;
 
 use glam::{Quat, Vec3};
 use hyperguide_field::Goal;
-use hyperguide_rapier::{Guidance, PathFollower};
+use hyperguide_rapier::{Guidance, PathFollower, PathHeading};
 use rapier3d::prelude::{ColliderBuilder, PhysicsWorld, RigidBodyBuilder};
 
 #[test]
@@ -109,4 +111,119 @@ fn a_looped_path_goes_round() {
     for (k, &waypoint) in passed.iter().enumerate() {
         assert_eq!(waypoint, (k + 1) % 4, "{passed:?}");
     }
+}
+
+/// Waypoint poses: the goal turns from one waypoint's attitude to the next along each
+/// segment, and its angular feed-forward is that turn's rate (checked against a finite
+/// difference of the goal's attitude); a beam flown along them passes each waypoint
+/// turned as the waypoint says.
+#[test]
+fn waypoint_attitudes_are_turned_through() {
+    let waypoints = vec![
+        Vec3::ZERO,
+        Vec3::new(4.0, 0.0, 0.0),
+        Vec3::new(4.0, 0.0, 4.0),
+        Vec3::new(8.0, 0.0, 4.0),
+    ];
+    let attitudes = vec![
+        Quat::IDENTITY,
+        Quat::from_rotation_y(FRAC_PI_2),
+        Quat::from_rotation_y(FRAC_PI_2) * Quat::from_rotation_x(FRAC_PI_2),
+        Quat::from_rotation_z(0.3),
+    ];
+    let speed = 0.4;
+    let follower = PathFollower::new(waypoints.clone(), speed, 1.0, 0.3)
+        .unwrap()
+        .with_heading(PathHeading::Waypoints(attitudes.clone()))
+        .unwrap();
+    // The feed-forward against the attitude's rate, on the middle of each segment.
+    for (a, b) in [(0, 1), (1, 2), (2, 3)] {
+        let along = (waypoints[b] - waypoints[a]).normalize();
+        let middle = waypoints[a].lerp(waypoints[b], 0.4);
+        let h = 0.01;
+        let now = follower.clone().goal(middle).goal;
+        let next = follower.clone().goal(middle + h * along).goal;
+        let (axis, angle) = (next.rotation * now.rotation.inverse()).to_axis_angle();
+        let rate = axis * angle / (h / speed);
+        assert!(
+            (rate - now.angular_velocity).length() < 2e-2 * now.angular_velocity.length(),
+            "segment {a}: feed-forward {} against {rate}",
+            now.angular_velocity
+        );
+    }
+    // Flown: a 2 m beam passes each corner within 15° of its attitude, taken where it comes
+    // nearest the corner, and ends at the last one's. It cuts each corner by about half its
+    // lookahead, which puts it ~0.36 m along one segment or the other: 8° of a 90° turn
+    // over 4 m, before any lag.
+    let mut path = follower;
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vec3::ZERO;
+    let (beam, _) = world.insert(
+        RigidBodyBuilder::dynamic(),
+        ColliderBuilder::cuboid(1.0, 0.1, 0.1).density(100.0),
+    );
+    let mut guidance = Guidance::new(hyperguide_testing::small_scene_config()).unwrap();
+    guidance
+        .register(&world.bodies, beam, Goal::at(Vec3::ZERO, Quat::IDENTITY))
+        .unwrap();
+    // Per corner: (distance, attitude error in degrees) where the beam came nearest it.
+    let mut nearest = [(f32::INFINITY, 0.0_f32); 2];
+    let (mut converged, mut lag) = (false, 0.0_f32);
+    for _ in 0..60 * 120 {
+        let body = &world.bodies[beam];
+        for (corner, nearest) in nearest.iter_mut().enumerate() {
+            let distance = body.translation().distance(waypoints[corner + 1]);
+            if distance < nearest.0 {
+                let error = body.rotation().angle_between(attitudes[corner + 1]);
+                *nearest = (distance, error.to_degrees());
+            }
+        }
+        let next = path.goal(body.translation());
+        lag = lag.max(
+            body.rotation()
+                .angle_between(next.goal.rotation)
+                .to_degrees(),
+        );
+        guidance.move_goal(beam, next.goal).unwrap();
+        let report = guidance.step_world(&mut world);
+        world.step();
+        if next.finished && report.converged {
+            converged = true;
+            break;
+        }
+    }
+    let last = world.bodies[beam].rotation().angle_between(attitudes[3]);
+    eprintln!(
+        "nearest each corner (m, degrees off): {nearest:?}; at the end {}°; lag at most {lag}°",
+        last.to_degrees()
+    );
+    assert!(converged, "did not finish the path");
+    for (corner, (_, error)) in nearest.iter().enumerate() {
+        assert!(*error < 15.0, "corner {} passed {error}° off", corner + 1);
+    }
+    assert!(last.to_degrees() < 1.0, "ended {}° off", last.to_degrees());
+}
+
+#[test]
+fn waypoint_attitudes_are_checked() {
+    let path = PathFollower::new(vec![Vec3::ZERO, Vec3::X], 1.0, 1.0, 0.5).unwrap();
+    let error = path
+        .clone()
+        .with_heading(PathHeading::Waypoints(vec![Quat::IDENTITY]))
+        .unwrap_err();
+    assert!(error.to_string().contains("heading.waypoints"), "{error}");
+    let error = path
+        .clone()
+        .with_heading(PathHeading::Waypoints(vec![
+            Quat::IDENTITY,
+            Quat::from_xyzw(0.0, 0.0, 0.0, 2.0),
+        ]))
+        .unwrap_err();
+    assert!(error.to_string().contains("heading"), "{error}");
+    let error = path
+        .with_heading(PathHeading::Along {
+            forward: Vec3::ZERO,
+        })
+        .unwrap_err();
+    assert!(error.to_string().contains("heading.forward"), "{error}");
 }
