@@ -193,3 +193,11 @@ pub struct IgnoredByGuidance;
 #[derive(Component, Reflect, Clone, Copy, Debug, PartialEq)]
 #[reflect(Component, Debug, PartialEq, Clone)]
 pub struct GuidancePriority(pub f32);
+
+/// This entity's own influence distance `d0`, m: how far from an obstacle or another body
+/// the barrier starts to push it (`BodySettings::influence`). A cautious escort keeps
+/// 1 m from everything while the crowd keeps the plugin's barrier's 0.3 m; between two
+/// guided bodies the larger of their two holds.
+#[derive(Component, Reflect, Clone, Copy, Debug, PartialEq)]
+#[reflect(Component, Debug, PartialEq, Clone)]
+pub struct GuidanceInfluence(pub f32);

@@ -59,8 +59,8 @@ mod systems;
 mod telemetry;
 
 pub use components::{
-    GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits, GuidancePhase,
-    GuidancePriority, GuidanceStatus, IgnoredByGuidance,
+    GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceInfluence, GuidanceLimits,
+    GuidancePhase, GuidancePriority, GuidanceStatus, IgnoredByGuidance,
 };
 pub use debug::{HyperguideDebugPlugin, HyperguideGizmos};
 pub use docking::DockWith;

@@ -11,8 +11,8 @@ use hyperguide_rapier::{
 };
 
 use crate::components::{
-    GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits, GuidancePriority,
-    GuidanceStatus, IgnoredByGuidance,
+    GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceInfluence, GuidanceLimits,
+    GuidancePriority, GuidanceStatus, IgnoredByGuidance,
 };
 use crate::docking::DockWith;
 use crate::follow::GoalFollows;
@@ -167,6 +167,7 @@ impl Plugin for HyperguidePlugin {
             .register_type::<GuidanceStatus>()
             .register_type::<IgnoredByGuidance>()
             .register_type::<GuidancePriority>()
+            .register_type::<GuidanceInfluence>()
             .register_type::<GuidanceGains>()
             .register_type::<GuidanceLimits>()
             .register_type::<GravityCompensation>()

@@ -12,10 +12,11 @@ pub use hyperguide_rapier::{
 
 pub use crate::{
     BodyConverged, BodyDocked, BodyStalled, DockWith, FollowTargetLost, GoalBlocked, GoalFollows,
-    GravityCompensation, GuidanceDropped, GuidanceGains, GuidanceGoal, GuidanceLimits,
-    GuidancePath, GuidancePhase, GuidancePriority, GuidanceRejected, GuidanceSettings,
-    GuidanceState, GuidanceStatus, GuidanceTelemetry, HyperguideDebugPlugin, HyperguideGizmos,
-    HyperguidePlugin, HyperguideSystems, IgnoredByGuidance, PathHeading, WaypointReached,
+    GravityCompensation, GuidanceDropped, GuidanceGains, GuidanceGoal, GuidanceInfluence,
+    GuidanceLimits, GuidancePath, GuidancePhase, GuidancePriority, GuidanceRejected,
+    GuidanceSettings, GuidanceState, GuidanceStatus, GuidanceTelemetry, HyperguideDebugPlugin,
+    HyperguideGizmos, HyperguidePlugin, HyperguideSystems, IgnoredByGuidance, PathHeading,
+    WaypointReached,
 };
 #[cfg(feature = "scenario")]
 pub use crate::{ScenarioEntities, ScenarioPlugins, ScenarioResource};

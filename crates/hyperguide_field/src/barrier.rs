@@ -95,6 +95,27 @@ impl Barrier {
         }
     }
 
+    /// The same barrier with influence distance `d0` (a body's own, SPEC §5). Check it with
+    /// [`Barrier::validate`].
+    #[must_use]
+    pub fn with_influence(self, d0: f32) -> Self {
+        match self {
+            Self::Firas { strength, .. } => Self::Firas {
+                strength,
+                influence: d0,
+            },
+            Self::Exponential {
+                strength,
+                decay_length,
+                ..
+            } => Self::Exponential {
+                strength,
+                influence: d0,
+                decay_length,
+            },
+        }
+    }
+
     /// `φ(d)`. Zero for `d ≥ d0`; finite for every `d`, including `d ≤ 0`.
     #[must_use]
     pub fn value(&self, distance: f32) -> f32 {

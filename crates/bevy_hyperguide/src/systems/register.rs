@@ -10,8 +10,8 @@ use bevy_rapier3d::rapier::prelude::RigidBodySet;
 use hyperguide_rapier::{BodySettings, DropReason, GuidanceError, centre_of_mass_goal};
 
 use crate::components::{
-    GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits, GuidancePriority,
-    GuidanceStatus,
+    GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceInfluence, GuidanceLimits,
+    GuidancePriority, GuidanceStatus,
 };
 use crate::follow::GoalFollows;
 use crate::path::GuidancePath;
@@ -28,6 +28,7 @@ type GoalQuery<'w, 's> = Query<
         Option<&'static GuidanceGains>,
         Option<&'static GuidanceLimits>,
         Option<&'static GuidancePriority>,
+        Option<&'static GuidanceInfluence>,
         Has<GravityCompensation>,
         Has<GoalFollows>,
         Has<GuidancePath>,
@@ -42,6 +43,7 @@ type GoalRow<'a> = (
     Option<&'a GuidanceGains>,
     Option<&'a GuidanceLimits>,
     Option<&'a GuidancePriority>,
+    Option<&'a GuidanceInfluence>,
     bool,
     bool,
     bool,
@@ -52,6 +54,7 @@ type ChangedGoals = Or<(
     Changed<GuidanceGains>,
     Changed<GuidanceLimits>,
     Changed<GuidancePriority>,
+    Changed<GuidanceInfluence>,
     Added<GravityCompensation>,
     Added<RapierRigidBodyHandle>,
 )>;
@@ -84,7 +87,29 @@ pub(crate) struct GoalChanges<'w, 's> {
     goals: GoalQuery<'w, 's>,
     changed: Query<'w, 's, Entity, (With<GuidanceGoal>, ChangedGoals)>,
     removed_goals: RemovedComponents<'w, 's, GuidanceGoal>,
-    removed_compensation: RemovedComponents<'w, 's, GravityCompensation>,
+    /// A settings component removed: the entity goes back to the plugin's default.
+    removed_settings: RemovedSettings<'w, 's>,
+}
+
+/// The settings components removed since the last run.
+#[derive(SystemParam)]
+pub(crate) struct RemovedSettings<'w, 's> {
+    compensation: RemovedComponents<'w, 's, GravityCompensation>,
+    gains: RemovedComponents<'w, 's, GuidanceGains>,
+    limits: RemovedComponents<'w, 's, GuidanceLimits>,
+    priority: RemovedComponents<'w, 's, GuidancePriority>,
+    influence: RemovedComponents<'w, 's, GuidanceInfluence>,
+}
+
+impl RemovedSettings<'_, '_> {
+    fn read(&mut self) -> impl Iterator<Item = Entity> + '_ {
+        self.compensation
+            .read()
+            .chain(self.gains.read())
+            .chain(self.limits.read())
+            .chain(self.priority.read())
+            .chain(self.influence.read())
+    }
 }
 
 pub(crate) fn register_goals(
@@ -126,7 +151,7 @@ pub(crate) fn register_goals(
         .iter()
         .chain(
             changes
-                .removed_compensation
+                .removed_settings
                 .read()
                 .filter(|&e| goals.contains(e)),
         )
@@ -143,7 +168,9 @@ fn register(
     state: &mut GuidanceState,
     book: &mut DockingBook,
     bodies: &mut RigidBodySet,
-    (entity, goal, handle, gains, limits, priority, compensation, follows, on_path): GoalRow<'_>,
+    (entity, goal, handle, gains, limits, priority, influence, compensation, follows, on_path): GoalRow<
+        '_,
+    >,
     messages: &mut RegisterMessages,
 ) {
     let Some(&RapierRigidBodyHandle(handle)) = handle else {
@@ -160,6 +187,7 @@ fn register(
         limits: limits.map_or(defaults.limits, |l| l.0),
         gravity_compensation: compensation,
         priority: priority.map_or(defaults.priority, |p| p.0),
+        influence: influence.map_or(defaults.influence, |d| Some(d.0)),
     };
     // Only the goal changed: a followed goal moves on, one set by hand starts over.
     let goal_only = state.handle(entity) == Some(handle)

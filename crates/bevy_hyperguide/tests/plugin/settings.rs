@@ -1,6 +1,7 @@
 //! Settings at run time: `GuidanceSettings` reaches the guidance (turning the safety
 //! filter off and on changes the report; a bad value is refused and put back), and
-//! colliders are left out by `IgnoredByGuidance` and by a filter closure.
+//! colliders are left out by `IgnoredByGuidance` and by a filter closure; priorities and
+//! influence distances reach the guidance.
 
 use std::sync::Arc;
 
@@ -169,4 +170,53 @@ fn the_entity_of_lower_priority_gives_way() {
     eprintln!("priority 10 and 1: {lateral:?}");
     assert!(app.world().resource::<GuidanceTelemetry>().report.converged);
     assert!(lateral[1] > 2.0 * lateral[0], "{lateral:?}");
+}
+
+/// `GuidanceInfluence` reaches the guidance: a ball whose straight line passes 0.4 m from
+/// a post, beyond the plugin's `d0` of 0.3 m, keeps farther from it with an influence of
+/// 1 m; removing the
+/// component gives the body the plugin's `d0` back.
+#[test]
+fn an_entity_keeps_its_own_influence_distance() {
+    use bevy_hyperguide::GuidanceInfluence;
+    let closest_pass = |influence: Option<f32>| {
+        let mut app = app();
+        let world = app.world_mut();
+        world.spawn((
+            RigidBody::Fixed,
+            Collider::ball(0.25),
+            Transform::from_xyz(0.0, 0.9, 0.0),
+        ));
+        let ball = crate::guided_ball(world, Vec3::new(-4.0, 0.0, 0.0), Vec3::new(4.0, 0.0, 0.0));
+        if let Some(d0) = influence {
+            world.entity_mut(ball).insert(GuidanceInfluence(d0));
+        }
+        let mut closest = f32::INFINITY;
+        for _ in 0..60 * 40 {
+            app.update();
+            let p = app.world().get::<Transform>(ball).unwrap().translation;
+            closest = closest.min(p.distance(Vec3::new(0.0, 0.9, 0.0)) - 0.5);
+        }
+        let handle = app.world().get::<RapierRigidBodyHandle>(ball).unwrap().0;
+        let settings = |app: &App| {
+            app.world()
+                .resource::<GuidanceState>()
+                .guidance()
+                .settings(handle)
+                .unwrap()
+                .influence
+        };
+        assert_eq!(settings(&app), influence);
+        app.world_mut()
+            .entity_mut(ball)
+            .remove::<GuidanceInfluence>();
+        app.update();
+        assert_eq!(settings(&app), None, "removed, but kept");
+        closest
+    };
+    let (plain, wide) = (closest_pass(None), closest_pass(Some(1.0)));
+    eprintln!("closest pass: {plain} m with the plugin's d0, {wide} m with 1 m");
+    // The deflection already turns it a little wide of the post; its own d0 keeps it out
+    // near that distance.
+    assert!(wide > plain + 0.3 && wide > 0.9, "{wide} against {plain}");
 }

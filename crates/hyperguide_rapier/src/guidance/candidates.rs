@@ -7,10 +7,16 @@ use super::{Guidance, StepWorld};
 use crate::neighbours::{GuidedColliders, Ranges};
 
 impl Guidance {
-    /// How far apart a pair may be and still matter this step.
+    /// How far apart a pair may be and still matter this step: the widest influence
+    /// distance of any body lists every pair that one of its bodies feels.
     pub(super) fn ranges(&self, dt: f32) -> Ranges {
+        let barrier = &self.config.barrier;
         Ranges {
-            d0: self.config.barrier.influence(),
+            d0: self
+                .bodies
+                .iter()
+                .map(|guided| guided.settings.influence_under(barrier))
+                .fold(barrier.influence(), f32::max),
             deflection: self.config.deflection.watch_distance(),
             horizon: self.config.deflection.horizon,
             safety: self.config.safety,

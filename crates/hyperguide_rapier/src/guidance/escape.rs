@@ -2,6 +2,7 @@
 //! sidesteps for the ones other bodies hold (SPEC §10; the method is in `crate::escape`).
 
 use glam::Vec3;
+use hyperguide_field::Barrier;
 use rapier3d::dynamics::{RigidBodyHandle, RigidBodySet};
 use rapier3d::geometry::{Collider, ColliderHandle};
 use rapier3d::parry::query::ShapeCastOptions;
@@ -17,9 +18,8 @@ struct EscapeWorld<'w, 'a> {
     world: &'w StepWorld<'a>,
     bodies: &'w RigidBodySet,
     escape: Escape,
-    d0: f32,
-    /// How far a route keeps a body's bounding sphere from static colliders, m.
-    margin: f32,
+    /// The guidance's barrier: each body escapes by its own influence distance.
+    barrier: Barrier,
     time: f64,
     accept: &'w dyn Fn(ColliderHandle, &Collider) -> bool,
 }
@@ -50,13 +50,11 @@ impl Guidance {
                 .exclude_sensors()
                 .predicate(&accept),
         );
-        let d0 = self.config.barrier.influence();
         let shared = EscapeWorld {
             world,
             bodies,
             escape,
-            d0,
-            margin: d0 + escape.clearance,
+            barrier: self.config.barrier,
             time: self.elapsed,
             accept: &accept,
         };
@@ -105,6 +103,16 @@ impl EscapeWorld<'_, '_> {
         bounding_radius(&self.bodies[handle], self.world.colliders, position)
     }
 
+    /// A body's influence distance `d0`, m.
+    fn d0(&self, guided: &GuidedBody) -> f32 {
+        guided.settings.influence_under(&self.barrier)
+    }
+
+    /// How far a route keeps a body's bounding sphere from static colliders, m.
+    fn margin(&self, guided: &GuidedBody) -> f32 {
+        self.d0(guided) + self.escape.clearance
+    }
+
     /// Checks body `i`'s line of sight to its goal among the static colliders, and plans,
     /// follows or ends its route.
     fn follow_route(
@@ -118,7 +126,7 @@ impl EscapeWorld<'_, '_> {
         let sight = Sight {
             query: statics,
             radius: self.radius(guided.handle, position),
-            margin: self.margin,
+            margin: self.margin(guided),
         };
         let step = EscapeStep {
             time: self.time,
@@ -145,22 +153,24 @@ impl EscapeWorld<'_, '_> {
         let position = snapshot.state.position;
         let radius = self.radius(guided.handle, position);
         let gains = &guided.settings.gains;
-        let length = radius + self.d0;
+        let d0 = self.d0(guided);
+        let length = radius + d0;
         let step = SidestepStep {
             time: self.time,
             position,
             goal: guided.goal.position,
             held: guided.held,
             length,
-            clear_by: self.d0,
+            clear_by: d0,
             duration: 2.0
                 * (length / gains.coast_speed() + gains.coast_speed() / gains.max_accel()),
             stalled: guided.progress.stalled,
             seed: i as u64,
         };
+        let margin = self.margin(guided);
         let clear = sidestepping
             .iter()
-            .all(|&(centre, r)| centre.distance(position) > r + radius + self.margin);
+            .all(|&(centre, r)| centre.distance(position) > r + radius + margin);
         let was_sidestepping = guided.escape.sidestepping();
         // The fraction of a motion the body's colliders can make before touching any
         // collider not their own.

@@ -369,6 +369,10 @@ impl Guidance {
         }
         if let Some(&i) = self.index.get(handle.0) {
             let guided = &mut self.bodies[i];
+            if guided.settings.influence != settings.influence {
+                // The list holds the pairs within the old reach only.
+                self.neighbours.invalidate();
+            }
             guided.goal = goal;
             guided.settings = settings;
             guided.progress = Progress::START;

@@ -58,15 +58,28 @@ impl Guidance {
         };
         let partners = Partners::new(&scratch.partners, &self.movers, world, bodies);
         let brakings = &scratch.brakings;
-        measure_slots(context, &self.neighbours, &mut self.pair_slots, |pair| {
-            let first = scratch.partners[pair.guided1]?;
-            let other = partners.of(pair, false);
-            let braking = brakings[pair.guided1];
-            Some(PairMotion {
-                relative_velocity: first.velocity - other.velocity,
-                braking: braking.is_finite().then_some(braking + other.braking),
-            })
-        });
+        // A pair's barrier has the larger influence distance of its guided bodies.
+        let guided = &self.bodies;
+        let barrier = |pair: &CandidatePair| {
+            let d0 = |k: usize| guided[k].settings.influence_under(&context.barrier);
+            let theirs = pair.guided2.map_or(f32::NEG_INFINITY, d0);
+            context.barrier.with_influence(d0(pair.guided1).max(theirs))
+        };
+        measure_slots(
+            context,
+            &self.neighbours,
+            &mut self.pair_slots,
+            barrier,
+            |pair| {
+                let first = scratch.partners[pair.guided1]?;
+                let other = partners.of(pair, false);
+                let braking = brakings[pair.guided1];
+                Some(PairMotion {
+                    relative_velocity: first.velocity - other.velocity,
+                    braking: braking.is_finite().then_some(braking + other.braking),
+                })
+            },
+        );
         self.exempt_docking_pairs(bodies);
     }
 }
@@ -145,19 +158,21 @@ pub(super) struct PairMotion {
     pub braking: Option<f32>,
 }
 
-/// Measures every listed pair into its slot (on rayon's pool if asked): exactly within
-/// `d0`, and beyond it as far as the pair needs to stop (from its `motion`, if the first
+/// Measures every listed pair into its slot (on rayon's pool if asked), each under its
+/// own `barrier`: exactly within `d0`, and beyond it as far as the pair needs to stop (from its `motion`, if the first
 /// body was read); from the bounding spheres beyond that, for the pairs that the
 /// deflection turns or the safety filter guards.
 fn measure_slots(
     context: PairContext<'_>,
     neighbours: &Neighbours,
     slots: &mut Vec<PairSlot>,
+    barrier: impl Fn(&CandidatePair) -> Barrier + Sync,
     motion: impl Fn(&CandidatePair) -> Option<PairMotion> + Sync,
 ) {
     slots.resize(neighbours.pairs.len(), PairSlot::NEW);
     for_each_slot(context.parallel, slots, |k, slot| {
         let pair = &neighbours.pairs[k];
+        let barrier = barrier(pair);
         let motion = motion(pair);
         let safety_distance = match motion {
             Some(PairMotion {
@@ -170,7 +185,7 @@ fn measure_slots(
             }
             _ => 0.0,
         };
-        let exact_within = context.barrier.influence().max(safety_distance);
+        let exact_within = barrier.influence().max(safety_distance);
         let estimated_within = context.widest.max(exact_within);
         // Beyond the exact range: the bounding spheres' estimate, if anything needs one.
         let estimate = || {
@@ -213,10 +228,8 @@ fn measure_slots(
         }
         (slot.force, slot.energy) = match slot.outcome {
             PairOutcome::Within(separation) => (
-                context
-                    .barrier
-                    .pair_force(separation.distance, separation.normal),
-                context.barrier.value(separation.distance),
+                barrier.pair_force(separation.distance, separation.normal),
+                barrier.value(separation.distance),
             ),
             _ => (Vec3::ZERO, 0.0),
         };

@@ -74,17 +74,23 @@ pub struct BodySettings {
     /// default, 1) share as the paper's law does; a body of priority 10 facing one of 1
     /// leaves most of the giving way to it. Finite and `> 0`.
     pub priority: f32,
+    /// This body's influence distance `d0`, m: how far from an obstacle or another body
+    /// the barrier starts to push it (`None`: the guidance's barrier's). A pair of guided
+    /// bodies takes the larger of their two, so the pair still has one potential and `W`
+    /// its proof (SPEC §5). Finite and `> 0`.
+    pub influence: Option<f32>,
 }
 
 impl Default for BodySettings {
     /// The default gains and no actuator limits, without gravity compensation, at
-    /// priority 1.
+    /// priority 1, with the guidance's influence distance.
     fn default() -> Self {
         Self {
             gains: Gains::default(),
             limits: ActuatorLimits::default(),
             gravity_compensation: false,
             priority: 1.0,
+            influence: None,
         }
     }
 }
@@ -101,6 +107,12 @@ impl BodySettings {
             0.0
         };
         (self.limits.max_force / mass - held).max(0.0)
+    }
+
+    /// Its influence distance under the guidance's `barrier`, m.
+    #[must_use]
+    pub fn influence_under(&self, barrier: &Barrier) -> f32 {
+        self.influence.unwrap_or_else(|| barrier.influence())
     }
 }
 
@@ -242,6 +254,13 @@ pub(super) fn validate_settings(
             context: "limits",
             source,
         })?;
+    if let Some(influence) = settings.influence {
+        positive("influence", influence).map_err(|source| GuidanceError::Parameter {
+            scope,
+            context: "settings",
+            source,
+        })?;
+    }
     let priority = settings.priority;
     let source = if !priority.is_finite() {
         ParameterError::NotFinite {

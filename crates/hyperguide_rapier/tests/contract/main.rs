@@ -8,6 +8,7 @@ mod defects;
 mod docking;
 mod faults;
 mod guidance;
+mod influence;
 mod moving_goals;
 mod never_touch;
 mod never_touch_crowds;
