@@ -7,6 +7,7 @@
 //! cargo run --release --example docking                   # a window
 //! cargo run --release --example docking -- --headless     # target/docking/summary.json
 //! cargo run --release --example docking -- --screenshot docking.png
+//! cargo run --release --example docking -- --animation docking.gif
 //! ```
 //!
 //! Window keys as in the truss demo: Space pause/resume, N single step, R restart, G gizmos,
@@ -15,13 +16,14 @@
 #[path = "demo/mod.rs"]
 mod demo;
 
+use std::f32::consts::FRAC_PI_2;
 use std::process::ExitCode;
 
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
-use demo::{Clock, Demo, Measure, Orbit, Tint};
+use demo::{Caption, Clock, Demo, Measure, Orbit, Tint};
 use hyperguide::prelude::*;
-use hyperguide::rapier::DockingReport;
+use hyperguide::rapier::{Corridor, DockingReport};
 use hyperguide_testing::ship;
 
 /// The station's turn, rad/s.
@@ -55,8 +57,20 @@ fn spawn(world: &mut World) {
         Collider::cuboid(0.1, 0.1, 0.1),
         Transform::from_xyz(1.1, 0.75, 0.0),
         ChildOf(station),
+        Caption("collar (guarded)".into()),
     ));
-    let out_of_x = Quat::from_rotation_y(std::f32::consts::FRAC_PI_2);
+    // Where the captions of the port and the corridor's mouth sit, turning with it.
+    world.spawn((
+        Transform::from_xyz(1.0, -0.45, 0.0),
+        ChildOf(station),
+        Caption("port".into()),
+    ));
+    world.spawn((
+        Transform::from_xyz(1.0 + Corridor::default().length, -0.45, 0.0),
+        ChildOf(station),
+        Caption("corridor's mouth".into()),
+    ));
+    let out_of_x = Quat::from_rotation_y(FRAC_PI_2);
     let gains = ship::TUNING.gains().expect("positive gains");
     let ship = world
         .spawn((
@@ -136,6 +150,29 @@ fn summary(world: &World) -> serde_json::Value {
     })
 }
 
+/// The approach corridor: a cylinder of the corridor's radius along the port's axis, out
+/// to its mouth.
+fn draw_corridor(mut gizmos: Gizmos, docks: Query<&DockWith>, stations: Query<&GlobalTransform>) {
+    for dock in &docks {
+        let Ok(station) = stations.get(dock.station) else {
+            continue;
+        };
+        let port = station.compute_transform() * dock.port;
+        let axis = port.rotation * Vec3::Z;
+        let corridor = dock.corridor;
+        let colour = Color::srgba(0.3, 0.9, 0.6, 0.8);
+        let rim = |along: f32| Isometry3d::new(port.translation + along * axis, port.rotation);
+        for along in [0.0, 0.5, 1.0] {
+            gizmos.circle(rim(along * corridor.length), corridor.radius, colour);
+        }
+        for k in 0..4 {
+            let side = port.rotation * (Quat::from_rotation_z(k as f32 * FRAC_PI_2) * Vec3::X);
+            let start = port.translation + corridor.radius * side;
+            gizmos.line(start, start + corridor.length * axis, colour);
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let demo = Demo {
         name: "docking",
@@ -160,6 +197,7 @@ fn main() -> ExitCode {
         finish: demo::nothing_more,
     };
     demo::run(demo, |app| {
-        app.add_systems(demo::PhysicsStep, measure.in_set(Measure));
+        app.add_systems(demo::PhysicsStep, measure.in_set(Measure))
+            .add_systems(Update, draw_corridor);
     })
 }

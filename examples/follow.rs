@@ -6,6 +6,7 @@
 //! cargo run --release --example follow                    # a window
 //! cargo run --release --example follow -- --headless      # no window; target/follow/summary.json
 //! cargo run --release --example follow -- --screenshot follow.png
+//! cargo run --release --example follow -- --animation follow.gif
 //! ```
 //!
 //! Window keys as in the truss demo: Space pause/resume, N single step, R restart, G gizmos,
@@ -18,7 +19,7 @@ use std::process::ExitCode;
 
 use bevy::prelude::*;
 use bevy_rapier3d::prelude::*;
-use demo::{Clock, Demo, Focus, Measure, Orbit, Steer, Tint};
+use demo::{Caption, Clock, Demo, Focus, Measure, Orbit, Steer, Tint};
 use hyperguide::prelude::*;
 
 /// The figure-eight: `(A sin θ, 0, B sin 2θ)` with `θ = ω t`, at 0.42–0.59 m/s.
@@ -67,6 +68,7 @@ fn spawn(world: &mut World) {
             Collider::ball(0.3),
             Tint(Color::srgb(0.25, 0.5, 0.95)),
             Transform::from_rotation(facing),
+            Caption("target".into()),
         ))
         .id();
     let follower = |world: &mut World, offset: Vec3, feed_forward: bool| {
@@ -76,6 +78,14 @@ fn spawn(world: &mut World) {
                 Collider::ball(0.3),
                 ColliderMassProperties::Mass(1.0),
                 Transform::from_translation(facing * offset),
+                Caption(
+                    if feed_forward {
+                        "with feed-forward"
+                    } else {
+                        "without feed-forward"
+                    }
+                    .into(),
+                ),
                 if feed_forward {
                     GoalFollows::new(target, Transform::from_translation(offset))
                 } else {

@@ -6,6 +6,7 @@
 //! cargo run --release --example formation                   # a window
 //! cargo run --release --example formation -- --headless     # target/formation/summary.json
 //! cargo run --release --example formation -- --screenshot formation.png
+//! cargo run --release --example formation -- --animation formation.gif
 //! ```
 //!
 //! Window keys as in the truss demo: Space pause/resume, N single step, R restart, G gizmos,

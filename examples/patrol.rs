@@ -7,6 +7,7 @@
 //! cargo run --release --example patrol                    # a window
 //! cargo run --release --example patrol -- --headless      # no window; target/patrol/summary.json
 //! cargo run --release --example patrol -- --screenshot patrol.png
+//! cargo run --release --example patrol -- --animation patrol.gif
 //! ```
 
 #[path = "demo/mod.rs"]

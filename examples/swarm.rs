@@ -7,6 +7,7 @@
 //! cargo run --release --example swarm                   # a window
 //! cargo run --release --example swarm -- --headless     # target/swarm/summary.json
 //! cargo run --release --example swarm -- --screenshot swarm.png
+//! cargo run --release --example swarm -- --animation swarm.gif
 //! ```
 //!
 //! Window keys as in the truss demo: Space pause/resume, N single step, R restart, G gizmos,

@@ -5,6 +5,8 @@
 //! what its summary holds, and when it is done. Its own systems go in [`Steer`] (before
 //! bevy_rapier reads the scene) and [`Measure`] (after the guidance, before rapier steps).
 
+mod animation;
+mod overlay;
 mod view;
 
 use std::path::{Path, PathBuf};
@@ -27,7 +29,10 @@ use hyperguide::rapier::{BodySettings, GuidanceConfig};
     unused_imports,
     reason = "not every example uses every part of the harness"
 )]
-pub use view::{Focus, Orbit, Tint};
+pub use self::{
+    overlay::Caption,
+    view::{Focus, Orbit, Tint},
+};
 
 /// The command line every example takes.
 #[derive(Parser, Debug, Clone, Resource)]
@@ -42,6 +47,17 @@ pub struct Args {
     /// and exit.
     #[arg(long, value_name = "FILE")]
     pub screenshot: Option<PathBuf>,
+    /// Window mode: simulate as fast as possible, save an animated GIF of the run (60
+    /// frames evenly spaced in simulated time, at half the window's size), and exit.
+    #[arg(long, value_name = "FILE.gif")]
+    pub animation: Option<PathBuf>,
+}
+
+impl Args {
+    /// A window that simulates as fast as it draws, to take pictures.
+    pub fn taking_pictures(&self) -> bool {
+        self.screenshot.is_some() || self.animation.is_some()
+    }
 }
 
 /// One example.
@@ -101,6 +117,8 @@ pub struct Clock {
     /// Simulated seconds per wall second, or `None` for as fast as possible.
     pub speed: Option<f64>,
     pub single_steps: u32,
+    /// Stop at this step count until released (the animation mode waits there for a frame).
+    pub hold_at: Option<u64>,
     owed: f64,
     /// Steps since the (re)start.
     pub steps: u64,
@@ -171,9 +189,13 @@ pub fn run_with(demo: Demo, args: Args, setup: impl FnOnce(&mut App)) -> ExitCod
             exit_condition: ExitCondition::OnPrimaryClosed,
             ..default()
         }));
-        app.add_plugins(view::ViewPlugin);
+        app.add_plugins((
+            view::ViewPlugin,
+            overlay::OverlayPlugin,
+            animation::AnimationPlugin,
+        ));
     }
-    let real_time = !args.headless && args.screenshot.is_none();
+    let real_time = !args.headless && !args.taking_pictures();
     let rapier = RapierPhysicsPlugin::<NoUserData>::default()
         .with_custom_initialization(
             RapierContextInitialization::InitializeDefaultRapierContext {
@@ -214,6 +236,7 @@ pub fn run_with(demo: Demo, args: Args, setup: impl FnOnce(&mut App)) -> ExitCod
             paused: false,
             speed: real_time.then_some(1.0),
             single_steps: 0,
+            hold_at: None,
             owed: 0.0,
             steps: 0,
             dt: demo.dt,
@@ -240,7 +263,7 @@ fn spawn_scene(world: &mut World) {
 pub fn advance(world: &mut World) {
     // Wall time per frame for physics when not in real time; the screenshot mode spends
     // more, since a frame rendered in software is what costs there.
-    let budget = if world.resource::<Args>().screenshot.is_some() {
+    let budget = if world.resource::<Args>().taking_pictures() {
         Duration::from_millis(500)
     } else {
         Duration::from_millis(30)
@@ -270,7 +293,8 @@ pub fn advance(world: &mut World) {
     let start = Instant::now();
     let mut done = 0;
     let total = (demo.duration / demo.dt).round() as u64;
-    while done < wanted {
+    let hold_at = world.resource::<Clock>().hold_at.unwrap_or(u64::MAX);
+    while done < wanted && world.resource::<Clock>().steps < hold_at {
         let over = world.resource::<Clock>().steps >= total || (demo.done)(world);
         if over {
             finish(world);

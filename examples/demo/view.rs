@@ -202,7 +202,7 @@ fn keys(
     bodies: Query<Entity, With<RigidBody>>,
     args: Res<Args>,
 ) {
-    if args.screenshot.is_some() {
+    if args.taking_pictures() {
         return;
     }
     if input.just_pressed(KeyCode::Space) {

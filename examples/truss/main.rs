@@ -8,6 +8,7 @@
 //! cargo run --release --example truss -- --scenario my.ron --out target/mine
 //! cargo run --release --example truss -- --dump-scenario > truss.json
 //! cargo run --release --example truss -- --screenshot truss.png
+//! cargo run --release --example truss -- --animation truss.gif
 //! ```
 //!
 //! Window keys: Space pause/resume, N single step, R restart, G toggle gizmos, T time ×1/×10;
@@ -100,9 +101,9 @@ fn main() -> ExitCode {
         spawn,
         hud,
         summary: record::summary,
-        // The screenshot is of the assembled truss; a headless run goes on to the end.
+        // The pictures end with the assembled truss; a headless run goes on to the end.
         done: |world| {
-            world.resource::<demo::Args>().screenshot.is_some()
+            world.resource::<demo::Args>().taking_pictures()
                 && world.resource::<Recording>().assembled()
         },
         finish: record::finish,

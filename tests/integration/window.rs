@@ -1,6 +1,7 @@
 //! A real window: the truss demo and the other examples under Xvfb with Mesa's software
 //! Vulkan driver, in `--screenshot` mode. Each PNG must exist and show the bodies: enough of
-//! its pixels differ clearly from the background colour.
+//! its pixels differ clearly from the background colour. And one example's `--animation`,
+//! whose frames must show the bodies moving.
 //!
 //! Needs `Xvfb` (Debian `xvfb`) and a Vulkan driver (`mesa-vulkan-drivers`), so it is
 //! `#[ignore]`d: `cargo test --workspace --release` lists it as ignored, with the reason, and
@@ -57,44 +58,8 @@ const HUD_ROWS: usize = 80;
 /// share of the pixels below the HUD that differ clearly from the background (the colour
 /// of the right end of the first row below it), after checking the picture's size.
 fn screenshot(example: &str, out: &std::path::Path) -> f64 {
-    let binary = super::examples::example(example);
-    assert!(
-        binary.exists(),
-        "{} is missing: run through `cargo test`",
-        binary.display()
-    );
-    let (_xvfb, display) = start_xvfb();
     let picture = out.join(format!("{example}.png"));
-    let started = Instant::now();
-    let mut child = Command::new(&binary)
-        .arg("--screenshot")
-        .arg(&picture)
-        .arg("--out")
-        .arg(out)
-        .env("DISPLAY", &display)
-        .env_remove("WAYLAND_DISPLAY")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break status;
-        }
-        if started.elapsed() > Duration::from_secs(600) {
-            let _ = child.kill();
-            panic!("the {example} window did not finish within 10 minutes");
-        }
-        std::thread::sleep(Duration::from_millis(200));
-    };
-    let output = child.wait_with_output().unwrap();
-    let log = String::from_utf8_lossy(&output.stdout) + String::from_utf8_lossy(&output.stderr);
-    assert!(status.success(), "{example} exited with {status}:\n{log}");
-    eprintln!(
-        "{example}: window run took {:.1} s",
-        started.elapsed().as_secs_f32()
-    );
-
+    in_window(example, "--screenshot", &picture, out);
     let decoder = png::Decoder::new(std::io::BufReader::new(
         std::fs::File::open(&picture).unwrap(),
     ));
@@ -129,6 +94,47 @@ fn screenshot(example: &str, out: &std::path::Path) -> f64 {
         100.0 * fraction
     );
     fraction
+}
+
+/// Runs `example` under Xvfb in a picture mode (`--screenshot` or `--animation`) that
+/// writes `picture`, with `out` for its other outputs, and checks that it succeeds.
+fn in_window(example: &str, mode: &str, picture: &std::path::Path, out: &std::path::Path) {
+    let binary = super::examples::example(example);
+    assert!(
+        binary.exists(),
+        "{} is missing: run through `cargo test`",
+        binary.display()
+    );
+    let (_xvfb, display) = start_xvfb();
+    let started = Instant::now();
+    let mut child = Command::new(&binary)
+        .arg(mode)
+        .arg(picture)
+        .arg("--out")
+        .arg(out)
+        .env("DISPLAY", &display)
+        .env_remove("WAYLAND_DISPLAY")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if started.elapsed() > Duration::from_secs(600) {
+            let _ = child.kill();
+            panic!("the {example} window did not finish within 10 minutes");
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    let output = child.wait_with_output().unwrap();
+    let log = String::from_utf8_lossy(&output.stdout) + String::from_utf8_lossy(&output.stderr);
+    assert!(status.success(), "{example} exited with {status}:\n{log}");
+    eprintln!(
+        "{example}: window run took {:.1} s",
+        started.elapsed().as_secs_f32()
+    );
 }
 
 fn temporary(name: &str) -> std::path::PathBuf {
@@ -173,4 +179,41 @@ fn examples_render_in_a_window() {
         assert!(out.join("summary.json").exists(), "{example}: no summary");
         std::fs::remove_dir_all(&out).unwrap();
     }
+}
+
+/// The animation mode (the gallery's GIFs): the follow example's run as at least 30
+/// frames, in which the bodies move: the first and the middle frame differ in more than
+/// 0.2 % of their pixels.
+#[test]
+#[ignore = "needs Xvfb and Mesa's Vulkan driver (Debian xvfb, mesa-vulkan-drivers); run with `-- --ignored`"]
+fn an_example_records_an_animation() {
+    let out = temporary("animation");
+    let gif = out.join("follow.gif");
+    in_window("follow", "--animation", &gif, &out);
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut decoder = options
+        .read_info(std::fs::File::open(&gif).unwrap())
+        .unwrap();
+    let mut frames = Vec::new();
+    while let Some(frame) = decoder.read_next_frame().unwrap() {
+        frames.push(frame.buffer.to_vec());
+    }
+    let (first, middle) = (&frames[0], &frames[frames.len() / 2]);
+    let moved = first
+        .chunks(4)
+        .zip(middle.chunks(4))
+        .filter(|(a, b)| a.iter().zip(*b).take(3).any(|(x, y)| x.abs_diff(*y) > 40))
+        .count() as f64
+        / (first.len() / 4) as f64;
+    eprintln!(
+        "{} frames of {}x{}; {:.2} % of the pixels change by the middle",
+        frames.len(),
+        decoder.width(),
+        decoder.height(),
+        100.0 * moved
+    );
+    assert!(frames.len() >= 30, "{} frames", frames.len());
+    assert!(moved > 0.002, "nothing moved ({moved})");
+    std::fs::remove_dir_all(&out).unwrap();
 }
