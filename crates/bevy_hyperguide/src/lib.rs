@@ -70,7 +70,8 @@ pub use path::GuidancePath;
 pub use plugin::{HyperguidePlugin, HyperguideSystems};
 #[cfg(feature = "scenario")]
 pub use scenario::{
-    ScenarioEntities, ScenarioPlugin, ScenarioPlugins, ScenarioResource, spawn_scenario,
+    ScenarioAsset, ScenarioAssetPlugin, ScenarioEntities, ScenarioLoader, ScenarioPlugin,
+    ScenarioPlugins, ScenarioResource, ScenarioScene, ScenarioSceneEntities, spawn_scenario,
 };
 pub use state::{GuidanceSettings, GuidanceState, SharedObstacleFilter};
 pub use telemetry::{

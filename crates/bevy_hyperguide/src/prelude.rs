@@ -19,4 +19,7 @@ pub use crate::{
     WaypointReached,
 };
 #[cfg(feature = "scenario")]
-pub use crate::{ScenarioEntities, ScenarioPlugins, ScenarioResource};
+pub use crate::{
+    ScenarioAsset, ScenarioAssetPlugin, ScenarioEntities, ScenarioPlugins, ScenarioResource,
+    ScenarioScene, ScenarioSceneEntities,
+};

@@ -9,6 +9,7 @@ mod docking;
 mod follow;
 mod paths;
 mod reflect;
+mod scenario_asset;
 mod settings;
 mod status;
 

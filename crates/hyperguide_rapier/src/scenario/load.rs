@@ -78,10 +78,22 @@ impl Scenario {
             file: file.clone(),
             source,
         })?;
-        match path.extension().and_then(|e| e.to_str()) {
-            Some(e) if e.eq_ignore_ascii_case("json") => Self::parse_json(&text, &file),
-            Some(e) if e.eq_ignore_ascii_case("ron") => Self::parse_ron(&text, &file),
-            _ => Err(ScenarioError::UnknownFormat { file }),
+        Self::from_file_text(&text, &file)
+    }
+
+    /// Reads a scenario from the text of `file`, as JSON or RON by its extension (as a
+    /// bevy asset loader has it).
+    ///
+    /// # Errors
+    /// [`ScenarioError::UnknownFormat`], or [`ScenarioError::Parse`] naming `file`, the
+    /// line, column and field.
+    pub fn from_file_text(text: &str, file: &str) -> Result<Self, ScenarioError> {
+        match Path::new(file).extension().and_then(|e| e.to_str()) {
+            Some(e) if e.eq_ignore_ascii_case("json") => Self::parse_json(text, file),
+            Some(e) if e.eq_ignore_ascii_case("ron") => Self::parse_ron(text, file),
+            _ => Err(ScenarioError::UnknownFormat {
+                file: file.to_owned(),
+            }),
         }
     }
 

@@ -13,10 +13,18 @@ use bevy_rapier3d::prelude::{
     RigidBody, TimestepMode, Velocity,
 };
 use bevy_rapier3d::rapier::prelude::IntegrationParameters;
-use hyperguide_rapier::scenario::{MassSpec, ResolvedScenario, Scenario, ScenarioError};
+use hyperguide_rapier::scenario::{
+    MassSpec, ResolvedBody, ResolvedScenario, Scenario, ScenarioError,
+};
 
 use crate::components::{GravityCompensation, GuidanceGains, GuidanceGoal, GuidanceLimits};
 use crate::plugin::HyperguidePlugin;
+
+mod asset;
+
+pub use asset::{
+    ScenarioAsset, ScenarioAssetPlugin, ScenarioLoader, ScenarioScene, ScenarioSceneEntities,
+};
 
 /// Everything a scenario needs in a bevy app, as one plugin group:
 ///
@@ -162,9 +170,7 @@ pub fn spawn_scenario(commands: &mut Commands, scenario: &ResolvedScenario) -> S
                     linear: body.velocity,
                     angular: body.angular_velocity,
                 },
-                GuidanceGoal::new(body.goal.position, body.goal.rotation),
-                GuidanceGains(body.settings.gains),
-                GuidanceLimits(body.settings.limits),
+                body_components(body),
             ));
             if body.settings.gravity_compensation {
                 entity.insert(GravityCompensation);
@@ -172,7 +178,24 @@ pub fn spawn_scenario(commands: &mut Commands, scenario: &ResolvedScenario) -> S
             entity.id()
         })
         .collect();
-    let obstacles = scenario
+    ScenarioEntities {
+        bodies,
+        obstacles: spawn_obstacles(commands, scenario),
+    }
+}
+
+/// A body's goal, gains and limits, as components.
+fn body_components(body: &ResolvedBody) -> (GuidanceGoal, GuidanceGains, GuidanceLimits) {
+    (
+        GuidanceGoal::new(body.goal.position, body.goal.rotation),
+        GuidanceGains(body.settings.gains),
+        GuidanceLimits(body.settings.limits),
+    )
+}
+
+/// Spawns a resolved scenario's obstacles, fixed, each with a `Name`.
+fn spawn_obstacles(commands: &mut Commands, scenario: &ResolvedScenario) -> Vec<Entity> {
+    scenario
         .obstacles
         .iter()
         .map(|obstacle| {
@@ -186,6 +209,5 @@ pub fn spawn_scenario(commands: &mut Commands, scenario: &ResolvedScenario) -> S
                 ))
                 .id()
         })
-        .collect();
-    ScenarioEntities { bodies, obstacles }
+        .collect()
 }
