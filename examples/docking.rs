@@ -198,6 +198,10 @@ fn main() -> ExitCode {
     };
     demo::run(demo, |app| {
         app.add_systems(demo::PhysicsStep, measure.in_set(Measure))
-            .add_systems(Update, draw_corridor);
+            // Drawn only in a window (a headless run has no gizmos).
+            .add_systems(
+                Update,
+                draw_corridor.run_if(resource_exists::<bevy::gizmos::config::GizmoConfigStore>),
+            );
     })
 }

@@ -403,3 +403,56 @@ fn an_accelerating_kinematic_body_is_braked_for() {
         "closest pass {closest} m, margin {margin} m"
     );
 }
+
+/// A body without a force limit has no filter to guard it (it counts on unlimited
+/// braking), so an unguided body coming at it is reported: `unguarded_pairs` from the
+/// step it comes within reach, before it is within the margin (the `moving` family without
+/// force limits came within `d_s` in 19 of 100 seeds, none announced). The same box at
+/// rest is not reported.
+#[test]
+fn an_unguided_body_coming_at_one_without_a_force_limit_is_reported() {
+    for speed in [0.0, 2.0] {
+        let mut world = free_space();
+        let dt = world.integration_parameters.dt;
+        let (body, body_collider) = world.insert(
+            RigidBodyBuilder::dynamic(),
+            ColliderBuilder::ball(0.25).mass(1.0),
+        );
+        let (_, box_collider) = world.insert(
+            RigidBodyBuilder::kinematic_velocity_based()
+                .translation(Vec3::new(1.5, 0.0, 0.0))
+                .linvel(Vec3::new(-speed, 0.0, 0.0)),
+            ColliderBuilder::cuboid(0.25, 1.0, 1.0),
+        );
+        let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
+        guidance
+            .register(&world.bodies, body, goal(0.0, 0.0, 0.0))
+            .unwrap();
+        let margin = guidance.config().safety.margin;
+        let (mut reported, mut within) = (None, None);
+        for k in 0..(2.0 / dt) as usize {
+            let unguarded = guidance.step_world(&mut world).bodies[0].unguarded_pairs;
+            if unguarded > 0 {
+                reported.get_or_insert(k);
+            }
+            world.step();
+            let (a, b) = (
+                &world.colliders[body_collider],
+                &world.colliders[box_collider],
+            );
+            let d = query::distance(a.position(), a.shape(), b.position(), b.shape()).unwrap();
+            if d < margin - 2e-3 {
+                within.get_or_insert(k);
+            }
+        }
+        eprintln!(
+            "at {speed} m/s: reported from step {reported:?}, within the margin from {within:?}"
+        );
+        if speed == 0.0 {
+            assert_eq!(reported, None, "a box at rest reported");
+        } else {
+            let reported = reported.expect("never reported");
+            assert!(within.is_none_or(|w| reported < w), "{reported} {within:?}");
+        }
+    }
+}

@@ -69,6 +69,10 @@ impl Push {
     }
 }
 
+/// How fast an unguided body must come at a body without a force limit for their pair to
+/// count as unguarded, m/s: above the jitter of a body at rest.
+const COMING: f32 = 0.01;
+
 /// One pair as seen from this body: the normal points toward it.
 #[derive(Clone, Copy)]
 struct Seen {
@@ -127,6 +131,10 @@ pub(super) fn obstacle_push(
         own,
         dt,
     });
+    // Without a force limit the filter counts on unlimited braking and guards nothing: the
+    // barrier bounds the approach of what the field moves, but not of an unguided body
+    // coming at this one, so such a pair is reported unguarded (SPEC §11).
+    let unbounded = safety.enabled && !own.braking.is_finite();
     let state = &snap.state;
     let centre = state.position;
     let mut push = Push::default();
@@ -172,6 +180,11 @@ pub(super) fn obstacle_push(
         }
         if let Some(guarded) = guard.as_ref().and_then(|g| g.pair(&seen, &partner)) {
             push.keep(guarded);
+        } else if unbounded && partner.priority.is_none() {
+            let theirs = seen.witnesses.map_or(partner.centre, |w| w.1);
+            if partner.velocity_at(theirs).dot(seen.normal) > COMING {
+                push.unguarded += 1;
+            }
         }
     }
     push
