@@ -159,9 +159,9 @@ pub(super) struct PairMotion {
 }
 
 /// Measures every listed pair into its slot (on rayon's pool if asked), each under its
-/// own `barrier`: exactly within `d0`, and beyond it as far as the pair needs to stop (from its `motion`, if the first
-/// body was read); from the bounding spheres beyond that, for the pairs that the
-/// deflection turns or the safety filter guards.
+/// own `barrier`: exactly within its `d0`, and beyond it as far as the pair needs to stop
+/// (from its `motion`, if the first body was read); from the bounding spheres beyond that,
+/// for the pairs that the deflection turns or the safety filter guards.
 fn measure_slots(
     context: PairContext<'_>,
     neighbours: &Neighbours,
