@@ -126,7 +126,7 @@ fn parse() -> Result<Args, String> {
             "--verbose" => args.verbose = true,
             "--help" | "-h" => {
                 return Err(
-                    "usage: trapbench [--seeds N] [--family wall|cup|clutter|swap|tight|crossing|truss|moving|blocked] [--json FILE] [--verbose]"
+                    "usage: trapbench [--seeds N] [--family wall|cup|clutter|swap|tight|crossing|truss|moving|unlimited|blocked] [--json FILE] [--verbose]"
                         .into(),
                 );
             }

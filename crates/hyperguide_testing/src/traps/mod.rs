@@ -298,8 +298,17 @@ fn min_separation_of_all(world: &ScenarioWorld) -> f32 {
 }
 
 /// The families, in the order of the table.
-pub const FAMILIES: [&str; 9] = [
-    "wall", "cup", "clutter", "swap", "tight", "crossing", "truss", "moving", "blocked",
+pub const FAMILIES: [&str; 10] = [
+    "wall",
+    "cup",
+    "clutter",
+    "swap",
+    "tight",
+    "crossing",
+    "truss",
+    "moving",
+    "unlimited",
+    "blocked",
 ];
 
 /// One generated scene, and what the time ratio is measured against.
@@ -357,7 +366,13 @@ impl Scene {
 
 /// The scene of `family` for `seed`.
 pub fn scene(family: &str, seed: u64) -> Scene {
-    let mut rng = StdRng::seed_from_u64(seed ^ family_salt(family));
+    // `unlimited` is `moving` without force limits: the same scenes, seed for seed.
+    let salt = family_salt(if family == "unlimited" {
+        "moving"
+    } else {
+        family
+    });
+    let mut rng = StdRng::seed_from_u64(seed ^ salt);
     match family {
         "wall" => wall(&mut rng, seed),
         "cup" => cup(&mut rng, seed),
@@ -366,7 +381,8 @@ pub fn scene(family: &str, seed: u64) -> Scene {
         "tight" => tight(&mut rng, seed),
         "crossing" => crossing(&mut rng, seed),
         "truss" => truss_order(&mut rng, seed),
-        "moving" => moving(&mut rng, seed),
+        "moving" => moving(&mut rng, seed, false),
+        "unlimited" => moving(&mut rng, seed, true),
         "blocked" => blocked(&mut rng, seed),
         other => panic!("unknown family `{other}`"),
     }

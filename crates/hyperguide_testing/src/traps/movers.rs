@@ -117,8 +117,10 @@ impl Mover {
 ///    its centre) at 0.1–1 m/s², from 15 s on: the body must get out of its way.
 ///
 /// Every body must arrive (at rest at its goal, once the movers have passed or are away)
-/// without any contact.
-pub(super) fn moving(rng: &mut StdRng, seed: u64) -> Scene {
+/// without any contact. Its force is limited to twice what the field asks for, or,
+/// `unlimited` (the `unlimited` family: the same scenes), not at all, as
+/// `ActuatorLimits::default()` has it.
+pub(super) fn moving(rng: &mut StdRng, seed: u64, unlimited: bool) -> Scene {
     let kind = Kind::random(rng);
     let rotation = if kind == Kind::Ball {
         Quat::IDENTITY
@@ -163,13 +165,16 @@ pub(super) fn moving(rng: &mut StdRng, seed: u64) -> Scene {
     };
     // Force limited to twice what the field asks for: without a limit the safety filter
     // counts on unlimited braking and never acts (SPEC §11), and only the barrier stands
-    // between the body and a fast mover.
+    // between the body and a fast mover, which the guidance then reports as unguarded.
     let mut guided = body("body".into(), kind, start, goal, rotation);
-    guided.limits = Some(LimitsSpec {
-        max_force: Some(2.0 * TUNING.max_accel * kind.total_mass()),
-        max_torque: None,
-    });
-    let mut scene = finish(scenario(format!("moving {seed}"), vec![guided], Vec::new()));
+    if !unlimited {
+        guided.limits = Some(LimitsSpec {
+            max_force: Some(2.0 * TUNING.max_accel * kind.total_mass()),
+            max_torque: None,
+        });
+    }
+    let name = if unlimited { "unlimited" } else { "moving" };
+    let mut scene = finish(scenario(format!("{name} {seed}"), vec![guided], Vec::new()));
     scene.movers = movers;
     scene.arrive_after = arrive_after;
     scene
