@@ -1,5 +1,7 @@
 //! Docking through the plugin (`DockWith`): a ship docks with a port on a station turning
-//! at 0.05 rad/s, `BodyDocked` is sent once, and no pair touches but the docking faces.
+//! at 0.05 rad/s, `BodyDocked` is sent once, and no pair touches but the docking faces;
+//! its status goes through the docking phases, and reads `StationLost` once the station
+//! is gone.
 
 use bevy::prelude::*;
 use bevy_hyperguide::{
@@ -60,9 +62,13 @@ fn a_ship_docks_with_a_turning_station_in_bevy() {
         ))
         .observe(|_: On<BodyDocked>, mut seen: ResMut<ObservedDocks>| seen.0 += 1)
         .id();
-    let mut docked_for = 0;
+    let (mut docked_for, mut phases) = (0, Vec::new());
     for _ in 0..400 * 60 {
         app.update();
+        let phase = app.world().get::<GuidanceStatus>(ship).unwrap().phase;
+        if phases.last() != Some(&phase) {
+            phases.push(phase);
+        }
         let telemetry = app.world().resource::<GuidanceTelemetry>();
         assert_eq!(
             telemetry.report.overlapping_pairs, 0,
@@ -99,6 +105,27 @@ fn a_ship_docks_with_a_turning_station_in_bevy() {
         world.resource::<ObservedDocks>().0,
         1,
         "the ship's observer saw it dock"
+    );
+    // The status went through the docking's phases in order.
+    eprintln!("{phases:?}");
+    let order = [
+        GuidancePhase::DockingApproach,
+        GuidancePhase::DockingClosing,
+        GuidancePhase::Docked,
+    ];
+    let mut next = order.iter().peekable();
+    for phase in &phases {
+        next.next_if_eq(&phase);
+    }
+    assert!(next.peek().is_none(), "not in order: {phases:?}");
+    // The station gone, the ship holds its last goal, and says so.
+    app.world_mut().despawn(station);
+    for _ in 0..5 {
+        app.update();
+    }
+    assert_eq!(
+        app.world().get::<GuidanceStatus>(ship).map(|s| s.phase),
+        Some(GuidancePhase::StationLost)
     );
 }
 

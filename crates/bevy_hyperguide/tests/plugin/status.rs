@@ -119,3 +119,25 @@ fn rejected_and_dropped_entities_are_announced_to_observers() {
     app.update();
     assert_eq!(app.world().resource::<Seen>().dropped, vec![guided]);
 }
+
+/// A goal inside a fixed box cannot be reached: the status says `Blocked`.
+#[test]
+fn a_goal_inside_a_box_is_blocked() {
+    use bevy_rapier3d::prelude::{Collider, RigidBody};
+    let mut app = crate::headless_app();
+    crate::start_in_free_space(&mut app);
+    let world = app.world_mut();
+    world.spawn((
+        RigidBody::Fixed,
+        Collider::cuboid(1.0, 1.0, 1.0),
+        Transform::from_xyz(4.0, 0.0, 0.0),
+    ));
+    let ball = crate::guided_ball(world, Vec3::ZERO, Vec3::new(4.0, 0.0, 0.0));
+    for _ in 0..10 {
+        app.update();
+    }
+    assert_eq!(
+        app.world().get::<GuidanceStatus>(ball).map(|s| s.phase),
+        Some(GuidancePhase::Blocked)
+    );
+}
