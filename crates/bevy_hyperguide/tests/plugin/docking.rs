@@ -106,7 +106,17 @@ fn a_ship_docks_with_a_turning_station_in_bevy() {
         1,
         "the ship's observer saw it dock"
     );
-    // The status went through the docking's phases in order.
+    the_phases_go_in_order_and_end_with_the_station(&mut app, &phases, station, ship);
+}
+
+/// The status went through the docking's phases in order; with the station gone, the ship
+/// holds its last goal, and says so.
+fn the_phases_go_in_order_and_end_with_the_station(
+    app: &mut App,
+    phases: &[GuidancePhase],
+    station: Entity,
+    ship: Entity,
+) {
     eprintln!("{phases:?}");
     let order = [
         GuidancePhase::DockingApproach,
@@ -114,11 +124,10 @@ fn a_ship_docks_with_a_turning_station_in_bevy() {
         GuidancePhase::Docked,
     ];
     let mut next = order.iter().peekable();
-    for phase in &phases {
+    for phase in phases {
         next.next_if_eq(&phase);
     }
     assert!(next.peek().is_none(), "not in order: {phases:?}");
-    // The station gone, the ship holds its last goal, and says so.
     app.world_mut().despawn(station);
     for _ in 0..5 {
         app.update();
