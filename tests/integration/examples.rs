@@ -40,6 +40,16 @@ fn summary(name: &str) -> Value {
     serde_json::from_str(&text).unwrap()
 }
 
+/// Asserts that `pointer` in the summary is within `share` of the figure the README
+/// quotes for it.
+fn quoted(summary: &Value, pointer: &str, readme: f64, share: f64) {
+    let value = number(summary, pointer);
+    assert!(
+        (value - readme).abs() <= share * readme.abs(),
+        "{pointer} = {value}, the README quotes {readme} (within {share}): {summary}"
+    );
+}
+
 fn number(summary: &Value, pointer: &str) -> f64 {
     summary
         .pointer(pointer)
@@ -54,6 +64,24 @@ fn follow_tracks_a_figure_eight_within_a_centimetre_with_feed_forward() {
     // Without it the follower lags by metres: the feed-forward is what does it.
     assert!(number(&s, "/no_feed_forward/median_error_m") > 0.1, "{s}");
     assert_eq!(number(&s, "/contact_steps"), 0.0, "{s}");
+    // The README's figures (its examples table), to their last digit.
+    quoted(&s, "/feed_forward/median_error_m", 2.1e-3, 0.05);
+    quoted(&s, "/feed_forward/max_error_m", 3.8e-3, 0.05);
+    quoted(&s, "/no_feed_forward/median_error_m", 2.4, 0.05);
+    quoted(&s, "/no_feed_forward/max_error_m", 4.7, 0.05);
+}
+
+/// The truss demo, as the README quotes it: assembled at 208.0 s (within 5 %), closest
+/// pass 0.242 m (at least 0.2 m), `W` never rising, no contact.
+#[test]
+fn the_truss_demo_assembles_as_the_readme_says() {
+    let s = summary("truss");
+    assert_eq!(s["assembled"], Value::Bool(true), "{s}");
+    quoted(&s, "/time_to_assemble_s", 208.0, 0.05);
+    assert!(number(&s, "/min_separation_m") >= 0.2, "{s}");
+    quoted(&s, "/min_separation_m", 0.242, 0.05);
+    assert_eq!(number(&s, "/max_w_rise"), 0.0, "{s}");
+    assert_eq!(number(&s, "/contacts/steps"), 0.0, "{s}");
 }
 
 #[test]
@@ -64,6 +92,9 @@ fn formation_holds_and_reforms_without_a_pair_within_the_margin() {
     assert_eq!(number(&s, "/contact_steps"), 0.0, "{s}");
     assert!(number(&s, "/v_worst_station_error_m") <= 0.01, "{s}");
     assert!(number(&s, "/ring_worst_station_error_m") <= 0.01, "{s}");
+    quoted(&s, "/v_worst_station_error_m", 1.1e-3, 0.1);
+    quoted(&s, "/ring_worst_station_error_m", 2.0e-3, 0.1);
+    quoted(&s, "/closest_pair_m", 0.093, 0.05);
 }
 
 #[test]
@@ -84,6 +115,8 @@ fn docking_meets_the_arrival_criteria_on_a_turning_station() {
         "the faces met: {s}"
     );
     assert!(number(&s, "/station_spin_rad_s") >= 0.05, "{s}");
+    quoted(&s, "/docked_at_s", 102.0, 0.05);
+    quoted(&s, "/closest_unplanned_pair_m", 0.146, 0.05);
 }
 
 #[test]

@@ -96,22 +96,30 @@ impl Deflection {
     /// # Arguments
     /// * `distance`: the pair's separation, m.
     /// * `normal`: the unit normal pointing from the obstacle toward this body.
-    /// * `closing_speed`: `-(v_this - v_other) · normal`, m/s; positive when closing.
+    /// * `relative_velocity`: `v_this - v_other`, m/s; closing at `c = -v · n`.
     ///
     /// # Returns
     /// With the time to contact `t = d / c`: `min(max_turn_rate, 1 / t) · (1 - t / horizon)`
     /// along the handed axis, the rate that turns the velocity by about a radian before
-    /// contact, fading to 0 at the horizon. Zero when off, beyond the range or the
-    /// horizon, or not closing, and for non-finite inputs.
+    /// contact, fading to 0 at the horizon; weighed by how head-on the approach is,
+    /// `max(0, 1 - 2 sin θ)` with `θ` the angle between the relative velocity and `-n`.
+    /// A pair met head-on (`θ = 0`, the symmetric trap) turns in full; one passed at 30°
+    /// or more (a beam sliding past a pillar's corner into a gap) not at all, since the
+    /// barrier already steers it past and a handed turn would steer it into the gap's far
+    /// side. Zero when off, beyond the range or the horizon, or not closing, and for
+    /// non-finite inputs.
     #[must_use]
-    pub fn turn_rate(&self, distance: f32, normal: Vec3, closing_speed: f32) -> Vec3 {
+    pub fn turn_rate(&self, distance: f32, normal: Vec3, relative_velocity: Vec3) -> Vec3 {
+        let closing_speed = -relative_velocity.dot(normal);
         if !(self.turns(distance, closing_speed) && normal.is_finite()) {
             return Vec3::ZERO;
         }
         let time_to_contact = distance.max(0.0) / closing_speed;
         let urgency = 1.0 / time_to_contact.max(1e-3);
         let fade = 1.0 - time_to_contact / self.horizon;
-        self.max_turn_rate.min(urgency) * fade * self.axis(normal)
+        let cos = (closing_speed / relative_velocity.length()).min(1.0);
+        let head_on = (1.0 - 2.0 * (1.0 - cos * cos).sqrt()).max(0.0);
+        self.max_turn_rate.min(urgency) * fade * head_on * self.axis(normal)
     }
 
     /// Whether a pair this far apart and closing this fast turns at all: on, within the
@@ -163,8 +171,8 @@ mod tests {
         let deflection = Deflection::default();
         // A at -x moving +x, B at +x moving -x; normals point from the other to self.
         let (va, vb) = (Vec3::X, -Vec3::X);
-        let ta = deflection.turn_rate(1.0, -Vec3::X, 2.0);
-        let tb = deflection.turn_rate(1.0, Vec3::X, 2.0);
+        let ta = deflection.turn_rate(1.0, -Vec3::X, va - vb);
+        let tb = deflection.turn_rate(1.0, Vec3::X, vb - va);
         let (aa, ab) = (
             Deflection::acceleration(ta, va, 10.0),
             Deflection::acceleration(tb, vb, 10.0),
@@ -177,12 +185,33 @@ mod tests {
     #[test]
     fn nothing_when_opening_out_of_range_off_or_not_finite() {
         let d = Deflection::default();
-        assert_eq!(d.turn_rate(1.0, Vec3::X, f32::NAN), Vec3::ZERO);
-        assert_eq!(d.turn_rate(f32::NAN, Vec3::X, 0.5), Vec3::ZERO);
-        assert_eq!(d.turn_rate(1.0, Vec3::NAN, 0.5), Vec3::ZERO);
-        assert_eq!(d.turn_rate(1.0, Vec3::X, -0.5), Vec3::ZERO);
-        assert_eq!(d.turn_rate(d.range, Vec3::X, 0.5), Vec3::ZERO);
-        assert_eq!(Deflection::OFF.turn_rate(0.5, Vec3::X, 0.5), Vec3::ZERO);
+        let closing = -0.5 * Vec3::X;
+        assert_eq!(d.turn_rate(1.0, Vec3::X, Vec3::NAN), Vec3::ZERO);
+        assert_eq!(d.turn_rate(f32::NAN, Vec3::X, closing), Vec3::ZERO);
+        assert_eq!(d.turn_rate(1.0, Vec3::NAN, closing), Vec3::ZERO);
+        assert_eq!(d.turn_rate(1.0, Vec3::X, -closing), Vec3::ZERO);
+        assert_eq!(d.turn_rate(d.range, Vec3::X, closing), Vec3::ZERO);
+        assert_eq!(Deflection::OFF.turn_rate(0.5, Vec3::X, closing), Vec3::ZERO);
+    }
+
+    /// Head-on, the full turn; at an angle `θ` off head-on, `1 - 2 sin θ` of it (closing
+    /// just as fast); from 30° on, none.
+    #[test]
+    fn a_glancing_approach_turns_less_and_from_30_degrees_not_at_all() {
+        let d = Deflection::default();
+        let head_on = d.turn_rate(1.0, Vec3::X, -Vec3::X).length();
+        assert!(head_on > 0.1);
+        for degrees in [10.0f32, 20.0, 29.0, 30.0, 60.0] {
+            let theta = degrees.to_radians();
+            // Closing at 1 m/s along the normal, sliding at tan θ across it.
+            let relative = Vec3::new(-1.0, theta.tan(), 0.0);
+            let turn = d.turn_rate(1.0, Vec3::X, relative).length();
+            let expected = head_on * (1.0 - 2.0 * theta.sin()).max(0.0);
+            assert!(
+                (turn - expected).abs() < 1e-5,
+                "{degrees}°: {turn} against {expected}"
+            );
+        }
     }
 
     #[test]

@@ -106,7 +106,7 @@ proptest! {
     #[test]
     fn the_deflection_does_no_work(
         e_dot in vec3(10.0),
-        normals in proptest::collection::vec((vec3(1.0), 0.0f32..3.0, -5.0f32..5.0), 1..6),
+        normals in proptest::collection::vec((vec3(1.0), 0.0f32..3.0, vec3(5.0)), 1..6),
         up in vec3(1.0),
         max_accel in 1e-3f32..1e2,
     ) {
@@ -116,7 +116,7 @@ proptest! {
         };
         let turn: Vec3 = normals
             .iter()
-            .map(|&(n, d, c)| deflection.turn_rate(d, n.try_normalize().unwrap_or(Vec3::X), c))
+            .map(|&(n, d, v)| deflection.turn_rate(d, n.try_normalize().unwrap_or(Vec3::X), v))
             .sum();
         let a = Deflection::acceleration(turn, e_dot, max_accel);
         prop_assert!(a.is_finite());

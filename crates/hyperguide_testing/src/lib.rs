@@ -5,6 +5,7 @@
 
 pub mod lattice;
 pub mod ship;
+pub mod trapbench;
 pub mod traps;
 
 use glam::{Quat, Vec3};

@@ -148,6 +148,9 @@ pub(crate) struct EscapeState {
     sidestep: Option<Sidestep>,
     /// When to check the line of sight next, s.
     next_check: f64,
+    /// When a body on a route next checks whether its goal is in sight (the sweep of its
+    /// colliders costs too much for every step), s.
+    next_sight: f64,
     /// Starts, replans and ends of routes so far.
     pub switches: u32,
     /// The last plan found no route: the goal cannot be reached around the static
@@ -180,6 +183,7 @@ impl EscapeState {
         sub_goal: None,
         sidestep: None,
         next_check: 0.0,
+        next_sight: 0.0,
         switches: 0,
         no_route: false,
         attempts: 0,
@@ -207,6 +211,7 @@ impl EscapeState {
     pub fn reset(&mut self) {
         self.abandon();
         self.next_check = 0.0;
+        self.next_sight = 0.0;
         self.no_route = false;
         self.attempts = 0;
         self.nearest = f32::INFINITY;
@@ -289,11 +294,14 @@ impl EscapeState {
             }
             return;
         }
-        if sight.clear_to_goal(position, goal) {
-            self.route.clear();
-            self.sub_goal = None;
-            self.switches += 1;
-            return;
+        if step.time >= self.next_sight {
+            self.next_sight = step.time + f64::from(step.check_interval);
+            if sight.clear_to_goal(position, goal) {
+                self.route.clear();
+                self.sub_goal = None;
+                self.switches += 1;
+                return;
+            }
         }
         let stuck = step.stalled && step.time >= self.next_check;
         match self.follow(sight, position, step.lookahead) {

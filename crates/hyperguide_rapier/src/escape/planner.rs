@@ -171,7 +171,7 @@ fn search(sight: &Sight<'_>, nodes: &[Vec3]) -> Option<Vec<Vec3>> {
 
 fn visible(sight: &Sight<'_>, nodes: &[Vec3], from: usize, to: usize, goal: usize) -> bool {
     if to == goal {
-        sight.clear_to_goal(nodes[from], nodes[to])
+        sight.ball_reaches_goal(nodes[from], nodes[to])
     } else {
         sight.clear(nodes[from], nodes[to])
     }

@@ -1,20 +1,29 @@
-//! Line of sight among the static obstacles, for a body inflated to its bounding sphere
-//! plus a margin: the only parry queries the escape makes.
+//! Line of sight among the static obstacles: to the goal, the body's own colliders swept
+//! there and turned as the law turns them; along a route, the body inflated to its
+//! bounding sphere plus a margin. The only parry queries the escape makes.
 
-use glam::Vec3;
+use glam::{Quat, Vec3};
+use rapier3d::dynamics::RigidBody;
+use rapier3d::geometry::ColliderSet;
 use rapier3d::math::Pose;
-use rapier3d::parry::query::ShapeCastOptions;
+use rapier3d::parry::query::{NonlinearRigidMotion, ShapeCastOptions};
 use rapier3d::parry::shape::Ball;
 use rapier3d::pipeline::QueryPipeline;
 
-/// What a body can see among the static colliders: a ball of its bounding radius, kept
-/// `margin` away from them.
+/// What a body can see among the static colliders: its own colliders on the way to its
+/// goal, and a ball of its bounding radius, kept `margin` away from them, along a route.
 pub(crate) struct Sight<'a> {
     pub query: &'a QueryPipeline<'a>,
     /// The body's bounding radius about its centre of mass, m.
     pub radius: f32,
     /// How far the ball must stay from static colliders, m (`d0` plus the clearance).
     pub margin: f32,
+    /// The body, whose colliders the goal's line of sight sweeps.
+    pub body: &'a RigidBody,
+    /// The world's colliders, the body's among them.
+    pub colliders: &'a ColliderSet,
+    /// The goal's attitude, which the sweep turns the body to.
+    pub goal_rotation: Quat,
 }
 
 impl Sight<'_> {
@@ -45,10 +54,62 @@ impl Sight<'_> {
             })
     }
 
-    /// Whether the goal can be reached in a straight line. A goal itself within the
-    /// margin of a static collider (a body parked by a wall) is still in sight: a hit
-    /// within the inflated radius of the goal does not block.
+    /// Whether the goal can be reached in a straight line: the body's own colliders, moved
+    /// with their centre of mass from `from` to `goal` and turned at an even rate from the
+    /// body's attitude now to the goal's (the short way, as the law turns it), touch no
+    /// static collider. A gap the body passes end-on is in sight; its bounding sphere
+    /// would not pass. A touch within the bounding radius of the goal does not block: a
+    /// goal parked by a wall is left to the barrier and the filter.
     pub fn clear_to_goal(&self, from: Vec3, goal: Vec3) -> bool {
+        let motion = goal - from;
+        let distance = motion.length();
+        // The inflated ball holds the body at every attitude: if it passes, so does the
+        // body, and the sweep is not needed.
+        if !motion.is_finite() || distance <= self.radius || self.first_hit(from, goal).is_none() {
+            return true;
+        }
+        let mut turn = self.goal_rotation * self.body.rotation().inverse();
+        if turn.w < 0.0 {
+            turn = -turn;
+        }
+        let (axis, angle) = turn.to_axis_angle();
+        let angvel = if angle.is_finite() {
+            axis * angle
+        } else {
+            Vec3::ZERO
+        };
+        let shift = Pose::from_translation(from - self.body.center_of_mass());
+        self.body
+            .colliders()
+            .iter()
+            .filter_map(|&handle| self.colliders.get(handle))
+            .filter(|collider| !collider.is_sensor())
+            .all(|collider| {
+                let start = shift * *collider.position();
+                let hit = if angle.abs() < 1e-3 {
+                    // No turn to speak of: the linear cast, far cheaper.
+                    let options = ShapeCastOptions {
+                        max_time_of_impact: 1.0,
+                        target_distance: 0.0,
+                        stop_at_penetration: false,
+                        compute_impact_geometry_on_penetration: false,
+                    };
+                    self.query
+                        .cast_shape(&start, motion, collider.shape(), options)
+                } else {
+                    let centre = start.inverse_transform_point(from);
+                    let sweep = NonlinearRigidMotion::new(start, centre, motion, angvel);
+                    self.query
+                        .cast_shape_nonlinear(&sweep, collider.shape(), 0.0, 1.0, false)
+                };
+                hit.is_none_or(|(_, hit)| (1.0 - hit.time_of_impact) * distance <= self.radius)
+            })
+    }
+
+    /// Whether the ball can move in a straight line from `from` to the goal, kept
+    /// `margin` away from every static collider but within its inflated radius of the
+    /// goal (a goal parked by a wall): the route's last edge, as the planner sees it.
+    pub fn ball_reaches_goal(&self, from: Vec3, goal: Vec3) -> bool {
         match self.first_hit(from, goal) {
             None => true,
             Some(t) => (1.0 - t) * from.distance(goal) <= self.inflated(),

@@ -127,6 +127,9 @@ impl EscapeWorld<'_, '_> {
             query: statics,
             radius: self.radius(guided.handle, position),
             margin: self.margin(guided),
+            body: &self.bodies[guided.handle],
+            colliders: self.world.colliders,
+            goal_rotation: guided.goal.rotation,
         };
         let step = EscapeStep {
             time: self.time,

@@ -3,28 +3,25 @@
 //! between switches, and the stall detector flags what is stuck and only that.
 
 use glam::Vec3;
-use hyperguide_field::Tuning;
+use hyperguide_field::{Deflection, Tuning};
 use hyperguide_rapier::scenario::ScenarioWorld;
 use hyperguide_rapier::{BodySettings, Escape, Guidance, GuidanceConfig, StepReport};
 use hyperguide_testing::traps::{CONTACT, Kind, Variant, run_guided, scene, symmetric_swap};
 use hyperguide_testing::{self as common, ball, free_space, goal};
 
-/// The full guidance arrives in each seed with no contact; the plain law, in the first
-/// seed (head-on and exactly symmetric), does not, so the scene really traps.
-fn escapes(family: &str, seeds: &[u64]) {
-    let trap = scene(family, seeds[0]);
-    let plain = run_guided(&trap, Variant::Plain, None);
-    assert!(
-        !plain.arrived,
-        "{family} {}: the plain law arrived",
-        seeds[0]
-    );
-    assert!(
-        plain.stalls > 0,
-        "{family}: the plain law's trap was not reported"
-    );
-    for &seed in seeds {
+/// Every seed of `seeds`: the full guidance arrives with no contact and no stall, and
+/// where the exact law is trapped (does not arrive: it is held still, a deadlock), the
+/// full guidance took a route and left it. At least half the seeds trap the exact law, so
+/// the scene really traps.
+fn escapes(family: &str, seeds: std::ops::Range<u64>) {
+    let mut trapped = 0;
+    for seed in seeds.clone() {
         let trap = scene(family, seed);
+        let exact = run_guided(&trap, Variant::Exact, None);
+        if !exact.arrived {
+            trapped += 1;
+            assert!(exact.deadlocked, "{family} {seed}: not held: {exact:?}");
+        }
         let mut switches = 0;
         let mut observe = |_: &ScenarioWorld, report: &StepReport| {
             switches = switches.max(report.escape_switches);
@@ -36,21 +33,27 @@ fn escapes(family: &str, seeds: &[u64]) {
             "{family} {seed}: {full:?}"
         );
         assert_eq!(full.stalls, 0, "{family} {seed}: stalled on the way");
-        assert!(
-            switches >= 2,
-            "{family} {seed}: no route was taken and left"
-        );
+        if !exact.arrived {
+            assert!(
+                switches >= 2,
+                "{family} {seed}: no route was taken and left"
+            );
+        }
     }
+    assert!(
+        2 * trapped >= seeds.end - seeds.start,
+        "{family}: only {trapped} seeds of {seeds:?} trap the exact law"
+    );
 }
 
 #[test]
 fn a_wall_in_the_way_is_escaped() {
-    escapes("wall", &[0, 1, 2, 3, 5]);
+    escapes("wall", 0..8);
 }
 
 #[test]
 fn a_cup_in_the_way_is_escaped() {
-    escapes("cup", &[0, 1, 2, 4]);
+    escapes("cup", 0..8);
 }
 
 /// Eight balls swap places through the centre, exactly symmetric: the deflection's one
@@ -59,7 +62,7 @@ fn a_cup_in_the_way_is_escaped() {
 #[test]
 fn a_symmetric_swap_of_eight_balls_resolves() {
     let swap = symmetric_swap(8, Kind::Ball);
-    let plain = run_guided(&swap, Variant::Plain, None);
+    let exact = run_guided(&swap, Variant::Exact, None);
     let mut previous = f64::INFINITY;
     let mut worst_rise = 0.0f64;
     let mut observe = |_: &ScenarioWorld, report: &StepReport| {
@@ -68,17 +71,17 @@ fn a_symmetric_swap_of_eight_balls_resolves() {
         assert_eq!(report.escaping, 0, "nothing static to escape from");
     };
     let full = run_guided(&swap, Variant::Full, Some(&mut observe));
-    eprintln!("plain {plain:?}\nfull {full:?}\nworst W rise {worst_rise:e}");
+    eprintln!("exact {exact:?}\nfull {full:?}\nworst W rise {worst_rise:e}");
     assert!(full.arrived && !full.contact, "{full:?}");
     assert!(full.min_separation > 0.05, "{full:?}");
     assert_eq!(full.stalls, 0, "{full:?}");
-    let (full_ratio, plain_ratio) = (
+    let (full_ratio, exact_ratio) = (
         full.time_ratio.unwrap(),
-        plain.time_ratio.unwrap_or(f64::INFINITY),
+        exact.time_ratio.unwrap_or(f64::INFINITY),
     );
     assert!(
-        full_ratio < plain_ratio,
-        "no faster than the plain law: {full_ratio} vs {plain_ratio}"
+        full_ratio < exact_ratio,
+        "no faster than the exact law: {full_ratio} vs {exact_ratio}"
     );
     assert!(
         worst_rise <= 1e-6 * previous.max(1.0),
@@ -87,16 +90,17 @@ fn a_symmetric_swap_of_eight_balls_resolves() {
 }
 
 /// Two truss beams that meet on the wrong sides of each other hold each other 1.2 m from
-/// their goals for good under the plain law. The full guidance flags the jam, one beam
-/// sidesteps out of the truss's plane while the other waits, and all seven assemble with
-/// no contact, no stall that was not really stuck, and every sidestep ended.
+/// their goals for good under the exact law. In every seed of 0..100 where that happens,
+/// all seven assemble under the full guidance with no contact and every sidestep ended.
+/// Where the full guidance meets the jam too (at least three seeds; in the others its
+/// deflection has kept the beams out of it), it flags it, every stall replayed is true
+/// (without the escape, the jam holds), and one beam sidesteps while the other waits.
 #[test]
 fn a_jam_of_guided_beams_is_sidestepped() {
-    for seed in [15, 78, 98] {
+    let jams: Vec<u64> = (0..100).filter(|&seed| jams("truss", seed)).collect();
+    let mut met = Vec::new();
+    for &seed in &jams {
         let jam = scene("truss", seed);
-        let plain = run_guided(&jam, Variant::Plain, None);
-        assert!(!plain.arrived, "truss {seed}: the plain law arrived");
-        assert!(plain.final_error > 1.0, "truss {seed}: {plain:?}");
         let (mut sidesteps, mut waited) = (0, false);
         let mut observe = |_: &ScenarioWorld, report: &StepReport| {
             sidesteps = sidesteps.max(report.escape_switches);
@@ -111,8 +115,11 @@ fn a_jam_of_guided_beams_is_sidestepped() {
             !full.contact && full.min_separation > 0.2,
             "truss {seed}: {full:?}"
         );
-        assert!(full.stalls > 0, "truss {seed}: the jam was not flagged");
-        assert_eq!(full.false_stalls, 0, "truss {seed}: {full:?}");
+        assert_eq!(full.true_stalls, full.replayed, "truss {seed}: {full:?}");
+        if full.stalls == 0 {
+            continue;
+        }
+        met.push(seed);
         assert!(
             sidesteps >= 2,
             "truss {seed}: no sidestep started and ended"
@@ -122,9 +129,14 @@ fn a_jam_of_guided_beams_is_sidestepped() {
             "truss {seed}: no body waited for the one making way"
         );
     }
+    eprintln!("the exact law jams in truss seeds {jams:?}; the full guidance meets {met:?}");
+    assert!(
+        met.len() >= 3,
+        "the full guidance met only {met:?} of {jams:?}"
+    );
 }
 
-/// The plain law in front of a wall comes to rest in the field's local minimum: it is
+/// The exact law in front of a wall comes to rest in the field's local minimum: it is
 /// flagged within two stall windows (and the onset) of slowing below the stall speed,
 /// stays flagged, and the history holds one open stall.
 #[test]
@@ -150,11 +162,11 @@ fn a_stuck_body_is_flagged_within_two_windows() {
         }
         last = Some(body.stalled);
     };
-    let plain = run_guided(&trap, Variant::Plain, Some(&mut observe));
-    assert!(!plain.arrived);
+    let exact = run_guided(&trap, Variant::Exact, Some(&mut observe));
+    assert!(!exact.arrived);
     assert!(flagged_at.is_some(), "never flagged");
     assert_eq!(flickers, 0, "the stall flickered");
-    assert_eq!(plain.stalls, 1);
+    assert_eq!(exact.stalls, 1);
 }
 
 /// A ball closing on its goal at 2 mm/s, far below the stall speed, is making progress:
@@ -219,11 +231,21 @@ fn the_escape_is_what_gets_through() {
     assert_eq!(world.guidance.stall_history()[0].until, None);
 }
 
-/// With the sidestep off, the jam of `a_jam_of_guided_beams_is_sidestepped` holds: the
-/// sidestep is what gets it through.
+/// Whether the exact law leaves the bodies of `family`'s `seed` held more than 1 m from
+/// their goals at the deadline: a jam.
+fn jams(family: &str, seed: u64) -> bool {
+    let exact = run_guided(&scene(family, seed), Variant::Exact, None);
+    !exact.arrived && exact.final_error > 1.0
+}
+
+/// With the sidestep off, the first jam of `a_jam_of_guided_beams_is_sidestepped` holds:
+/// the sidestep is what gets it through.
 #[test]
 fn the_sidestep_is_what_gets_a_jam_through() {
-    let mut jam = scene("truss", 15);
+    let first = (0..100)
+        .find(|&seed| jams("truss", seed))
+        .expect("a jam in 0..100");
+    let mut jam = scene("truss", first);
     jam.scenario.escape.sidestep = false;
     let held = run_guided(&jam, Variant::Full, None);
     assert!(!held.arrived && held.final_error > 1.0, "{held:?}");
@@ -253,4 +275,31 @@ fn removing_a_stalled_body_closes_its_stall() {
             .until
             .is_some_and(|until| until >= history[0].since)
     );
+}
+
+/// 3 m beams flying end-on through a field of pillars 0.8–1.2 m apart: their bounding
+/// sphere (1.5 m) does not pass a gap, the beam does. The goal's line of sight sweeps the
+/// beam's own collider, so the escape plans no route, and the beams arrive as the exact
+/// law does (within 2 %), with no contact. The deflection is off, so that the escape is
+/// what is tested: with the sphere as the sight, the first seed already took a route.
+#[test]
+fn a_beam_passes_a_gap_end_on_without_a_detour() {
+    for seed in 0..6 {
+        let mut field = scene("pillars", seed);
+        field.scenario.deflection = Deflection::OFF;
+        let mut routed = false;
+        let mut observe = |_: &ScenarioWorld, report: &StepReport| {
+            routed |= report.escaping > 0;
+        };
+        let full = run_guided(&field, Variant::Full, Some(&mut observe));
+        let exact = run_guided(&field, Variant::Exact, None);
+        let name = &field.scenario.description;
+        assert!(full.succeeded, "pillars {seed} ({name}): {full:?}");
+        assert!(!routed, "pillars {seed} ({name}): took a route");
+        let (full_time, exact_time) = (full.time_ratio.unwrap(), exact.time_ratio.unwrap());
+        assert!(
+            full_time <= 1.02 * exact_time,
+            "pillars {seed} ({name}): {full_time} against the exact law's {exact_time}"
+        );
+    }
 }

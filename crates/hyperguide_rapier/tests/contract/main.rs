@@ -9,6 +9,7 @@ mod docking;
 mod faults;
 mod guidance;
 mod influence;
+mod metrics;
 mod moving_goals;
 mod never_touch;
 mod never_touch_crowds;

@@ -235,18 +235,18 @@ fn beams_under_tight_actuators_never_touch() {
         &[Vec3::X, Vec3::NEG_X, Vec3::Z, Vec3::NEG_Z],
     ] {
         let trap = crossing_beams(directions, 10.0, 0.05);
-        let plain = run_guided(&trap, Variant::Plain, None);
+        let exact = run_guided(&trap, Variant::Exact, None);
         let full = run_guided(&trap, Variant::Full, None);
         eprintln!(
-            "{} ways: plain {plain:?}\n  full {full:?}",
+            "{} ways: exact {exact:?}\n  full {full:?}",
             directions.len()
         );
         assert!(full.arrived, "did not arrive: {full:?}");
         assert!(!full.contact && full.min_separation > margin, "{full:?}");
         if directions.len() == 2 && directions[1] == Vec3::NEG_X {
             assert!(
-                plain.contact,
-                "the plain law already kept head-on beams apart"
+                exact.contact,
+                "the exact law already kept head-on beams apart"
             );
         }
     }

@@ -60,7 +60,9 @@ fn the_body_of_lower_priority_gives_way() {
         (equal[0] - equal[1]).abs() <= 0.25 * equal[0].max(equal[1]),
         "{equal:?}"
     );
-    // The one of priority 1 does most of it.
-    assert!(ranked[1] > 2.0 * ranked[0], "{ranked:?}");
+    // The one of priority 1 does most of it: 1.7 × the other's since the deflection
+    // turns only near head-on (past 30° the barrier, which knows no priority, takes over);
+    // 2.5 × before.
+    assert!(ranked[1] > 1.4 * ranked[0], "{ranked:?}");
     assert!(closest > 0.0);
 }

@@ -156,6 +156,7 @@ pub(super) fn finish(scenario: Scenario) -> Scene {
         goals_blocked: false,
         movers: Vec::new(),
         arrive_after: 0.0,
+        alone: false,
     }
 }
 

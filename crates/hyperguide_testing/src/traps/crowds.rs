@@ -9,7 +9,7 @@ use rand::Rng;
 use rand::rngs::StdRng;
 
 use super::Scene;
-use super::build::{Kind, TUNING, body, finish, scenario, yaw};
+use super::build::{Kind, TUNING, body, finish, plate, scenario, yaw};
 
 /// 4 to 16 bodies going to antipodal points of a circle (or, in every third jittered
 /// seed, a sphere). Even seeds are balls only, odd seeds other shapes. Half the seeds are
@@ -78,6 +78,174 @@ pub fn symmetric_swap(count: usize, kind: Kind) -> Scene {
         bodies,
         Vec::new(),
     ))
+}
+
+/// `count` balls to antipodal points of a circle (or a sphere) about the origin, neighbours
+/// 1.2 m apart (clear of each other's influence), at least 4 m out. Even seeds are
+/// exactly symmetric, the whole crowd turned by a random angle; odd seeds move each start
+/// by up to 20 cm along each axis (the goal stays the antipode of the point on the circle).
+pub(super) fn antipodal(rng: &mut StdRng, seed: u64, count: usize, sphere: bool) -> Scene {
+    let spacing = 1.2;
+    let radius = if sphere {
+        // Fibonacci points are about 0.9 √(4π / N) radii apart.
+        spacing * (count as f32 / (4.0 * PI)).sqrt() / 0.9
+    } else {
+        count as f32 * spacing / TAU
+    }
+    .max(4.0);
+    let turn = if sphere {
+        Quat::from_euler(
+            glam::EulerRot::YXZ,
+            rng.random_range(-PI..PI),
+            rng.random_range(-PI..PI),
+            rng.random_range(-PI..PI),
+        )
+    } else {
+        Quat::from_rotation_y(rng.random_range(-PI..PI))
+    };
+    let bodies = (0..count)
+        .map(|i| {
+            let direction = turn
+                * if sphere {
+                    fibonacci(i, count)
+                } else {
+                    let angle = TAU * i as f32 / count as f32;
+                    Vec3::new(angle.cos(), 0.0, angle.sin())
+                };
+            let jitter = if seed.is_multiple_of(2) {
+                Vec3::ZERO
+            } else {
+                0.2 * Vec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                )
+            };
+            let point = radius * direction;
+            body(
+                format!("b{i}"),
+                Kind::Ball,
+                point + jitter,
+                -point,
+                Quat::IDENTITY,
+            )
+        })
+        .collect();
+    let shape = if sphere { "sphere" } else { "circle" };
+    finish(scenario(
+        format!("{shape} of {count}, seed {seed}"),
+        bodies,
+        Vec::new(),
+    ))
+}
+
+/// 8 to 24 balls in a block on one side of a wall, each going to its mirror image on the
+/// other side, through one door 1.6–2.4 m square in the wall's middle: the crowd must file
+/// through. Starts are jittered by up to 10 cm.
+pub(super) fn door(rng: &mut StdRng, seed: u64) -> Scene {
+    let count = rng.random_range(8..=24usize);
+    let door = rng.random_range(1.6..2.4f32);
+    let (half, thick) = (8.0, 0.05);
+    // The wall at z = 0 (its normal along z), as four plates round the door.
+    let side = 0.5 * (half - 0.5 * door);
+    let obstacles = vec![
+        plate(
+            "above",
+            Vec3::new(0.0, 0.5 * door + side, 0.0),
+            Quat::IDENTITY,
+            Vec3::new(half, side, thick),
+        ),
+        plate(
+            "below",
+            Vec3::new(0.0, -0.5 * door - side, 0.0),
+            Quat::IDENTITY,
+            Vec3::new(half, side, thick),
+        ),
+        plate(
+            "left",
+            Vec3::new(-0.5 * door - side, 0.0, 0.0),
+            Quat::IDENTITY,
+            Vec3::new(side, 0.5 * door, thick),
+        ),
+        plate(
+            "right",
+            Vec3::new(0.5 * door + side, 0.0, 0.0),
+            Quat::IDENTITY,
+            Vec3::new(side, 0.5 * door, thick),
+        ),
+    ];
+    let columns = (count as f32).sqrt().ceil() as usize;
+    let spacing = 1.2;
+    let bodies = (0..count)
+        .map(|i| {
+            let (row, column) = ((i / columns) as f32, (i % columns) as f32);
+            let across = spacing * (column - 0.5 * (columns - 1) as f32);
+            let up = spacing * (row - 0.5 * ((count - 1) / columns) as f32);
+            let deep = 4.0 + spacing * rng.random_range(0..3) as f32;
+            let jitter = 0.1
+                * Vec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    0.0,
+                );
+            let start = Vec3::new(across, up, -deep) + jitter;
+            let goal = Vec3::new(across, up, deep);
+            body(format!("b{i}"), Kind::Ball, start, goal, Quat::IDENTITY)
+        })
+        .collect();
+    let mut scenario = scenario(format!("door {seed}"), bodies, obstacles);
+    scenario.description = format!("{count} balls through a {door:.1} m door");
+    finish(scenario)
+}
+
+/// 9 to 49 balls change formation: from a square grid 1.5 m apart to a ring (even seeds)
+/// or back, each to a ring point drawn at random.
+pub(super) fn reform(rng: &mut StdRng, seed: u64) -> Scene {
+    let columns = rng.random_range(3..=7usize);
+    let count = columns * columns;
+    let spacing = 1.5;
+    let grid: Vec<Vec3> = (0..count)
+        .map(|i| {
+            let (row, column) = ((i / columns) as f32, (i % columns) as f32);
+            let centre = 0.5 * (columns - 1) as f32;
+            spacing * Vec3::new(column - centre, 0.0, row - centre)
+        })
+        .collect();
+    // The ring as long as the grid's perimeter allows, and clear of it.
+    let radius = (count as f32 * spacing / TAU).max(spacing * columns as f32 * 0.75);
+    // Each ball to a ring point drawn at random (no assignment planned, as a game that
+    // just hands out places would): paths cross inside the ring.
+    let step = TAU / count as f32;
+    let turn = rng.random_range(0.0..step);
+    let mut places: Vec<usize> = (0..count).collect();
+    for i in (1..count).rev() {
+        places.swap(i, rng.random_range(0..=i));
+    }
+    let ring: Vec<Vec3> = places
+        .iter()
+        .map(|&k| {
+            let angle = turn + step * k as f32;
+            radius * Vec3::new(angle.cos(), 0.0, angle.sin())
+        })
+        .collect();
+    let outward = seed.is_multiple_of(2);
+    let bodies = (0..count)
+        .map(|i| {
+            let (start, goal) = if outward {
+                (grid[i], ring[i])
+            } else {
+                (ring[i], grid[i])
+            };
+            body(format!("b{i}"), Kind::Ball, start, goal, Quat::IDENTITY)
+        })
+        .collect();
+    let mut scenario = scenario(format!("reform {seed}"), bodies, Vec::new());
+    scenario.description = format!(
+        "{count} balls from a {} to a {}",
+        if outward { "grid" } else { "ring" },
+        if outward { "ring" } else { "grid" }
+    );
+    finish(scenario)
 }
 
 fn fibonacci(i: usize, count: usize) -> Vec3 {

@@ -3,33 +3,39 @@
 //!
 //! | file | what |
 //! |---|---|
-//! | `mod.rs` | the runner, and the families by name |
+//! | `mod.rs` | the outcome, the variants, the scene and the families by name |
 //! | `build.rs` | the bodies, obstacles and gains the scenes are made of |
-//! | `obstacles.rs` | static traps: a wall, a cup, clutter |
+//! | `obstacles.rs` | static traps: a wall, a cup, clutter, pillars that beams pass end-on |
 //! | `crowds.rs` | bodies that trap each other: swaps, tight crowds, crossing beams, the truss |
 //! | `movers.rs` | obstacles that move: kinematic patrols, falling debris |
 //! | `unreachable.rs` | goals that cannot be reached: inside a box, in a wall, overlapping, caged |
+//! | `run.rs` | the runner, and the replay of a stall |
+//! | `measure.rs` | what a run measures: contacts by kind, the margin, stalls, paths, effort |
 
 mod build;
 mod crowds;
+mod measure;
 mod movers;
 mod obstacles;
+mod run;
 mod unreachable;
 
-use hyperguide_field::{Deflection, Safety};
-use hyperguide_rapier::scenario::{BodySpec, Scenario, ScenarioWorld};
-use hyperguide_rapier::{Escape, StepReport};
+use glam::Vec3;
+use hyperguide_field::{AngularDamping, Deflection, Safety};
+use hyperguide_rapier::scenario::{GainsSpec, Scenario};
+use hyperguide_rapier::{Escape, ObstacleModel};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
-use rapier3d::parry::query;
 
 use build::finish;
 pub use build::{Kind, TUNING};
-use crowds::{crossing, swap, tight, truss_order};
+use crowds::{antipodal, crossing, door, reform, swap, tight, truss_order};
 pub use crowds::{crossing_beams, crossing_pair, symmetric_swap};
+pub use measure::{Contacts, DEADLOCK_TIME, REPLAYED_PER_RUN, Track, contacts, touching};
 use movers::moving;
 pub use movers::{Motion, Mover, MoverShape};
-use obstacles::{clutter, cup, wall};
+use obstacles::{clutter, cup, pillars, wall};
+pub use run::{Observer, run_guided};
 use unreachable::blocked;
 
 /// Closer than this counts as a contact, m.
@@ -42,14 +48,44 @@ pub struct Outcome {
     pub arrived: bool,
     /// Some pair came within 1 cm, or touched.
     pub contact: bool,
+    /// … two guided bodies.
+    pub contact_agents: bool,
+    /// … a guided body and an obstacle or a mover.
+    pub contact_obstacles: bool,
     /// The smallest separation seen over the pairs the guidance measured, m.
     pub min_separation: f32,
     /// Arrival time over the straight-line time at coast speed.
     pub time_ratio: Option<f64>,
+    /// The time ratio with a run that did not succeed counted at the deadline (none in a
+    /// scene whose goals cannot all be reached).
+    pub counted_time_ratio: Option<f64>,
+    /// Did not arrive, and some body that had not arrived stood slower than the stall
+    /// speed for [`DEADLOCK_TIME`] (or the run ended at rest for good).
+    pub deadlocked: bool,
+    /// The paths flown over the straight lines, summed over the bodies.
+    pub path_ratio: Option<f64>,
+    /// Stops on the way (see [`Track`]), summed over the bodies.
+    pub stops: u32,
+    /// `∫|a| dt` of the linear acceleration given, summed over the bodies, m/s.
+    pub effort: f64,
+    /// Wall time in the guidance's steps, s.
+    pub guidance_seconds: f64,
+    /// Wall time in rapier's steps, s.
+    pub rapier_seconds: f64,
+    /// Bodies times steps run.
+    pub body_steps: u64,
     /// The largest position error at the end, m.
     pub final_error: f32,
     /// Stall events (a body flagged stalled, from when it was not).
     pub stalls: u32,
+    /// Stalls replayed (the first [`REPLAYED_PER_RUN`]): from the step each was
+    /// reported, with the escape, the sidestep and the deflection off.
+    pub replayed: u32,
+    /// … of them, those whose body did not arrive within two stall windows: true stalls.
+    pub true_stalls: u32,
+    /// How long after its body slowed below the stall speed each true stall was
+    /// reported, in stall windows (none for a body pushed back while still moving).
+    pub true_stall_delays: [Option<f32>; REPLAYED_PER_RUN],
     /// Stalls of a body that then arrived without any escape switch of its own in between,
     /// and that did not end with a body that held it making way (see
     /// `BodyReport::waiting`).
@@ -76,232 +112,71 @@ pub struct Outcome {
 /// Which guidance runs a scene.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Variant {
-    /// The paper's law: deflection, escape and safety filter off.
-    Plain,
+    /// The paper's law as printed: superquadric obstacles (SPEC §6, roundness
+    /// [`PAPER_ROUNDNESS`]), one `κ` per body for all three axes (critical about its
+    /// axis of largest inertia), and no deflection, escape or safety filter.
+    Paper,
+    /// The paper's law with exact parry distances and the attitude damped per principal
+    /// axis (`ζ = 1`, SPEC §3): the scene's gains, deflection, escape and filter off.
+    Exact,
     /// The defaults: deflection, escape and safety filter on.
     Full,
 }
 
-/// What [`run_guided`] calls after every guidance step, before rapier's.
-pub type Observer<'a> = dyn FnMut(&ScenarioWorld, &StepReport) + 'a;
+/// The superquadric roundness `ε` of the [`Variant::Paper`] row (box-like).
+pub const PAPER_ROUNDNESS: f32 = 0.1;
 
-/// Runs a scene under the guidance, with or without the deflection and the escape, until
-/// every body has arrived or the deadline; `observe` sees every step's report.
-pub fn run_guided(
-    scene: &Scene,
-    variant: Variant,
-    mut observe: Option<&mut Observer<'_>>,
-) -> Outcome {
-    let mut scenario = scene.scenario.clone();
-    if variant == Variant::Plain {
+impl Variant {
+    /// The scene's scenario as this variant runs it.
+    fn scenario(self, scene: &Scene) -> Scenario {
+        let mut scenario = scene.scenario.clone();
+        if self == Self::Full {
+            return scenario;
+        }
         scenario.deflection = Deflection::OFF;
         scenario.escape = Escape::OFF;
         scenario.safety = Safety::OFF;
-    }
-    let dt = scenario.dt;
-    let mut world: ScenarioWorld = scenario.build().expect("a generated scene builds");
-    let movers: Vec<_> = scene
-        .movers
-        .iter()
-        .map(|mover| (mover, mover.insert(&mut world.world)))
-        .collect();
-    let steps = (scene.deadline() / dt).ceil() as usize;
-    let count = world.bodies.len();
-    let mut outcome = Outcome {
-        min_separation: f32::INFINITY,
-        ..Outcome::default()
-    };
-    let mut watch = Watch::new(count, scene.scenario.safety.margin, dt);
-    let mut resting = 0usize;
-    for step in 0..steps {
-        for &(mover, handle) in &movers {
-            mover.drive(&mut world.world, handle, (step + 1) as f32 * dt, dt);
+        if self == Self::Paper {
+            scenario.obstacle_model = ObstacleModel::Superquadric {
+                roundness: PAPER_ROUNDNESS,
+            };
+            one_kappa(&mut scenario);
         }
-        world.guidance.step_world(&mut world.world);
-        if let Some(observe) = observe.as_mut() {
-            observe(&world, world.guidance.report());
-        }
-        let report = world.guidance.report();
-        outcome.final_error = report.max_position_error();
-        // The report covers the pairs within d0; until one has come that close, measure
-        // every pair, so that the minimum is over all of them.
-        let closest = if report.min_separation.is_finite()
-            || outcome.min_separation <= scene.scenario.barrier.influence()
-        {
-            report.min_separation
-        } else {
-            min_separation_of_all(&world)
-        };
-        outcome.min_separation = outcome.min_separation.min(closest);
-        outcome.contact |= report.min_separation < CONTACT || report.overlapping_pairs > 0;
-        watch.see(report, step, &world, &mut outcome);
-        if report.converged && !scene.unreachable && report.time >= f64::from(scene.arrive_after) {
-            outcome.arrived = true;
-            outcome.time_ratio = Some(report.time / f64::from(scene.straight_time()));
-            break;
-        }
-        // The plain law in a static scene at rest stays at rest: its run is decided (not so
-        // with movers, and a body that cannot arrive has its stall yet to report).
-        let at_rest = report
-            .bodies
-            .iter()
-            .all(|b| b.speed < 1e-5 && b.angular_speed < 1e-5);
-        resting = if at_rest { resting + 1 } else { 0 };
-        if variant == Variant::Plain
-            && resting > 60
-            && scene.movers.is_empty()
-            && !scene.unreachable
-        {
-            break;
-        }
-        world.world.step();
-        outcome.contact |= touching(&world);
-    }
-    conclude(&mut outcome, scene, world.guidance.report());
-    watch.count_stalls(&mut outcome);
-    outcome
-}
-
-/// What a run keeps per body from step to step: for its stalls, the escape switches at
-/// each stall's start and whether the stall ended with a body that held it making way;
-/// the switches at its arrival; and the last step it warned that it could not keep its
-/// margin (infeasible, or pairs left unguarded).
-struct Watch {
-    stall_starts: Vec<Vec<(u32, bool)>>,
-    arrived: Vec<Option<u32>>,
-    was_stalled: Vec<bool>,
-    warned: Vec<Option<usize>>,
-    margin: f32,
-    /// A warning this many steps before a pass within the margin announces it (1 s).
-    recent: usize,
-}
-
-impl Watch {
-    fn new(count: usize, margin: f32, dt: f32) -> Self {
-        Self {
-            stall_starts: vec![Vec::new(); count],
-            arrived: vec![None; count],
-            was_stalled: vec![false; count],
-            warned: vec![None; count],
-            margin,
-            recent: (1.0 / dt) as usize,
-        }
-    }
-
-    /// Reads one step's report: stalls, arrivals, warnings, and whether the closest pair
-    /// is within the margin (less 2 mm), announced or not.
-    fn see(
-        &mut self,
-        report: &StepReport,
-        step: usize,
-        world: &ScenarioWorld,
-        outcome: &mut Outcome,
-    ) {
-        for (i, body) in report.bodies.iter().enumerate() {
-            if body.stalled && !self.was_stalled[i] {
-                self.stall_starts[i].push((body.escape_switches, false));
-            }
-            if !body.stalled
-                && self.was_stalled[i]
-                && body.waiting
-                && let Some(last) = self.stall_starts[i].last_mut()
-            {
-                last.1 = true;
-            }
-            self.was_stalled[i] = body.stalled;
-            if body.converged && self.arrived[i].is_none() {
-                self.arrived[i] = Some(body.escape_switches);
-            }
-            if body.infeasible || body.unguarded_pairs > 0 {
-                self.warned[i] = Some(step);
-            }
-        }
-        let Some(pair) = report.min_separation_pair else {
-            return;
-        };
-        if report.min_separation >= self.margin - 2e-3 {
-            return;
-        }
-        outcome.within_margin = true;
-        let index = |body| world.bodies.iter().position(|&b| b == body);
-        let announced = [Some(pair.body1), pair.body2]
-            .into_iter()
-            .flatten()
-            .filter_map(index)
-            .any(|i| self.warned[i].is_some_and(|at| step - at <= self.recent));
-        outcome.unannounced |= !announced;
-    }
-
-    fn count_stalls(&self, outcome: &mut Outcome) {
-        for (starts, arrival) in self.stall_starts.iter().zip(&self.arrived) {
-            outcome.stalls += starts.len() as u32;
-            if let Some(at) = arrival {
-                outcome.false_stalls += starts
-                    .iter()
-                    .filter(|&&(switches, given_way)| switches == *at && !given_way)
-                    .count() as u32;
-            }
-        }
+        scenario
     }
 }
 
-/// The run's verdict from its last report: whether the bodies that did not arrive said
-/// why, the most escape switches, and success.
-fn conclude(outcome: &mut Outcome, scene: &Scene, last: &StepReport) {
-    outcome.reported = last.bodies.iter().all(|b| {
-        b.converged
-            || b.goal_blocked.is_some()
-            || (!scene.goals_blocked && b.stall_reason.is_some())
-    });
-    outcome.max_switches = last
-        .bodies
-        .iter()
-        .map(|b| b.escape_switches)
-        .max()
-        .unwrap_or(0);
-    // The default's bound, whatever the scene sets: a start and an end per attempt.
-    let bounded = outcome.max_switches <= 2 * Escape::default().max_attempts + 2;
-    outcome.succeeded = !outcome.contact
-        && if scene.unreachable {
-            outcome.reported && bounded
-        } else {
-            outcome.arrived
-        };
-}
-
-/// Whether rapier's narrow phase has a pair in contact that involves one of the scene's
-/// bodies: movers and obstacles touching each other are not the guidance's contacts.
-#[must_use]
-pub fn touching(world: &ScenarioWorld) -> bool {
-    let guided = |handle| world.body_colliders.contains(&handle);
-    world.world.narrow_phase.contact_pairs().any(|pair| {
-        pair.has_any_active_contact() && (guided(pair.collider1) || guided(pair.collider2))
-    })
-}
-
-/// The smallest exact distance between a body's collider and any other collider, m.
-fn min_separation_of_all(world: &ScenarioWorld) -> f32 {
-    let colliders = &world.world.colliders;
-    let mut closest = f32::INFINITY;
-    for (i, &a) in world.body_colliders.iter().enumerate() {
-        let others = world.body_colliders[i + 1..]
-            .iter()
-            .chain(&world.obstacle_colliders);
-        for &b in others {
-            let (a, b) = (&colliders[a], &colliders[b]);
-            if let Ok(d) = query::distance(a.position(), a.shape(), b.position(), b.shape()) {
-                closest = closest.min(d);
-            }
-        }
+/// Gives every body of `scenario` one `κ` for all axes: `2 √(½ λq m / I_max)`, the
+/// critical damping about its axis of largest inertia (its slowest turn).
+fn one_kappa(scenario: &mut Scenario) {
+    let built = scenario.build().expect("a generated scene builds");
+    for (spec, &handle) in scenario.bodies.iter_mut().zip(&built.bodies) {
+        let body = &built.world.bodies[handle];
+        let largest = body
+            .mass_properties()
+            .local_mprops
+            .principal_inertia()
+            .max_element();
+        let mut gains = spec
+            .gains
+            .unwrap_or(scenario.gains)
+            .gains()
+            .expect("the generated scenes' gains are valid");
+        gains.angular_damping = AngularDamping::Uniform(
+            2.0 * (0.5 * gains.attitude_gain * body.mass() / largest).sqrt(),
+        );
+        spec.gains = Some(GainsSpec::Raw(gains));
     }
-    closest
 }
 
-/// The families, in the order of the table.
-pub const FAMILIES: [&str; 10] = [
+/// The families, in the order of the table: the antipodal crowds (`circle-N`,
+/// `sphere-N`) at N = 8, 32, 128 and 512 balls, a crowd through a door and a formation
+/// change.
+pub const FAMILIES: [&str; 21] = [
     "wall",
     "cup",
     "clutter",
+    "pillars",
     "swap",
     "tight",
     "crossing",
@@ -309,7 +184,40 @@ pub const FAMILIES: [&str; 10] = [
     "moving",
     "unlimited",
     "blocked",
+    "circle-8",
+    "circle-32",
+    "circle-128",
+    "circle-512",
+    "sphere-8",
+    "sphere-32",
+    "sphere-128",
+    "sphere-512",
+    "door",
+    "reform",
 ];
+
+/// The seeds a family runs when `requested` are asked for: all of them, but a quarter
+/// for a crowd of 128 and one in 200 for one of 512 (at least one), which cost that
+/// much more per seed (a seed of 512 takes minutes).
+#[must_use]
+pub fn seed_count(family: &str, requested: usize) -> usize {
+    match crowd(family).map(|(count, _)| count) {
+        Some(512) => (requested / 200).max(1),
+        Some(128) => (requested / 4).max(1),
+        _ => requested,
+    }
+}
+
+/// A crowd family's size, and whether it is on a sphere.
+fn crowd(family: &str) -> Option<(usize, bool)> {
+    let (shape, count) = family.split_once('-')?;
+    let sphere = match shape {
+        "circle" => false,
+        "sphere" => true,
+        _ => return None,
+    };
+    Some((count.parse().ok()?, sphere))
+}
 
 /// One generated scene, and what the time ratio is measured against.
 pub struct Scene {
@@ -330,6 +238,8 @@ pub struct Scene {
     pub movers: Vec<Mover>,
     /// Arrival counts from this time on, s (after the last debris has passed).
     pub arrive_after: f32,
+    /// No body meets another (see [`Scene::solo`]).
+    pub alone: bool,
 }
 
 impl Scene {
@@ -343,27 +253,56 @@ impl Scene {
         3.0 * self.straight_time() + 60.0
     }
 
-    /// The body with the longest way to go, alone in empty space: its time ratio is the
-    /// floor the law itself sets (the acceleration and the final approach), which no
-    /// avoidance can beat.
+    /// The tallies of a run of this scene, its bodies from their starts.
     #[must_use]
-    pub fn free_flight(&self) -> Scene {
-        let mut scenario = self.scenario.clone();
-        let longest = scenario
+    pub fn track(&self) -> Track {
+        let (starts, goals): (Vec<Vec3>, Vec<Vec3>) = self
+            .scenario
             .bodies
             .iter()
-            .enumerate()
-            .max_by(|a, b| {
-                let length = |b: &BodySpec| b.start.position.distance(b.goal.position);
-                length(a.1).total_cmp(&length(b.1))
-            })
-            .map_or(0, |(i, _)| i);
-        scenario.bodies = vec![scenario.bodies.swap_remove(longest)];
+            .map(|b| (b.start.position, b.goal.position))
+            .unzip();
+        let tolerances = &self.scenario.tolerances;
+        Track::new(
+            &starts,
+            &goals,
+            self.coast_speed,
+            tolerances.stall_speed,
+            self.scenario.dt,
+        )
+    }
+
+    /// Sets the outcome's time ratio counted over every run: a run that did not succeed
+    /// counts at the deadline.
+    pub fn count_time(&self, outcome: &mut Outcome) {
+        let deadline = f64::from(self.deadline() / self.straight_time());
+        outcome.counted_time_ratio = (!self.unreachable).then(|| {
+            outcome
+                .time_ratio
+                .filter(|_| outcome.succeeded)
+                .unwrap_or(deadline)
+        });
+    }
+
+    /// Every body of the scene alone in empty space, all in one world: each starts at the
+    /// origin (its goal moved with it, where f32 is finest) in collision groups that meet
+    /// nothing, so no body sees another. Its time ratio (the slowest body) and its effort
+    /// are the floor the law itself sets (the acceleration and the final approach), which
+    /// no avoidance can beat.
+    #[must_use]
+    pub fn solo(&self) -> Scene {
+        let mut scenario = self.scenario.clone();
         scenario.obstacles.clear();
-        finish(scenario)
+        for body in &mut scenario.bodies {
+            body.goal.position -= body.start.position;
+            body.start.position = Vec3::ZERO;
+        }
+        let mut solo = finish(scenario);
+        solo.straight_distance = self.straight_distance;
+        solo.alone = true;
+        solo
     }
 }
-
 /// The scene of `family` for `seed`.
 pub fn scene(family: &str, seed: u64) -> Scene {
     // `unlimited` is `moving` without force limits: the same scenes, seed for seed.
@@ -377,6 +316,7 @@ pub fn scene(family: &str, seed: u64) -> Scene {
         "wall" => wall(&mut rng, seed),
         "cup" => cup(&mut rng, seed),
         "clutter" => clutter(&mut rng, seed),
+        "pillars" => pillars(&mut rng, seed),
         "swap" => swap(&mut rng, seed),
         "tight" => tight(&mut rng, seed),
         "crossing" => crossing(&mut rng, seed),
@@ -384,7 +324,12 @@ pub fn scene(family: &str, seed: u64) -> Scene {
         "moving" => moving(&mut rng, seed, false),
         "unlimited" => moving(&mut rng, seed, true),
         "blocked" => blocked(&mut rng, seed),
-        other => panic!("unknown family `{other}`"),
+        "door" => door(&mut rng, seed),
+        "reform" => reform(&mut rng, seed),
+        other => match crowd(other) {
+            Some((count, sphere)) => antipodal(&mut rng, seed, count, sphere),
+            None => panic!("unknown family `{other}`"),
+        },
     }
 }
 

@@ -221,3 +221,53 @@ fn segment_distance(p: Vec3, a: Vec3, b: Vec3) -> f32 {
     let t = ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
     p.distance(a + t * ab)
 }
+
+/// One to four beams (3 m, flying end-on) crossing a 3 × 3 field of fixed pillars 1–1.5 m
+/// square and 4 m tall, 0.8–1.2 m apart: each beam's lane runs through a row of gaps, or
+/// past the field's side as close as a gap's half, so that the beam passes only end-on
+/// (its bounding sphere, 1.5 m in radius, does not). Starts are up to 0.15 m off the
+/// lane's centre and 0.3 m off in height.
+pub(super) fn pillars(rng: &mut StdRng, seed: u64) -> Scene {
+    let width = rng.random_range(1.0..1.5f32);
+    let gap = rng.random_range(0.8..1.2f32);
+    let pitch = width + gap;
+    let mut obstacles = Vec::new();
+    for i in -1..=1 {
+        for j in -1..=1 {
+            obstacles.push(plate(
+                &format!("pillar {}", obstacles.len()),
+                Vec3::new(i as f32 * pitch, 0.0, j as f32 * pitch),
+                Quat::IDENTITY,
+                Vec3::new(0.5 * width, 2.0, 0.5 * width),
+            ));
+        }
+    }
+    let mut lanes = [-1.5f32, -0.5, 0.5, 1.5];
+    for i in (1..lanes.len()).rev() {
+        lanes.swap(i, rng.random_range(0..=i));
+    }
+    let count = rng.random_range(1..=4usize);
+    let bodies = lanes[..count]
+        .iter()
+        .enumerate()
+        .map(|(k, &lane)| {
+            let x = lane * pitch;
+            let off = Vec3::new(
+                rng.random_range(-0.15..0.15),
+                rng.random_range(-0.3..0.3),
+                0.0,
+            );
+            // A beam is long along its local z: end-on along the lane.
+            body(
+                format!("beam {k}"),
+                Kind::Beam,
+                Vec3::new(x, 0.0, -8.0) + off,
+                Vec3::new(x, 0.0, 8.0),
+                Quat::IDENTITY,
+            )
+        })
+        .collect();
+    let mut scenario = scenario(format!("pillars {seed}"), bodies, obstacles);
+    scenario.description = format!("{count} beams, gaps {gap:.2} m");
+    finish(scenario)
+}

@@ -171,8 +171,8 @@ pub(super) fn obstacle_push(
             push.given_way |= partner.escaping;
         }
         if deflection.enabled {
-            let closing = -(state.velocity - partner.velocity).dot(seen.normal);
-            let turn = deflection.turn_rate(seen.distance, seen.normal, closing);
+            let relative = state.velocity - partner.velocity;
+            let turn = deflection.turn_rate(seen.distance, seen.normal, relative);
             push.turn += match partner.priority {
                 Some(theirs) if theirs != own.priority => own.deflection_share(&partner) * turn,
                 _ => turn,
