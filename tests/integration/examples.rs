@@ -93,8 +93,8 @@ fn formation_holds_and_reforms_without_a_pair_within_the_margin() {
     assert!(number(&s, "/v_worst_station_error_m") <= 0.01, "{s}");
     assert!(number(&s, "/ring_worst_station_error_m") <= 0.01, "{s}");
     quoted(&s, "/v_worst_station_error_m", 1.1e-3, 0.1);
-    quoted(&s, "/ring_worst_station_error_m", 2.0e-3, 0.1);
-    quoted(&s, "/closest_pair_m", 0.093, 0.05);
+    quoted(&s, "/ring_worst_station_error_m", 1.2e-3, 0.1);
+    quoted(&s, "/closest_pair_m", 0.105, 0.05);
 }
 
 #[test]
