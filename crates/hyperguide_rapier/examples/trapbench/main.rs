@@ -86,7 +86,8 @@ fn run_family(name: &str, seeds: usize, verbose: bool) -> Family {
     let crowd = ["swap", "door", "reform", "circle", "sphere"]
         .iter()
         .any(|c| name.starts_with(c));
-    let runs: Vec<Option<Outcome>> = (0..seeds * RUNS.len())
+    // Each run, with its scene's body count.
+    let runs: Vec<(usize, Option<Outcome>)> = (0..seeds * RUNS.len())
         .into_par_iter()
         .map(|k| {
             let (seed, run) = ((k / RUNS.len()) as u64, RUNS[k % RUNS.len()]);
@@ -105,11 +106,15 @@ fn run_family(name: &str, seeds: usize, verbose: bool) -> Family {
                     scene.scenario.name, scene.scenario.description
                 );
             }
-            outcome
+            (scene.scenario.bodies.len(), outcome)
         })
         .collect();
     let of = |run: usize| -> Vec<Option<Outcome>> {
-        runs.iter().skip(run).step_by(RUNS.len()).copied().collect()
+        runs.iter()
+            .skip(run)
+            .step_by(RUNS.len())
+            .map(|r| r.1)
+            .collect()
     };
     let [paper, exact, full, orca, solo] = [0, 1, 2, 3, 4].map(of);
     let solo: Vec<Outcome> = solo.into_iter().flatten().collect();
@@ -127,16 +132,13 @@ fn run_family(name: &str, seeds: usize, verbose: bool) -> Family {
         .zip(&full)
         .filter_map(|(e, f)| Some(f.as_ref()?.time_ratio? / e.as_ref()?.time_ratio?))
         .collect();
-    let sizes: Vec<usize> = (0..seeds as u64)
-        .map(|seed| scene(name, seed).scenario.bodies.len())
-        .collect();
     let orca_figures = figures(&orca);
     Family {
         name: name.to_owned(),
         seeds,
         bodies: [
-            sizes.iter().copied().min().unwrap_or(0),
-            sizes.iter().copied().max().unwrap_or(0),
+            runs.iter().map(|r| r.0).min().unwrap_or(0),
+            runs.iter().map(|r| r.0).max().unwrap_or(0),
         ],
         paper: figures(&paper),
         exact: figures(&exact),

@@ -38,7 +38,7 @@ use glam::Vec3;
 use hyperguide_field::{AttractiveShape, Gains, ParameterError};
 
 pub(crate) use sidestep::{Sidestep, SidestepStep, pushes_back};
-pub(crate) use sight::Sight;
+pub(crate) use sight::{Sight, first_touch};
 
 /// The settings of the escape from static traps.
 #[cfg_attr(feature = "bevy_reflect", derive(bevy_reflect::Reflect))]

@@ -4,7 +4,7 @@
 
 use glam::{Quat, Vec3};
 use rapier3d::dynamics::RigidBody;
-use rapier3d::geometry::ColliderSet;
+use rapier3d::geometry::{Collider, ColliderSet};
 use rapier3d::math::Pose;
 use rapier3d::parry::query::{NonlinearRigidMotion, ShapeCastOptions};
 use rapier3d::parry::shape::Ball;
@@ -73,37 +73,20 @@ impl Sight<'_> {
             turn = -turn;
         }
         let (axis, angle) = turn.to_axis_angle();
-        let angvel = if angle.is_finite() {
+        let turn = if angle.is_finite() {
             axis * angle
         } else {
             Vec3::ZERO
         };
-        let shift = Pose::from_translation(from - self.body.center_of_mass());
-        self.body
+        let colliders = self
+            .body
             .colliders()
             .iter()
             .filter_map(|&handle| self.colliders.get(handle))
-            .filter(|collider| !collider.is_sensor())
-            .all(|collider| {
-                let start = shift * *collider.position();
-                let hit = if angle.abs() < 1e-3 {
-                    // No turn to speak of: the linear cast, far cheaper.
-                    let options = ShapeCastOptions {
-                        max_time_of_impact: 1.0,
-                        target_distance: 0.0,
-                        stop_at_penetration: false,
-                        compute_impact_geometry_on_penetration: false,
-                    };
-                    self.query
-                        .cast_shape(&start, motion, collider.shape(), options)
-                } else {
-                    let centre = start.inverse_transform_point(from);
-                    let sweep = NonlinearRigidMotion::new(start, centre, motion, angvel);
-                    self.query
-                        .cast_shape_nonlinear(&sweep, collider.shape(), 0.0, 1.0, false)
-                };
-                hit.is_none_or(|(_, hit)| (1.0 - hit.time_of_impact) * distance <= self.radius)
-            })
+            .filter(|collider| !collider.is_sensor());
+        let shift = from - self.body.center_of_mass();
+        first_touch(self.query, colliders, shift, motion, turn, from)
+            .is_none_or(|t| (1.0 - t) * distance <= self.radius)
     }
 
     /// Whether the ball can move in a straight line from `from` to the goal, kept
@@ -147,4 +130,38 @@ impl Sight<'_> {
             )
             .map(|(_, hit)| hit.time_of_impact)
     }
+}
+
+/// The earliest fraction of `motion` at which any of `colliders`, first moved by `shift`,
+/// then carried along `motion` while turning at an even rate by `turn` (axis × angle,
+/// world frame) about `pivot` (where the shift puts their body's centre of mass), touches
+/// a collider of `query`; none if they all get through. Without a turn to speak of, the
+/// linear cast, far cheaper.
+pub(crate) fn first_touch<'c>(
+    query: &QueryPipeline<'_>,
+    colliders: impl Iterator<Item = &'c Collider>,
+    shift: Vec3,
+    motion: Vec3,
+    turn: Vec3,
+    pivot: Vec3,
+) -> Option<f32> {
+    let options = ShapeCastOptions {
+        max_time_of_impact: 1.0,
+        target_distance: 0.0,
+        stop_at_penetration: false,
+        compute_impact_geometry_on_penetration: false,
+    };
+    colliders
+        .filter_map(|collider| {
+            let start = Pose::from_translation(shift) * *collider.position();
+            let hit = if turn.length() < 1e-3 {
+                query.cast_shape(&start, motion, collider.shape(), options)
+            } else {
+                let centre = start.inverse_transform_point(pivot);
+                let sweep = NonlinearRigidMotion::new(start, centre, motion, turn);
+                query.cast_shape_nonlinear(&sweep, collider.shape(), 0.0, 1.0, false)
+            };
+            hit.map(|(_, hit)| hit.time_of_impact)
+        })
+        .reduce(f32::min)
 }

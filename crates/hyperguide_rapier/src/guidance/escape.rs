@@ -5,13 +5,12 @@ use glam::Vec3;
 use hyperguide_field::Barrier;
 use rapier3d::dynamics::{RigidBodyHandle, RigidBodySet};
 use rapier3d::geometry::{Collider, ColliderHandle};
-use rapier3d::parry::query::ShapeCastOptions;
 use rapier3d::pipeline::{QueryFilter, QueryPipeline};
 
 use super::snapshot::{Snapshot, bounding_radius};
 use super::{Guidance, GuidedBody, StepWorld};
 use crate::docking::DockingPhase;
-use crate::escape::{Escape, EscapeStep, SidestepStep, Sight};
+use crate::escape::{Escape, EscapeStep, SidestepStep, Sight, first_touch};
 
 /// What every body's escape shares in one step.
 struct EscapeWorld<'w, 'a> {
@@ -188,19 +187,11 @@ impl EscapeWorld<'_, '_> {
                 .predicate(&self.accept),
         );
         let free = |motion: Vec3| {
-            let options = ShapeCastOptions {
-                max_time_of_impact: 1.0,
-                target_distance: 0.0,
-                stop_at_penetration: false,
-                compute_impact_geometry_on_penetration: false,
-            };
-            bodies[handle]
+            let colliders = bodies[handle]
                 .colliders()
                 .iter()
-                .filter_map(|&c| world.colliders.get(c))
-                .filter_map(|c| others.cast_shape(c.position(), motion, c.shape(), options))
-                .map(|(_, hit)| hit.time_of_impact)
-                .fold(1.0, f32::min)
+                .filter_map(|&c| world.colliders.get(c));
+            first_touch(&others, colliders, Vec3::ZERO, motion, Vec3::ZERO, position).unwrap_or(1.0)
         };
         if guided.escape.update_sidestep(&step, clear, free) {
             // Its progress is judged afresh, from where the sidestep starts or ends.

@@ -39,15 +39,7 @@ pub(super) fn swap(rng: &mut StdRng, seed: u64) -> Scene {
                 let angle = TAU * i as f32 / count as f32;
                 Vec3::new(angle.cos(), 0.0, angle.sin())
             };
-            let jitter = if symmetric {
-                Vec3::ZERO
-            } else {
-                0.2 * Vec3::new(
-                    rng.random_range(-1.0..1.0),
-                    rng.random_range(-1.0..1.0),
-                    rng.random_range(-1.0..1.0),
-                )
-            };
+            let jitter = jitter(rng, !symmetric);
             let start = radius * direction + jitter;
             let rotation = if kinds[i] == Kind::Ball || symmetric {
                 Quat::IDENTITY
@@ -112,15 +104,7 @@ pub(super) fn antipodal(rng: &mut StdRng, seed: u64, count: usize, sphere: bool)
                     let angle = TAU * i as f32 / count as f32;
                     Vec3::new(angle.cos(), 0.0, angle.sin())
                 };
-            let jitter = if seed.is_multiple_of(2) {
-                Vec3::ZERO
-            } else {
-                0.2 * Vec3::new(
-                    rng.random_range(-1.0..1.0),
-                    rng.random_range(-1.0..1.0),
-                    rng.random_range(-1.0..1.0),
-                )
-            };
+            let jitter = jitter(rng, !seed.is_multiple_of(2));
             let point = radius * direction;
             body(
                 format!("b{i}"),
@@ -246,6 +230,18 @@ pub(super) fn reform(rng: &mut StdRng, seed: u64) -> Scene {
         if outward { "ring" } else { "grid" }
     );
     finish(scenario)
+}
+
+/// Up to 20 cm along each axis when `on`, drawn from `rng`; nothing (and no draw) when not.
+fn jitter(rng: &mut StdRng, on: bool) -> Vec3 {
+    if !on {
+        return Vec3::ZERO;
+    }
+    0.2 * Vec3::new(
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+    )
 }
 
 fn fibonacci(i: usize, count: usize) -> Vec3 {

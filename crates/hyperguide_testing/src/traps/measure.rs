@@ -65,14 +65,6 @@ pub fn contacts(world: &ScenarioWorld) -> Contacts {
     seen
 }
 
-/// Whether rapier's narrow phase has a pair in contact that involves one of the scene's
-/// bodies.
-#[must_use]
-pub fn touching(world: &ScenarioWorld) -> bool {
-    let seen = contacts(world);
-    seen.agents || seen.obstacles
-}
-
 /// The smallest exact distance between a body's collider and any other collider, m.
 pub(super) fn min_separation_of_all(world: &ScenarioWorld) -> f32 {
     let colliders = &world.world.colliders;

@@ -31,7 +31,7 @@ use build::finish;
 pub use build::{Kind, TUNING};
 use crowds::{antipodal, crossing, door, reform, swap, tight, truss_order};
 pub use crowds::{crossing_beams, crossing_pair, symmetric_swap};
-pub use measure::{Contacts, DEADLOCK_TIME, REPLAYED_PER_RUN, Track, contacts, touching};
+pub use measure::{Contacts, DEADLOCK_TIME, REPLAYED_PER_RUN, Track, contacts};
 use movers::moving;
 pub use movers::{Motion, Mover, MoverShape};
 use obstacles::{clutter, cup, pillars, wall};
