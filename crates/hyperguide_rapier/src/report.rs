@@ -123,10 +123,8 @@ pub struct BodyReport {
     /// most violated combination of them asks for, force and torque each at its limit.
     pub infeasible: bool,
     /// Pairs that needed the safety filter this step but were left out because more
-    /// urgent ones filled its slots (it keeps the 8 with the least `h`), and, for a body
-    /// without a force limit (whose filter guards nothing), the unguided bodies coming at
-    /// it. The body then counts as strained: its partners take the whole of their pairs'
-    /// requirement.
+    /// urgent ones filled its slots (it keeps the 8 with the least `h`). The body then
+    /// counts as strained: its partners take the whole of their pairs' requirement.
     pub unguarded_pairs: u32,
     /// Its gains ask for more acceleration (`a_max`) than its actuators can give beyond
     /// holding it up (`max_force / m`, less gravity when it compensates it), or they give

@@ -181,17 +181,22 @@ impl Safety {
     /// it has and reports it.
     #[must_use]
     pub fn watch_distance(&self, closing_speed: f32, braking: f32, dt: f32) -> f32 {
-        let braking = self.braking_share * braking;
-        if !(self.enabled && braking.is_finite()) {
+        if !self.enabled {
             return 0.0;
         }
-        let braking = braking.max(WATCH_FLOOR);
         let v = closing_speed.max(0.0);
+        let braking = self.braking_share * braking;
+        if !braking.is_finite() {
+            // Unlimited braking: the pair may close at `γ` times its room (see
+            // `constraint`), so it matters from `v / γ` out.
+            return self.margin + 1.5 * (v / self.decay + v * dt);
+        }
+        let braking = braking.max(WATCH_FLOOR);
         self.margin + 1.5 * (v * v / (2.0 * braking) + v * dt + braking * dt * dt)
     }
 
     /// The half-space one pair puts on this body's command, or `None` when the pair needs
-    /// nothing (the filter is off, or the pair has unlimited braking).
+    /// nothing (the filter is off, or the pair is not measured).
     ///
     /// Outside the margin and a step's travel it is the barrier condition `ḣ ≥ -γ h`.
     /// Inside, a closing pair must stop closing within the step (at most at its whole
@@ -199,14 +204,32 @@ impl Safety {
     /// back: nothing kicks a pair that is already getting apart. A pair with no braking
     /// asks to stop closing within the step, which its body cannot do: the filter then
     /// reports it infeasible and brakes with what it has.
+    ///
+    /// With unlimited braking `h` has no meaning (any speed can be stopped), but a step
+    /// still cannot be undone: the pair may close after the step at no more than `γ`
+    /// times its room beyond the margin, `v_c' ≤ γ (d - d_s - spin dt²)`, the first-order
+    /// barrier `ḋ ≥ -γ (d - d_s)` held in discrete time. Its slack is that speed less
+    /// `v_c`.
     #[must_use]
     pub fn constraint(&self, pair: &PairState, dt: f32) -> Option<HalfSpace> {
         let whole = pair.braking.max(0.0);
         let braking = self.braking_share * whole;
-        if !self.enabled || !braking.is_finite() || !pair.distance.is_finite() {
+        if !self.enabled || !pair.distance.is_finite() {
             return None;
         }
         let v_c = pair.closing_speed;
+        if !braking.is_finite() {
+            let room = pair.distance - self.margin - pair.spin * dt * dt;
+            let allowed = self.decay * room.max(0.0);
+            return Some(HalfSpace {
+                normal: pair.normal,
+                lever: pair.lever,
+                bound: pair.share * (v_c - allowed) / dt - pair.normal.dot(pair.bias),
+                slack: allowed - v_c,
+                turn_cap: self.decay * pair.turn_in.max(0.0),
+                short: false,
+            });
+        }
         let step_margin = v_c.max(0.0) * dt + (braking + pair.spin) * dt * dt;
         let room = pair.distance - self.margin - step_margin;
         let root = (2.0 * braking * room.max(0.0)).sqrt();
@@ -247,6 +270,16 @@ impl Safety {
         max_torque: f32,
     ) -> Filtered {
         let adjustable = |cap: f32| cap.is_finite() && cap > 0.0;
+        // Without a force limit the force is still the filter's to change (a step cannot
+        // be undone, whatever the force): within a ball wide enough never to bind where
+        // the half-spaces alone can be met, since the nearest point of one is within
+        // `|a| + |b|` of the command.
+        let max_accel = if max_accel == f32::INFINITY {
+            let asked: f32 = constraints.iter().map(|c| c.bound.abs()).sum();
+            4.0 * (accel.length() + asked) + 1.0
+        } else {
+            max_accel
+        };
         let (free_accel, free_torque) = (adjustable(max_accel), adjustable(max_torque));
         let scale = |free: bool, cap: f32| if free { f64::from(cap) } else { 0.0 };
         let (a_max, t_max) = (scale(free_accel, max_accel), scale(free_torque, max_torque));
@@ -361,14 +394,28 @@ mod tests {
         assert!(out.accel.distance(0.5 * Vec3::X) < 1e-6, "{}", out.accel);
     }
 
+    /// Unlimited braking can stop any speed, but not undo a step: a pair closing fast
+    /// near the margin is made to close after the step at no more than `γ` times its
+    /// room, and far apart it asks nothing. The filter changes a force without a limit.
     #[test]
-    fn unlimited_braking_needs_no_filter() {
+    fn unlimited_braking_holds_the_step() {
         let safety = Safety::default();
-        assert!(
-            safety
-                .constraint(&closing(0.2, 2.0, f32::INFINITY), 0.01)
-                .is_none()
-        );
+        let (distance, speed) = (0.2, 2.0);
+        let c = safety
+            .constraint(&closing(distance, speed, f32::INFINITY), DT)
+            .unwrap();
+        let allowed = safety.decay * (distance - safety.margin);
+        assert!((c.slack - (allowed - speed)).abs() < 1e-6, "{c:?}");
+        let out = Safety::filter(-Vec3::X, Vec3::ZERO, &[c], f32::INFINITY, f32::INFINITY);
+        assert!(out.active && !out.infeasible, "{out:?}");
+        // Semi-implicit: the velocity after the step is what closes the pair.
+        let after = speed - out.accel.x * DT;
+        assert!((after - allowed).abs() < 1e-3, "closes at {after} m/s");
+        let far = safety
+            .constraint(&closing(5.0, 0.1, f32::INFINITY), DT)
+            .unwrap();
+        let out = Safety::filter(-Vec3::X, Vec3::ZERO, &[far], f32::INFINITY, f32::INFINITY);
+        assert!(!out.active && out.accel == -Vec3::X, "{out:?}");
         assert!(
             Safety::OFF
                 .constraint(&closing(0.2, 2.0, 0.5), 0.01)

@@ -76,7 +76,7 @@ impl Guidance {
                 let braking = brakings[pair.guided1];
                 Some(PairMotion {
                     relative_velocity: first.velocity - other.velocity,
-                    braking: braking.is_finite().then_some(braking + other.braking),
+                    braking: Some(braking + other.braking),
                 })
             },
         );
@@ -154,7 +154,7 @@ pub(super) struct PairContext<'a> {
 pub(super) struct PairMotion {
     /// The first body's velocity less the other's, m/s.
     pub relative_velocity: Vec3,
-    /// Their braking together, m/s², if the safety filter guards the first body.
+    /// Their braking together, m/s² (infinite when either has no force limit).
     pub braking: Option<f32>,
 }
 

@@ -404,13 +404,14 @@ fn an_accelerating_kinematic_body_is_braked_for() {
     );
 }
 
-/// A body without a force limit has no filter to guard it (it counts on unlimited
-/// braking), so an unguided body coming at it is reported: `unguarded_pairs` from the
-/// step it comes within reach, before it is within the margin (the `moving` family without
-/// force limits came within `d_s` in 19 of 100 seeds, none announced). The same box at
-/// rest is not reported.
+/// Issue 21: a body without a force limit used to have no filter (it counted on unlimited
+/// braking), so an unguided body coming at it crossed its margin; the best it had was a
+/// report (the `moving` family without force limits came within `d_s` in 31 of 200 seeds).
+/// Unlimited braking still cannot undo a step: the filter holds the pair to closing at `γ`
+/// times its room, and the body gets out of the way of a box coming at 2 m/s, keeping
+/// the margin. The same box at rest leaves it alone.
 #[test]
-fn an_unguided_body_coming_at_one_without_a_force_limit_is_reported() {
+fn a_body_without_a_force_limit_keeps_the_margin_from_an_unguided_body() {
     for speed in [0.0, 2.0] {
         let mut world = free_space();
         let dt = world.integration_parameters.dt;
@@ -429,30 +430,28 @@ fn an_unguided_body_coming_at_one_without_a_force_limit_is_reported() {
             .register(&world.bodies, body, goal(0.0, 0.0, 0.0))
             .unwrap();
         let margin = guidance.config().safety.margin;
-        let (mut reported, mut within) = (None, None);
-        for k in 0..(2.0 / dt) as usize {
-            let unguarded = guidance.step_world(&mut world).bodies[0].unguarded_pairs;
-            if unguarded > 0 {
-                reported.get_or_insert(k);
-            }
+        let (mut closest, mut active, mut unguarded) = (f32::INFINITY, 0, 0);
+        for _ in 0..(2.0 / dt) as usize {
+            let report = &guidance.step_world(&mut world).bodies[0];
+            active += usize::from(report.safety_active);
+            unguarded += report.unguarded_pairs;
             world.step();
             let (a, b) = (
                 &world.colliders[body_collider],
                 &world.colliders[box_collider],
             );
             let d = query::distance(a.position(), a.shape(), b.position(), b.shape()).unwrap();
-            if d < margin - 2e-3 {
-                within.get_or_insert(k);
-            }
+            closest = closest.min(d);
         }
-        eprintln!(
-            "at {speed} m/s: reported from step {reported:?}, within the margin from {within:?}"
-        );
+        eprintln!("at {speed} m/s: closest {closest} m, {active} steps filtered");
+        assert_eq!(unguarded, 0, "pairs left out");
         if speed == 0.0 {
-            assert_eq!(reported, None, "a box at rest reported");
+            assert_eq!(active, 0, "a box at rest moved the body");
         } else {
-            let reported = reported.expect("never reported");
-            assert!(within.is_none_or(|w| reported < w), "{reported} {within:?}");
+            assert!(
+                active > 0 && closest >= margin - 2e-3,
+                "closest {closest} m"
+            );
         }
     }
 }

@@ -69,10 +69,6 @@ impl Push {
     }
 }
 
-/// How fast an unguided body must come at a body without a force limit for their pair to
-/// count as unguarded, m/s: above the jitter of a body at rest.
-const COMING: f32 = 0.01;
-
 /// One pair as seen from this body: the normal points toward it.
 #[derive(Clone, Copy)]
 struct Seen {
@@ -100,6 +96,27 @@ pub(super) struct Own {
 }
 
 impl Own {
+    /// This body's share of a pair's requirement: in proportion to its braking over its
+    /// priority; all of it against an unguided or strained partner; between bodies
+    /// without force limits, in proportion to the inverse priorities; and none against a
+    /// partner without a force limit when this body has one.
+    fn share(&self, partner: &Partner) -> f32 {
+        let Some(theirs) = partner.priority.filter(|_| !partner.strained) else {
+            return 1.0;
+        };
+        let (mine_unlimited, theirs_unlimited) =
+            (self.braking.is_infinite(), partner.braking.is_infinite());
+        let (mine, theirs) = match (mine_unlimited, theirs_unlimited) {
+            (true, true) => (1.0 / self.priority, 1.0 / theirs),
+            (true, false) => return 1.0,
+            (false, true) => return 0.0,
+            _ if self.braking + partner.braking <= 0.0 => return 1.0,
+            _ if theirs == self.priority => (self.braking, partner.braking),
+            _ => (self.braking / self.priority, partner.braking / theirs),
+        };
+        mine / (mine + theirs)
+    }
+
     /// How much of the turning round a guided partner of `priority` this body does, as a
     /// factor of its turn rate: 1 between equals, up to 2 for a body that gives way.
     fn deflection_share(&self, partner: &Partner) -> f32 {
@@ -125,16 +142,12 @@ pub(super) fn obstacle_push(
     dt: f32,
     partner_of: impl Fn(usize, bool) -> Partner,
 ) -> Push {
-    let guard = (safety.enabled && own.braking.is_finite()).then_some(Guard {
+    let guard = safety.enabled.then_some(Guard {
         snap,
         safety,
         own,
         dt,
     });
-    // Without a force limit the filter counts on unlimited braking and guards nothing: the
-    // barrier bounds the approach of what the field moves, but not of an unguided body
-    // coming at this one, so such a pair is reported unguarded (SPEC §11).
-    let unbounded = safety.enabled && !own.braking.is_finite();
     let state = &snap.state;
     let centre = state.position;
     let mut push = Push::default();
@@ -180,11 +193,6 @@ pub(super) fn obstacle_push(
         }
         if let Some(guarded) = guard.as_ref().and_then(|g| g.pair(&seen, &partner)) {
             push.keep(guarded);
-        } else if unbounded && partner.priority.is_none() {
-            let theirs = seen.witnesses.map_or(partner.centre, |w| w.1);
-            if partner.velocity_at(theirs).dot(seen.normal) > COMING {
-                push.unguarded += 1;
-            }
         }
     }
     push
@@ -222,8 +230,12 @@ impl Guard<'_> {
         // distance. The filter brakes with the torque only a turn that carries the witness
         // point in (`HalfSpace::turn_cap`).
         let lever = self.snap.mass.world_inverse_inertia * arm.cross(normal);
-        let braking = self.own.braking;
-        let total = braking + partner.braking;
+        let total = self.own.braking + partner.braking;
+        let share = self.own.share(partner);
+        // A partner without a force limit takes the whole of the pair.
+        if share == 0.0 {
+            return None;
+        }
         // An unguided body accelerating toward this one eats into the braking.
         let toward = partner.accel.dot(normal).max(0.0);
         let pair = PairState {
@@ -231,18 +243,7 @@ impl Guard<'_> {
             normal,
             closing_speed: closing,
             braking: total - toward,
-            // Each takes a share in proportion to its braking over its priority.
-            share: if total > 0.0 && !partner.strained {
-                let theirs = partner.priority.unwrap_or(1.0);
-                if theirs == self.own.priority {
-                    braking / total
-                } else {
-                    let (mine, theirs) = (braking / self.own.priority, partner.braking / theirs);
-                    mine / (mine + theirs)
-                }
-            } else {
-                1.0
-            },
+            share,
             bias: Vec3::ZERO,
             lever,
             turn_in: (-state.angular_velocity.cross(arm).dot(normal)).max(0.0),
