@@ -26,6 +26,7 @@ mod goals;
 mod movers;
 mod pairs;
 mod partners;
+mod passing;
 mod progress;
 mod settings;
 mod snapshot;

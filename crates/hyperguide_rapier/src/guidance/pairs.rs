@@ -10,6 +10,7 @@ use rapier3d::parry::query::QueryDispatcher;
 use rapier3d::dynamics::RigidBodySet;
 
 use super::partners::{Partner, Partners};
+use super::passing::{Approach, Pass};
 use super::{Guidance, StepWorld};
 use crate::neighbours::{CandidatePair, CandidateSearch, Neighbours};
 use crate::parallel::for_each_slot;
@@ -74,9 +75,19 @@ impl Guidance {
                 let first = scratch.partners[pair.guided1]?;
                 let other = partners.of(pair, false);
                 let braking = brakings[pair.guided1];
+                let relative_velocity = first.velocity - other.velocity;
+                // An unguided partner in motion may be passing by (see `passing`).
+                let moving = other.velocity != Vec3::ZERO || other.accel != Vec3::ZERO;
+                let approach = (other.priority.is_none() && moving).then_some(Approach {
+                    own_centre: first.centre,
+                    partner_centre: other.centre,
+                    relative_velocity,
+                    partner_accel: other.accel,
+                });
                 Some(PairMotion {
-                    relative_velocity: first.velocity - other.velocity,
+                    relative_velocity,
                     braking: Some(braking + other.braking),
+                    approach,
                 })
             },
         );
@@ -117,6 +128,9 @@ pub(super) struct PairSlot {
     pub clear: f32,
     /// This step, `clear` proved the pair beyond the exact range without a query.
     pub kept_apart: bool,
+    /// An unguided partner's predicted pass, which the safety filter guards in place of
+    /// the pair's distance (see [`passing`](super::passing)).
+    pub pass: Option<Pass>,
 }
 
 impl PairSlot {
@@ -127,6 +141,7 @@ impl PairSlot {
         axis: Vec3::ZERO,
         clear: f32::NEG_INFINITY,
         kept_apart: false,
+        pass: None,
     };
 }
 
@@ -156,6 +171,8 @@ pub(super) struct PairMotion {
     pub relative_velocity: Vec3,
     /// Their braking together, m/s² (infinite when either has no force limit).
     pub braking: Option<f32>,
+    /// The pass of an unguided partner in motion.
+    pub approach: Option<Approach>,
 }
 
 /// Measures every listed pair into its slot (on rayon's pool if asked), each under its
@@ -178,6 +195,7 @@ fn measure_slots(
             Some(PairMotion {
                 relative_velocity,
                 braking: Some(braking),
+                ..
             }) if context.safety.enabled => {
                 context
                     .safety
@@ -226,6 +244,18 @@ fn measure_slots(
                 slot.outcome = estimate();
             }
         }
+        let guarded = matches!(
+            slot.outcome,
+            PairOutcome::Within(_) | PairOutcome::Near { .. }
+        );
+        // Within two steps of its closest approach a pass is the barrier's again.
+        slot.pass = motion
+            .and_then(|m| m.approach)
+            .filter(|_| guarded && context.safety.enabled)
+            .and_then(|approach| {
+                let (own, partner) = neighbours.spheres(pair)?;
+                approach.pass(own, partner, 2.0 * context.dt)
+            });
         (slot.force, slot.energy) = match slot.outcome {
             PairOutcome::Within(separation) => (
                 barrier.pair_force(separation.distance, separation.normal),

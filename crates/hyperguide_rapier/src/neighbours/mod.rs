@@ -298,6 +298,12 @@ impl Neighbours {
         }
     }
 
+    /// The bounding spheres (centre, radius) of a listed pair's two colliders.
+    pub(crate) fn spheres(&self, pair: &CandidatePair) -> Option<((Vec3, f32), (Vec3, f32))> {
+        let (a, b) = self.spheres_of(pair)?;
+        Some(((a.centre, a.radius), (b.centre, b.radius)))
+    }
+
     /// The gap between the bounding spheres of a listed pair (a lower bound of its
     /// distance) and the unit normal between their centres, from the second toward the
     /// first: a cheap estimate for pairs that only the deflection sees.

@@ -13,6 +13,7 @@ mod metrics;
 mod moving_goals;
 mod never_touch;
 mod never_touch_crowds;
+mod passing;
 mod paths;
 mod priorities;
 mod properties;

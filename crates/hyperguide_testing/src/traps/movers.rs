@@ -163,9 +163,8 @@ pub(super) fn moving(rng: &mut StdRng, seed: u64, unlimited: bool) -> Scene {
         2 => debris_past(rng, kind, goal),
         _ => debris_onto(rng, goal),
     };
-    // Force limited to twice what the field asks for: without a limit the safety filter
-    // counts on unlimited braking and never acts (SPEC §11), and only the barrier stands
-    // between the body and a fast mover, which the guidance then reports as unguarded.
+    // Force limited to twice what the field asks for: debris falling faster than that
+    // cannot be outrun, only stepped aside from (SPEC §11, passing movers).
     let mut guided = body("body".into(), kind, start, goal, rotation);
     if !unlimited {
         guided.limits = Some(LimitsSpec {

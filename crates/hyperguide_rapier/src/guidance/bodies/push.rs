@@ -8,6 +8,7 @@ use hyperguide_field::{Deflection, ObstacleWrench, Safety};
 
 use super::super::pairs::{PairOutcome, PairSlot};
 use super::super::partners::Partner;
+use super::super::passing::Pass;
 use super::super::snapshot::Snapshot;
 
 /// The safety filter keeps at most this many pairs per body, the most urgent (the least
@@ -191,7 +192,14 @@ pub(super) fn obstacle_push(
                 _ => turn,
             };
         }
-        if let Some(guarded) = guard.as_ref().and_then(|g| g.pair(&seen, &partner)) {
+        // An unguided partner passing by is guarded on its predicted pass: braking along
+        // the normal could move the body into its path.
+        let guarded = match (&guard, slot.pass) {
+            (Some(guard), Some(pass)) => guard.pass(&pass, &partner),
+            (Some(guard), None) => guard.pair(&seen, &partner),
+            (None, _) => None,
+        };
+        if let Some(guarded) = guarded {
             push.keep(guarded);
         }
     }
@@ -199,6 +207,25 @@ pub(super) fn obstacle_push(
 }
 
 impl Guard<'_> {
+    /// The constraint a predicted pass puts on the body (see [`Pass::constraint`]): on its
+    /// centre of mass, so the torque has no part in it, with a step's travel added to the
+    /// margin. Its slack is per second to the pass, to rank it with the pairs' speeds.
+    fn pass(&self, pass: &Pass, partner: &Partner) -> Option<Guarded> {
+        let relative = self.snap.state.velocity - partner.velocity;
+        let clearance = self.safety.margin + relative.length() * self.dt;
+        let (normal, bound, slack) = pass.constraint(clearance)?;
+        Some(Guarded {
+            constraint: HalfSpace {
+                normal,
+                bound,
+                slack: slack / pass.time,
+                ..HalfSpace::default()
+            },
+            arm: Vec3::ZERO,
+            partner_accel: Vec3::ZERO,
+        })
+    }
+
     /// The constraint one pair puts on the body, if it asks for anything.
     fn pair(&self, seen: &Seen, partner: &Partner) -> Option<Guarded> {
         let (

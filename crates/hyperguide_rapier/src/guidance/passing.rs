@@ -1,0 +1,196 @@
+//! An unguided body passing by: its predicted path, and the constraint that keeps the
+//! guided body out of it (SPEC §11, "Passing movers").
+//!
+//! The safety filter's barrier sees only the pair's distance and how fast it closes now.
+//! A piece of debris falling past a body closes on it until it is level with it, and the
+//! barrier then has the body brake along the pair's normal, which points down the
+//! debris's path: the body flees into what would have missed it. So for an unguided
+//! partner the pair stage predicts the pass instead: the two colliders' bounding spheres,
+//! centred on their bodies' centres of mass (so that neither body's turn moves them), the
+//! partner on its estimated acceleration and the guided body on its velocity. At the
+//! pass's closest approach, `t` from now, their centres are `m` apart. Holding an
+//! acceleration `a` until then moves the guided body by `½ a t²`, so the pass keeps
+//! `clearance` between the spheres if, to first order,
+//!
+//! ```text
+//! m̂ · a ≥ 2 (R + clearance - |m|) / t²
+//! ```
+//!
+//! (`R` the two radii). That is the half-space the filter gets in place of the barrier's:
+//! it asks nothing of a pass that misses by enough, and of one that does not, a step
+//! aside, square to the partner's path, not back along it. The prediction is made again
+//! every step.
+
+use glam::Vec3;
+
+/// How far ahead a pass is predicted, s: a partner whose closest approach is later than
+/// this is guarded by the barrier, as a static obstacle is.
+const HORIZON: f32 = 5.0;
+/// Samples of the pass over the horizon, before its closest approach is refined.
+const SAMPLES: usize = 64;
+
+/// The relative motion of a guided body and an unguided partner.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Approach {
+    /// The guided body's centre of mass, m.
+    pub own_centre: Vec3,
+    /// The partner's centre of mass, m.
+    pub partner_centre: Vec3,
+    /// The guided body's velocity less the partner's, m/s.
+    pub relative_velocity: Vec3,
+    /// The partner's estimated acceleration, m/s².
+    pub partner_accel: Vec3,
+}
+
+/// A predicted pass: when its closest approach comes and what it misses by.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Pass {
+    /// From now to the closest approach, s.
+    pub time: f32,
+    /// The guided body's centre less the partner's, then, m.
+    pub miss: Vec3,
+    /// The radii of the two spheres about the centres of mass, m.
+    pub radii: f32,
+}
+
+impl Pass {
+    /// The half-space `normal · a ≥ bound` on the guided body's acceleration (command and
+    /// gravity) that keeps `clearance` between the spheres at the closest approach, and
+    /// its slack there, m: how much more than `clearance` the pass misses by.
+    pub fn constraint(&self, clearance: f32) -> Option<(Vec3, f32, f32)> {
+        let length = self.miss.length();
+        let normal = (length > 0.0).then(|| self.miss / length)?;
+        let slack = length - self.radii - clearance;
+        Some((normal, -2.0 * slack / (self.time * self.time), slack))
+    }
+}
+
+impl Approach {
+    /// The pass of the spheres `own` and `partner` (centre, radius): `None` when their
+    /// centres are nearest now or beyond the horizon (or within `soon` s), or the motion
+    /// is not finite.
+    pub fn pass(&self, own: (Vec3, f32), partner: (Vec3, f32), soon: f32) -> Option<Pass> {
+        // Spheres about the centres of mass that hold the colliders' spheres.
+        let radii = own.0.distance(self.own_centre)
+            + own.1
+            + partner.0.distance(self.partner_centre)
+            + partner.1;
+        let (x, v, a) = (
+            self.own_centre - self.partner_centre,
+            self.relative_velocity,
+            -self.partner_accel,
+        );
+        if !(x.is_finite() && v.is_finite() && a.is_finite()) {
+            return None;
+        }
+        let at = |t: f32| x + v * t + 0.5 * a * t * t;
+        let gap = |t: f32| at(t).length();
+        let step = HORIZON / SAMPLES as f32;
+        let nearest = (0..=SAMPLES)
+            .min_by(|&i, &j| gap(i as f32 * step).total_cmp(&gap(j as f32 * step)))
+            .unwrap_or(0);
+        if nearest == SAMPLES {
+            return None;
+        }
+        let time = refine(
+            &gap,
+            nearest.saturating_sub(1) as f32 * step,
+            (nearest + 1) as f32 * step,
+        );
+        (time > soon).then(|| Pass {
+            time,
+            miss: at(time),
+            radii,
+        })
+    }
+}
+
+/// The time of the least `gap` on `[low, high]`, by golden-section search (the pass is
+/// unimodal within a sample of its nearest).
+fn refine(gap: &impl Fn(f32) -> f32, mut low: f32, mut high: f32) -> f32 {
+    const RATIO: f32 = 0.618_034;
+    for _ in 0..24 {
+        let (a, b) = (high - RATIO * (high - low), low + RATIO * (high - low));
+        if gap(a) <= gap(b) {
+            high = b;
+        } else {
+            low = a;
+        }
+    }
+    0.5 * (low + high)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A ball of 0.3 m at the origin, at rest, and a piece of debris of 0.2 m dropped 6 m
+    /// above it and `offset` to the side, falling at 9.81 m/s².
+    fn debris(offset: f32) -> (Approach, (Vec3, f32), (Vec3, f32)) {
+        let partner_centre = Vec3::new(offset, 6.0, 0.0);
+        let approach = Approach {
+            own_centre: Vec3::ZERO,
+            partner_centre,
+            relative_velocity: Vec3::ZERO,
+            partner_accel: Vec3::new(0.0, -9.81, 0.0),
+        };
+        (approach, (Vec3::ZERO, 0.3), (partner_centre, 0.2))
+    }
+
+    /// Debris that misses by 0.15 m asks nothing of a 0.1 m clearance; debris falling
+    /// 0.3 m beside the centre asks for a step aside, square to its path, of the 0.3 m it
+    /// lacks by the time it passes.
+    #[test]
+    fn a_pass_is_predicted_at_its_closest_approach() {
+        let (past, own, partner) = debris(0.65);
+        let pass = past.pass(own, partner, 0.0).unwrap();
+        let fall = (12.0f32 / 9.81).sqrt();
+        assert!((pass.time - fall).abs() < 1e-3, "{pass:?}");
+        assert!(
+            (pass.miss - Vec3::new(-0.65, 0.0, 0.0)).length() < 1e-3,
+            "{pass:?}"
+        );
+        let (normal, bound, slack) = pass.constraint(0.1).unwrap();
+        assert!(
+            (slack - 0.05).abs() < 1e-3 && bound < 0.0,
+            "{slack} {bound}"
+        );
+        assert!((normal - Vec3::NEG_X).length() < 1e-3);
+
+        let (onto, own, partner) = debris(0.3);
+        let pass = onto.pass(own, partner, 0.0).unwrap();
+        let (normal, bound, slack) = pass.constraint(0.1).unwrap();
+        assert!((slack + 0.3).abs() < 1e-3, "{slack}");
+        // 0.3 m in 1.106 s: 0.49 m/s², away from the debris's line.
+        assert!((bound - 0.6 / (fall * fall)).abs() < 1e-3, "{bound}");
+        assert!(normal.y.abs() < 1e-3 && normal.x < 0.0, "{normal}");
+    }
+
+    /// A collider off its body's centre of mass counts its whole reach about it; a pass
+    /// beyond the horizon, one that is nearest now, or one not finite, is not predicted.
+    #[test]
+    fn offsets_late_and_bad_passes() {
+        let (past, _, partner) = debris(0.65);
+        let off = past
+            .pass((Vec3::new(0.1, 0.0, 0.0), 0.3), partner, 0.0)
+            .unwrap();
+        assert!((off.radii - 0.6).abs() < 1e-6);
+        let (slow, own, partner) = debris(2.0);
+        let slow = Approach {
+            partner_accel: Vec3::new(0.0, -0.1, 0.0),
+            ..slow
+        };
+        assert_eq!(slow.pass(own, partner, 0.0), None);
+        let leaving = Approach {
+            partner_accel: Vec3::ZERO,
+            relative_velocity: Vec3::new(0.0, -1.0, 0.0),
+            ..past
+        };
+        assert_eq!(leaving.pass(own, partner, 1.0 / 60.0), None);
+        let bad = Approach {
+            partner_accel: Vec3::NAN,
+            ..past
+        };
+        assert_eq!(bad.pass(own, partner, 0.0), None);
+    }
+}
