@@ -19,3 +19,4 @@ mod priorities;
 mod properties;
 mod random_scenes;
 mod scenario_files;
+mod unlimited;

@@ -99,14 +99,19 @@ pub(super) struct Own {
 impl Own {
     /// This body's share of a pair's requirement: in proportion to its braking over its
     /// priority; all of it against an unguided or strained partner; between bodies
-    /// without force limits, in proportion to the inverse priorities; and none against a
-    /// partner without a force limit when this body has one.
+    /// without force limits, in proportion to the inverse priorities, strained or not
+    /// (both taking the whole would correct twice the error in one step, which rings in a
+    /// crowd); and none against a partner without a force limit when this body has one.
     fn share(&self, partner: &Partner) -> f32 {
-        let Some(theirs) = partner.priority.filter(|_| !partner.strained) else {
-            return 1.0;
-        };
         let (mine_unlimited, theirs_unlimited) =
             (self.braking.is_infinite(), partner.braking.is_infinite());
+        let both_unlimited = mine_unlimited && theirs_unlimited;
+        let Some(theirs) = partner
+            .priority
+            .filter(|_| !partner.strained || both_unlimited)
+        else {
+            return 1.0;
+        };
         let (mine, theirs) = match (mine_unlimited, theirs_unlimited) {
             (true, true) => (1.0 / self.priority, 1.0 / theirs),
             (true, false) => return 1.0,
