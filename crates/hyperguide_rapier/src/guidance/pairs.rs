@@ -76,9 +76,11 @@ impl Guidance {
                 let other = partners.of(pair, false);
                 let braking = brakings[pair.guided1];
                 let relative_velocity = first.velocity - other.velocity;
-                // An unguided partner in motion may be passing by (see `passing`).
-                let moving = other.velocity != Vec3::ZERO || other.accel != Vec3::ZERO;
-                let approach = (other.priority.is_none() && moving).then_some(Approach {
+                // An unguided partner faster than this body (and than the jitter of a
+                // body at rest) is passing it; a body that approaches something slower
+                // can brake for it, and the barrier guards that (see `passing`).
+                let passing = other.velocity.length() > first.velocity.length().max(PASSING);
+                let approach = (other.priority.is_none() && passing).then_some(Approach {
                     own_centre: first.centre,
                     partner_centre: other.centre,
                     relative_velocity,
@@ -114,6 +116,10 @@ pub(super) enum PairOutcome {
     Docking(f32),
 }
 
+/// The least speed of an unguided partner that is passing a body, m/s: above the jitter
+/// of a body at rest.
+const PASSING: f32 = 0.01;
+
 /// A candidate pair's measurement this step, and what the next step starts from.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct PairSlot {
@@ -130,7 +136,7 @@ pub(super) struct PairSlot {
     pub kept_apart: bool,
     /// An unguided partner's predicted pass, which the safety filter guards in place of
     /// the pair's distance (see [`passing`](super::passing)).
-    pub pass: Option<Pass>,
+    pub pass: Option<[Pass; 2]>,
 }
 
 impl PairSlot {

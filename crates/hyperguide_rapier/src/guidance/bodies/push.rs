@@ -197,15 +197,22 @@ pub(super) fn obstacle_push(
                 _ => turn,
             };
         }
-        // An unguided partner passing by is guarded on its predicted pass: braking along
-        // the normal could move the body into its path.
-        let guarded = match (&guard, slot.pass) {
-            (Some(guard), Some(pass)) => guard.pass(&pass, &partner),
-            (Some(guard), None) => guard.pair(&seen, &partner),
-            (None, _) => None,
-        };
-        if let Some(guarded) = guarded {
-            push.keep(guarded);
+        // An unguided partner passing by is guarded on its predicted passes: braking
+        // along the normal could move the body into its path.
+        let Some(guard) = &guard else { continue };
+        let passes = slot
+            .pass
+            .map(|passes| passes.map(|pass| guard.pass(&pass, &partner)));
+        match passes {
+            Some([Some(first), Some(second)]) => {
+                push.keep(first);
+                push.keep(second);
+            }
+            _ => {
+                if let Some(guarded) = guard.pair(&seen, &partner) {
+                    push.keep(guarded);
+                }
+            }
         }
     }
     push
