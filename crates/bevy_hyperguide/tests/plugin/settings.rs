@@ -175,10 +175,10 @@ fn the_entity_of_lower_priority_gives_way() {
 }
 
 /// `GuidanceInfluence` reaches the guidance: a ball whose straight line passes 0.4 m from
-/// a post, beyond the plugin's `d0` of 0.3 m, never has the post within range; with an
-/// influence of 1 m the pair is measured (the report's closest pass) and the barrier
-/// pushes the ball off its line. Removing the component gives the body the plugin's `d0`
-/// back.
+/// a post, beyond the plugin's `d0` of 0.3 m, flies its line (the safety filter may
+/// measure the post, but nothing pushes); with an influence of 1 m the barrier pushes the
+/// ball off its line, and the report's closest pass is the one flown. Removing the
+/// component gives the body the plugin's `d0` back.
 #[test]
 fn an_entity_keeps_its_own_influence_distance() {
     use bevy_hyperguide::GuidanceInfluence;
@@ -224,8 +224,8 @@ fn an_entity_keeps_its_own_influence_distance() {
         "closest pass: {plain} m with the plugin's d0 (seen {plain_seen}), {wide} m with 1 m (seen {wide_seen})"
     );
     assert!(
-        plain_seen.is_infinite(),
-        "within the plugin's d0: {plain_seen}"
+        (plain - 0.4).abs() < 1e-3,
+        "pushed within the plugin's d0: {plain} (seen {plain_seen})"
     );
     assert!(
         (wide_seen - wide).abs() < 0.01,
