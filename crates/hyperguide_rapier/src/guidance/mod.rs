@@ -10,7 +10,7 @@
 //! | docking | `docking.rs` | each docking body's goal from its station |
 //! | candidates | `candidates.rs` | bring the neighbour list up to date |
 //! | escape | `escape.rs` | routes around static colliders that block the way, and sidesteps |
-//! | pairs | `pairs.rs` | each pair's partner (`partners.rs`, `movers.rs`), every candidate pair measured into its slot, the docking faces allowed to touch |
+//! | pairs | `pairs.rs` | each pair's partner (`partners.rs`, `movers.rs`), every candidate pair measured into its slot, an unguided partner's pass predicted (`passing.rs`), the docking faces allowed to touch |
 //! | bodies | `bodies/` | each body's command from its snapshot and its pairs: the law, the deflection, the limits, the safety filter |
 //! | totals | `totals.rs` | apply the commands, judge progress (`progress.rs`), add up `W` and the report, in a fixed order |
 //!
