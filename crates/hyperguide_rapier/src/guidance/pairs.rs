@@ -177,7 +177,7 @@ pub(super) struct PairMotion {
     pub relative_velocity: Vec3,
     /// Their braking together, m/s² (infinite when either has no force limit).
     pub braking: Option<f32>,
-    /// The pass of an unguided partner in motion.
+    /// How an unguided partner faster than the first body moves past it.
     pub approach: Option<Approach>,
 }
 

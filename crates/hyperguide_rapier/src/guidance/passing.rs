@@ -5,7 +5,7 @@
 //! A piece of debris falling past a body closes on it until it is level with it, and the
 //! barrier then has the body brake along the pair's normal, which points down the
 //! debris's path: the body flees into what would have missed it. So for an unguided
-//! partner the pair stage predicts the pass instead: the two colliders' bounding spheres,
+//! partner passing by, the pair stage predicts the pass instead: the two colliders' bounding spheres,
 //! centred on their bodies' centres of mass (so that neither body's turn moves them), the
 //! partner on its estimated acceleration and, since an estimate is not trusted to open a
 //! gap, again on its velocity alone; the guided body on its velocity. At the pass's
@@ -17,10 +17,11 @@
 //! m̂ · a ≥ 2 (R + clearance - |m|) / t²
 //! ```
 //!
-//! (`R` the two radii). Those two half-spaces take the place of the barrier's:
-//! it asks nothing of a pass that misses by enough, and of one that does not, a step
-//! aside, square to the partner's path, not back along it. The prediction is made again
-//! every step.
+//! (`R` the two radii). Those two half-spaces take the place of the barrier's: they ask
+//! nothing of a pass that misses by enough, and of one that does not, a step aside,
+//! square to the partner's path, not back along it. The prediction is made again every
+//! step, and only for a partner faster than the guided body: one that the body
+//! approaches itself, it can brake for, and the barrier's constraint guards that.
 
 use glam::Vec3;
 
