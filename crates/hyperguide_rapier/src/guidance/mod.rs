@@ -10,8 +10,8 @@
 //! | docking | `docking.rs` | each docking body's goal from its station |
 //! | candidates | `candidates.rs` | bring the neighbour list up to date |
 //! | escape | `escape.rs` | routes around static colliders that block the way, and sidesteps |
-//! | pairs | `pairs.rs` | each pair's partner (`partners.rs`, `movers.rs`), every candidate pair measured into its slot, an unguided partner's pass predicted (`passing.rs`), the docking faces allowed to touch |
-//! | bodies | `bodies/` | each body's command from its snapshot and its pairs: the law, the deflection, the limits, the safety filter |
+//! | pairs | `pairs.rs` | each pair's partner (`partners.rs`, `movers.rs`), every candidate pair measured into its slot, the docking faces allowed to touch |
+//! | bodies | `bodies/` | each body's command from its snapshot and its pairs: the law, the deflection, the limits, the safety filter (an unguided partner's pass predicted in `passing.rs`) |
 //! | totals | `totals.rs` | apply the commands, judge progress (`progress.rs`), add up `W` and the report, in a fixed order |
 //!
 //! `settings.rs` holds the configuration and its checks. The per-slot kernels of the pair

@@ -10,7 +10,6 @@ use rapier3d::parry::query::QueryDispatcher;
 use rapier3d::dynamics::RigidBodySet;
 
 use super::partners::{Partner, Partners};
-use super::passing::{Approach, Pass};
 use super::{Guidance, StepWorld};
 use crate::neighbours::{CandidatePair, CandidateSearch, Neighbours};
 use crate::parallel::for_each_slot;
@@ -75,21 +74,9 @@ impl Guidance {
                 let first = scratch.partners[pair.guided1]?;
                 let other = partners.of(pair, false);
                 let braking = brakings[pair.guided1];
-                let relative_velocity = first.velocity - other.velocity;
-                // An unguided partner faster than this body (and than the jitter of a
-                // body at rest) is passing it; a body that approaches something slower
-                // can brake for it, and the barrier guards that (see `passing`).
-                let passing = other.velocity.length() > first.velocity.length().max(PASSING);
-                let approach = (other.priority.is_none() && passing).then_some(Approach {
-                    own_centre: first.centre,
-                    partner_centre: other.centre,
-                    relative_velocity,
-                    partner_accel: other.accel,
-                });
                 Some(PairMotion {
-                    relative_velocity,
-                    braking: Some(braking + other.braking),
-                    approach,
+                    relative_velocity: first.velocity - other.velocity,
+                    braking: braking + other.braking,
                 })
             },
         );
@@ -116,10 +103,6 @@ pub(super) enum PairOutcome {
     Docking(f32),
 }
 
-/// The least speed of an unguided partner that is passing a body, m/s: above the jitter
-/// of a body at rest.
-const PASSING: f32 = 0.01;
-
 /// A candidate pair's measurement this step, and what the next step starts from.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct PairSlot {
@@ -134,9 +117,6 @@ pub(super) struct PairSlot {
     pub clear: f32,
     /// This step, `clear` proved the pair beyond the exact range without a query.
     pub kept_apart: bool,
-    /// An unguided partner's predicted pass, which the safety filter guards in place of
-    /// the pair's distance (see [`passing`](super::passing)).
-    pub pass: Option<[Pass; 2]>,
 }
 
 impl PairSlot {
@@ -147,7 +127,6 @@ impl PairSlot {
         axis: Vec3::ZERO,
         clear: f32::NEG_INFINITY,
         kept_apart: false,
-        pass: None,
     };
 }
 
@@ -176,9 +155,7 @@ pub(super) struct PairMotion {
     /// The first body's velocity less the other's, m/s.
     pub relative_velocity: Vec3,
     /// Their braking together, m/s² (infinite when either has no force limit).
-    pub braking: Option<f32>,
-    /// How an unguided partner faster than the first body moves past it.
-    pub approach: Option<Approach>,
+    pub braking: f32,
 }
 
 /// Measures every listed pair into its slot (on rayon's pool if asked), each under its
@@ -200,8 +177,7 @@ fn measure_slots(
         let safety_distance = match motion {
             Some(PairMotion {
                 relative_velocity,
-                braking: Some(braking),
-                ..
+                braking,
             }) if context.safety.enabled => {
                 context
                     .safety
@@ -250,18 +226,6 @@ fn measure_slots(
                 slot.outcome = estimate();
             }
         }
-        let guarded = matches!(
-            slot.outcome,
-            PairOutcome::Within(_) | PairOutcome::Near { .. }
-        );
-        // Within two steps of its closest approach a pass is the barrier's again.
-        slot.pass = motion
-            .and_then(|m| m.approach)
-            .filter(|_| guarded && context.safety.enabled)
-            .and_then(|approach| {
-                let (own, partner) = neighbours.spheres(pair)?;
-                approach.pass(own, partner, 2.0 * context.dt)
-            });
         (slot.force, slot.energy) = match slot.outcome {
             PairOutcome::Within(separation) => (
                 barrier.pair_force(separation.distance, separation.normal),

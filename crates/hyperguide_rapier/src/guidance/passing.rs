@@ -5,7 +5,7 @@
 //! A piece of debris falling past a body closes on it until it is level with it, and the
 //! barrier then has the body brake along the pair's normal, which points down the
 //! debris's path: the body flees into what would have missed it. So for an unguided
-//! partner passing by, the pair stage predicts the pass instead: the two colliders' bounding spheres,
+//! partner passing by, the body stage predicts the pass instead: the two colliders' bounding spheres,
 //! centred on their bodies' centres of mass (so that neither body's turn moves them), the
 //! partner on its estimated acceleration and, since an estimate is not trusted to open a
 //! gap, again on its velocity alone; the guided body on its velocity. At the pass's
@@ -24,6 +24,17 @@
 //! approaches itself, it can brake for, and the barrier's constraint guards that.
 
 use glam::Vec3;
+
+/// The least speed of an unguided partner that is passing a body, m/s: above the jitter
+/// of a body at rest.
+const PASSING: f32 = 0.01;
+
+/// Whether an unguided partner moving at `partner_velocity` is passing a body moving at
+/// `own_velocity`: it is faster (and faster than a body at rest jitters). A body that
+/// approaches something slower can brake for it, and the barrier guards that.
+pub(super) fn is_passing(own_velocity: Vec3, partner_velocity: Vec3) -> bool {
+    partner_velocity.length() > own_velocity.length().max(PASSING)
+}
 
 /// How far ahead a pass is predicted, s: a partner whose closest approach is later than
 /// this is guarded by the barrier, as a static obstacle is.

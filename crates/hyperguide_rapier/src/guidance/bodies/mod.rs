@@ -62,6 +62,7 @@ impl Guidance {
                 },
                 world.dt,
                 |k, second| partners.of(&neighbours.pairs[k], second),
+                |k| neighbours.spheres(&neighbours.pairs[k]),
             );
             evaluate(&guided[i], snapshot, &push, &body_world, &tolerances)
         });

@@ -8,7 +8,7 @@ use hyperguide_field::{Deflection, ObstacleWrench, Safety};
 
 use super::super::pairs::{PairOutcome, PairSlot};
 use super::super::partners::Partner;
-use super::super::passing::Pass;
+use super::super::passing::{Approach, Pass, is_passing};
 use super::super::snapshot::Snapshot;
 
 /// The safety filter keeps at most this many pairs per body, the most urgent (the least
@@ -69,6 +69,9 @@ impl Push {
         }
     }
 }
+
+/// A pair's two bounding spheres, (centre, radius) each: this body's collider's first.
+pub(super) type Spheres = ((Vec3, f32), (Vec3, f32));
 
 /// One pair as seen from this body: the normal points toward it.
 #[derive(Clone, Copy)]
@@ -136,7 +139,8 @@ impl Own {
 /// point; the turn rates of its closing pairs within the deflection's range (exact within
 /// `d0`, from the bounding spheres beyond); and its pairs for the safety filter, with their
 /// closing speeds at the witness points, ranked by urgency. `partner_of(k, second)` is
-/// pair `k`'s partner.
+/// pair `k`'s partner, and `spheres_of(k)` its colliders' bounding spheres (centre,
+/// radius), for the pass of an unguided partner.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn obstacle_push(
     pairs: &[(usize, bool)],
@@ -147,6 +151,7 @@ pub(super) fn obstacle_push(
     own: Own,
     dt: f32,
     partner_of: impl Fn(usize, bool) -> Partner,
+    spheres_of: impl Fn(usize) -> Option<Spheres>,
 ) -> Push {
     let guard = safety.enabled.then_some(Guard {
         snap,
@@ -200,25 +205,40 @@ pub(super) fn obstacle_push(
         // An unguided partner passing by is guarded on its predicted passes: braking
         // along the normal could move the body into its path.
         let Some(guard) = &guard else { continue };
-        let passes = slot
-            .pass
-            .map(|passes| passes.map(|pass| guard.pass(&pass, &partner)));
-        match passes {
-            Some([Some(first), Some(second)]) => {
-                push.keep(first);
-                push.keep(second);
-            }
-            _ => {
-                if let Some(guarded) = guard.pair(&seen, &partner) {
-                    push.keep(guarded);
-                }
-            }
+        if let Some(passes) = guard.passes(&partner, || spheres_of(k)) {
+            passes.into_iter().for_each(|guarded| push.keep(guarded));
+        } else if let Some(guarded) = guard.pair(&seen, &partner) {
+            push.keep(guarded);
         }
     }
     push
 }
 
 impl Guard<'_> {
+    /// The constraints of an unguided partner passing this body, on its two predicted
+    /// passes (see [`passing`](super::super::passing)); `None` when the partner is not
+    /// passing or its pass is not predicted, and the barrier's constraint guards it.
+    fn passes(
+        &self,
+        partner: &Partner,
+        spheres: impl FnOnce() -> Option<Spheres>,
+    ) -> Option<[Guarded; 2]> {
+        let state = &self.snap.state;
+        if partner.priority.is_some() || !is_passing(state.velocity, partner.velocity) {
+            return None;
+        }
+        let (own, theirs) = spheres()?;
+        let approach = Approach {
+            own_centre: state.position,
+            partner_centre: partner.centre,
+            relative_velocity: state.velocity - partner.velocity,
+            partner_accel: partner.accel,
+        };
+        // Within two steps of its closest approach a pass is the barrier's again.
+        let [first, second] = approach.pass(own, theirs, 2.0 * self.dt)?;
+        Some([self.pass(&first, partner)?, self.pass(&second, partner)?])
+    }
+
     /// The constraint a predicted pass puts on the body (see [`Pass::constraint`]): on its
     /// centre of mass, so the torque has no part in it, with a step's travel added to the
     /// margin. Its slack is per second to the pass, to rank it with the pairs' speeds.
