@@ -7,8 +7,9 @@
 //!
 //! `--quick` stops at N = 1,000 and times fewer steps. The full run goes to N = 100,000.
 //! `--parallel N` repeats the parallel table's row for N bodies five times, for a median
-//! on a noisy machine. `--profile N [--floor | --balls]` only steps the mixed lattice of N bodies (60 steps,
-//! then 100; on the floor, or balls only, if asked), for `valgrind --tool=callgrind`.
+//! on a noisy machine. `--profile N [--floor | --balls | --resting]` only steps the mixed
+//! lattice of N bodies (160 steps, or `--steps S`; on the floor, balls only, or at rest for
+//! 300 steps, if asked), for `valgrind --tool=callgrind`.
 
 #[path = "../benches/support/mod.rs"]
 mod support;
@@ -64,6 +65,7 @@ fn main() {
     }
     lattice_table(sizes, steps_at);
     floor_table(sizes, steps_at);
+    resting_table(sizes, steps_at);
     plain_law_table(sizes, steps_at);
     parallel_table(cores, sizes.iter().filter(|&&n| n >= 1000), steps_at);
     peer_table(quick);
@@ -77,11 +79,19 @@ fn profile(n: usize, args: &[String]) {
         LatticeShapes::MixedOnFloor
     } else if args.iter().any(|a| a == "--balls") {
         LatticeShapes::Balls
+    } else if args.iter().any(|a| a == "--resting") {
+        LatticeShapes::MixedAtRest
     } else {
         LatticeShapes::Mixed
     };
     let mut world = support::scene(n, shapes);
-    for _ in 0..159 {
+    // At rest, rapier puts the bodies to sleep after 2 s (120 steps).
+    let steps = match args.iter().position(|a| a == "--steps") {
+        Some(at) => args.get(at + 1).and_then(|s| s.parse().ok()).unwrap_or(160),
+        None if shapes == LatticeShapes::MixedAtRest => 300,
+        None => 160,
+    };
+    for _ in 1..steps {
         world.step();
     }
     let report = world.step().clone();
@@ -93,6 +103,12 @@ fn profile(n: usize, args: &[String]) {
         count(|b| b.escaping),
         count(|b| b.stalled),
     );
+    let asleep = world
+        .world
+        .bodies
+        .iter()
+        .filter(|(_, body)| body.is_sleeping())
+        .count();
     let contacts = world
         .world
         .narrow_phase
@@ -100,7 +116,7 @@ fn profile(n: usize, args: &[String]) {
         .filter(|pair| pair.has_any_active_contact())
         .count();
     println!(
-        "{n} bodies: {moving} moving, {escaping} escaping, {stalled} stalled; {} candidate pairs, {} within d0, {} kept apart by their motion bound, closest {:.3} m; {contacts} rapier contact pairs",
+        "{n} bodies: {moving} moving, {asleep} asleep, {escaping} escaping, {stalled} stalled; {} candidate pairs, {} within d0, {} kept apart by their motion bound, closest {:.3} m; {contacts} rapier contact pairs",
         report.candidate_pairs,
         report.pairs_evaluated,
         report.pairs_kept_apart,
@@ -181,6 +197,31 @@ fn floor_table(sizes: &[usize], steps_at: impl Fn(usize) -> usize) {
             "| {n} | {:.2} | {:.2} | {} | {} | {:.2} |",
             t.candidates_per_body,
             t.within_per_body,
+            ms(rapier),
+            ms(guidance),
+            guidance / rapier
+        );
+    }
+}
+
+/// Idle bodies at rest at their goals: rapier has them asleep, and skips them.
+fn resting_table(sizes: &[usize], steps_at: impl Fn(usize) -> usize) {
+    println!("\n## A third scene: bodies at rest at their goals, apart (rapier has them asleep)\n");
+    println!("| N | asleep | rapier step (ms) | guidance (ms) | guidance / rapier |");
+    println!("|---|---|---|---|---|");
+    for &n in sizes.iter().filter(|&&n| (1000..=10_000).contains(&n)) {
+        // rapier puts a body to sleep after 2 s at rest.
+        let t = lockstep(
+            n,
+            LatticeShapes::MixedAtRest,
+            &[Variant::Serial],
+            180,
+            steps_at(n),
+        );
+        let (rapier, guidance) = (median(&t.rapier), median(&t.guidance[0]));
+        println!(
+            "| {n} | {:.3} | {} | {} | {:.2} |",
+            t.asleep,
             ms(rapier),
             ms(guidance),
             guidance / rapier

@@ -23,6 +23,8 @@ pub enum LatticeShapes {
     Balls,
     /// The mixed shapes in one layer on a floor, under gravity (see [`floor_lattice`]).
     MixedOnFloor,
+    /// The mixed shapes at rest at their goals, apart (see [`resting_lattice`]).
+    MixedAtRest,
 }
 
 /// `count` bodies of 1 kg on a cubic grid of [`LATTICE_SPACING`], each jittered by up to
@@ -47,7 +49,9 @@ pub fn lattice(count: usize, shapes: LatticeShapes, seed: u64) -> Scenario {
             );
             let shear = if k % 2 == 0 { 1.0 } else { -1.0 };
             let kind = match shapes {
-                LatticeShapes::Mixed | LatticeShapes::MixedOnFloor => (i + j + k) % 3,
+                LatticeShapes::Mixed | LatticeShapes::MixedOnFloor | LatticeShapes::MixedAtRest => {
+                    (i + j + k) % 3
+                }
                 LatticeShapes::Balls => 1,
             };
             let start = PoseSpec {
@@ -82,6 +86,36 @@ pub fn lattice(count: usize, shapes: LatticeShapes, seed: u64) -> Scenario {
         },
         ..Scenario::new(format!("lattice-{count}"), gains, barrier, bodies)
     }
+}
+
+/// The spacing of [`resting_lattice`], m: every gap is wider than `d0`, and the closest
+/// neighbours (a beam's end and a ball, a capsule's end and a ball: 0.55 m) are listed as
+/// candidates.
+pub const RESTING_SPACING: f32 = 1.0;
+
+/// [`lattice`]'s mixed bodies at rest at their goals, [`RESTING_SPACING`] apart: idle
+/// units at their posts, with no pair within `d0`. rapier puts them to sleep after its
+/// `time_until_sleep` (2 s), and a guidance step then has nothing new to compute.
+#[must_use]
+pub fn resting_lattice(count: usize) -> Scenario {
+    let side = (1..).find(|s| s * s * s >= count).unwrap_or(1);
+    let bodies = (0..count)
+        .map(|n| {
+            let (i, j, k) = (n % side, (n / side) % side, n / (side * side));
+            let post = PoseSpec {
+                position: RESTING_SPACING * Vec3::new(i as f32, j as f32, k as f32),
+                rotation: Quat::IDENTITY,
+            };
+            body(n, mixed_shape((i + j + k) % 3), post, post, false)
+        })
+        .collect();
+    let mut scenario = lattice(0, LatticeShapes::Mixed, 0);
+    scenario.name = format!("resting-lattice-{count}");
+    scenario.description = format!(
+        "{count} bodies at rest at their goals, {RESTING_SPACING} m apart (benchmark scene)."
+    );
+    scenario.bodies = bodies;
+    scenario
 }
 
 /// The name of [`floor_lattice`]'s floor, which the guidance's filter leaves out.

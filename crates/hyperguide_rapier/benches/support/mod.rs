@@ -4,7 +4,9 @@
 
 #![allow(dead_code, reason = "the bench and the report each use a part")]
 
-pub use hyperguide_testing::lattice::{FLOOR, LatticeShapes, floor_lattice, lattice};
+pub use hyperguide_testing::lattice::{
+    FLOOR, LatticeShapes, floor_lattice, lattice, resting_lattice,
+};
 
 use std::borrow::Cow;
 use std::collections::HashMap;
@@ -39,6 +41,7 @@ pub fn scene(count: usize, shapes: LatticeShapes) -> ScenarioWorld {
     let scenario = match shapes {
         LatticeShapes::Mixed if count == 7 => truss(),
         LatticeShapes::MixedOnFloor => floor_lattice(count, 7),
+        LatticeShapes::MixedAtRest => resting_lattice(count),
         _ => lattice(count, shapes, 7),
     };
     let mut world = scenario.build().expect("the benchmark scenes build");
@@ -83,6 +86,8 @@ pub struct Timings {
     pub within_per_body: f64,
     /// Steps whose neighbour list was rebuilt, of the timed ones.
     pub rebuilds: usize,
+    /// The share of the first variant's bodies that rapier has asleep at the end.
+    pub asleep: f64,
 }
 
 /// Runs one world per variant in lockstep, from the same scene, so that every variant
@@ -111,6 +116,7 @@ pub fn lockstep(
         candidates_per_body: 0.0,
         within_per_body: 0.0,
         rebuilds: 0,
+        asleep: 0.0,
     };
     let bodies = worlds[0].bodies.len() as f64;
     for step in 0..warmup + steps {
@@ -138,6 +144,12 @@ pub fn lockstep(
     }
     timings.candidates_per_body /= steps as f64;
     timings.within_per_body /= steps as f64;
+    let sleeping = worlds[0]
+        .world
+        .bodies
+        .iter()
+        .filter(|(_, b)| b.is_sleeping());
+    timings.asleep = sleeping.count() as f64 / bodies;
     timings
 }
 
