@@ -44,7 +44,7 @@ use crate::error::{GuidanceError, ParameterScope};
 use crate::escape::{Escape, EscapeState};
 use crate::neighbours::{CandidateSearch, Neighbours, ObstacleFilter};
 use crate::report::{GoalBlock, StallEvent, StepReport, record_stall};
-use bodies::BodyStep;
+use bodies::BodySlot;
 use goals::GoalCheck;
 use movers::Movers;
 use pairs::PairSlot;
@@ -78,7 +78,7 @@ struct StepScratch {
     brakings: Vec<f32>,
     /// Each body as its partners see it (`None` if it could not be read).
     partners: Vec<Option<Partner>>,
-    body_steps: Vec<BodyStep>,
+    body_steps: Vec<BodySlot>,
     /// The bounding spheres of the bodies sidestepping, for the escape stage.
     sidestepping: Vec<(Vec3, f32)>,
 }

@@ -69,7 +69,7 @@ impl Guidance {
 }
 
 /// The state of one guided body this step, read from rapier.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct Snapshot {
     pub state: BodyState,
     pub mass: MassProperties,
@@ -153,6 +153,20 @@ pub(super) fn replace_applied(body: &mut RigidBody, previous: Wrench, next: Wren
     if wake && body.is_sleeping() {
         body.wake_up(true);
     }
+}
+
+/// Whether [`replace_applied`] would leave the body as it is: nothing asks to wake it, and
+/// its force and torque accumulators would come out as they are (as numbers).
+pub(super) fn leaves_unchanged(
+    body: &RigidBody,
+    previous: Wrench,
+    next: Wrench,
+    wake: bool,
+) -> bool {
+    let (force, torque) = (body.user_force(), body.user_torque());
+    !wake
+        && force - previous.force + next.force == force
+        && torque - previous.torque + next.torque == torque
 }
 
 /// The goal of a body's centre of mass, from a goal for its frame (the pose a user places

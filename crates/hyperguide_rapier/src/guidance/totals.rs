@@ -4,10 +4,10 @@
 use rapier3d::dynamics::RigidBodySet;
 use rapier3d::geometry::{Collider, ColliderSet};
 
-use super::bodies::BodyStep;
+use super::bodies::BodySlot;
 use super::pairs::{PairOutcome, PairSlot};
 use super::settings::Tolerances;
-use super::snapshot::replace_applied;
+use super::snapshot::{leaves_unchanged, replace_applied};
 use super::{Guidance, GuidedBody};
 use crate::neighbours::Neighbours;
 use crate::report::{ColliderPair, StallEvent, StallReason, StepReport, record_stall};
@@ -92,14 +92,16 @@ fn pair_totals(
 fn apply_and_total(
     report: &mut StepReport,
     guided: &mut [GuidedBody],
-    steps: &[BodyStep],
+    steps: &[BodySlot],
     bodies: &mut RigidBodySet,
     tolerances: &Tolerances,
     dt: f32,
     stall_history: &mut Vec<StallEvent>,
 ) -> f64 {
     let mut energy = 0.0f64;
-    for (guided, step) in guided.iter_mut().zip(steps) {
+    for (guided, slot) in guided.iter_mut().zip(steps) {
+        let step = &slot.step;
+        report.quiet_bodies += usize::from(slot.reused);
         let mut body_report = step.report;
         let was_stalled = guided.progress.stalled;
         body_report.stalled = guided.progress.judge(&body_report, step, tolerances, dt);
@@ -124,13 +126,17 @@ fn apply_and_total(
         }
 
         // A settled body may sleep, unless an obstacle presses on it: it must be awake
-        // to make way.
-        replace_applied(
-            &mut bodies[guided.handle],
-            guided.applied,
-            step.applied,
-            !step.settled || step.pressed,
-        );
+        // to make way. A body whose accumulators would not change is not touched, so that
+        // rapier does not count it as modified (and wake its island's bookkeeping).
+        let wake = !step.settled || step.pressed;
+        if !leaves_unchanged(&bodies[guided.handle], guided.applied, step.applied, wake) {
+            replace_applied(
+                &mut bodies[guided.handle],
+                guided.applied,
+                step.applied,
+                wake,
+            );
+        }
         guided.applied = step.applied;
         // A body that could not meet its constraints, or had to leave some out, leaves
         // its partners the whole of their pairs' requirement next step.

@@ -17,6 +17,7 @@ mod passing;
 mod paths;
 mod priorities;
 mod properties;
+mod quiet;
 mod random_scenes;
 mod scenario_files;
 mod unlimited;

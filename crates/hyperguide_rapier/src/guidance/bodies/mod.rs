@@ -1,6 +1,6 @@
 //! The body stage: each guided body's command from its snapshot and its pairs' pushes, in
 //! four parts, each in its own file; the kernel is shared by the serial and the parallel
-//! path.
+//! path. A quiet body (`quiet.rs`) keeps last step's command.
 //!
 //! | part | file | what |
 //! |---|---|---|
@@ -12,6 +12,7 @@
 mod arrival;
 mod command;
 mod push;
+mod quiet;
 mod safety;
 
 use glam::Vec3;
@@ -23,9 +24,10 @@ use super::settings::Tolerances;
 use super::snapshot::Snapshot;
 use super::{Guidance, GuidedBody, StepWorld};
 use crate::escape::pushes_back;
-use crate::parallel::fill;
+use crate::parallel::for_each_slot;
 use crate::report::BodyReport;
 use push::{Own, Push, obstacle_push};
+use quiet::{Inputs, may_be_quiet};
 
 impl Guidance {
     /// The body stage: each body's command from its snapshot and its pairs' pushes (in
@@ -44,14 +46,25 @@ impl Guidance {
         let scratch = &mut self.scratch;
         let (readings, brakings) = (&scratch.readings, &scratch.brakings);
         let partners = Partners::new(&scratch.partners, &self.movers, world, bodies);
-        scratch.body_steps.resize(guided.len(), BodyStep::scratch());
-        fill(self.config.parallel, &mut scratch.body_steps, |i| {
+        scratch.body_steps.resize(guided.len(), BodySlot::empty());
+        for_each_slot(self.config.parallel, &mut scratch.body_steps, |i, slot| {
             // Every reading is a snapshot once the unguidable bodies are dropped.
             let Ok(snapshot) = &readings[i] else {
-                return BodyStep::scratch();
+                *slot = BodySlot::empty();
+                return;
             };
+            let pairs = neighbours.pairs_of(i);
+            let may_be_quiet = may_be_quiet(snapshot, pairs.iter().map(|&(k, _)| &pair_slots[k]));
+            slot.reused = may_be_quiet
+                && slot.has_inputs
+                && slot.inputs.as_ref().is_some_and(|inputs| {
+                    inputs.unchanged(&guided[i], snapshot, &body_world, &tolerances)
+                });
+            if slot.reused {
+                return;
+            }
             let push = obstacle_push(
-                neighbours.pairs_of(i),
+                pairs,
                 pair_slots,
                 snapshot,
                 &deflection,
@@ -64,8 +77,40 @@ impl Guidance {
                 |k, second| partners.of(&neighbours.pairs[k], second),
                 |k| neighbours.spheres(&neighbours.pairs[k]),
             );
-            evaluate(&guided[i], snapshot, &push, &body_world, &tolerances)
+            slot.step = evaluate(&guided[i], snapshot, &push, &body_world, &tolerances);
+            slot.has_inputs = may_be_quiet;
+            if may_be_quiet {
+                let inputs = Inputs::of(&guided[i], snapshot, &body_world, &tolerances);
+                match &mut slot.inputs {
+                    Some(kept) => **kept = inputs,
+                    None => slot.inputs = Some(Box::new(inputs)),
+                }
+            }
         });
+    }
+}
+
+/// One body's part of the body stage, kept from one step to the next.
+#[derive(Clone, Debug)]
+pub(super) struct BodySlot {
+    pub step: BodyStep,
+    /// What `step` was computed from, if `has_inputs` (the body may be quiet, see
+    /// [`Inputs`]). Boxed, so that the slots of moving bodies stay small, and kept once
+    /// made, so that steady steps do not allocate.
+    inputs: Option<Box<Inputs>>,
+    has_inputs: bool,
+    /// `step` is last step's: the body is quiet.
+    pub reused: bool,
+}
+
+impl BodySlot {
+    fn empty() -> Self {
+        Self {
+            step: BodyStep::scratch(),
+            inputs: None,
+            has_inputs: false,
+            reused: false,
+        }
     }
 }
 

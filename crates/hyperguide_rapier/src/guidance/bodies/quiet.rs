@@ -1,0 +1,99 @@
+//! Quiet bodies (SPEC §8): at rest to the bit (as rapier leaves a body it has put to
+//! sleep), with no pair in range, and nothing about them changed since last step. Their
+//! command is a function of what [`Inputs`] holds, so last step's is reused instead of
+//! computed again.
+
+use glam::Vec3;
+use hyperguide_field::Goal;
+use rapier3d::dynamics::RigidBodyHandle;
+
+use super::super::GuidedBody;
+use super::super::pairs::{PairOutcome, PairSlot};
+use super::super::settings::{BodySettings, Tolerances};
+use super::super::snapshot::Snapshot;
+use super::BodyWorld;
+use crate::docking::DockingReport;
+use crate::report::GoalBlock;
+
+/// Everything a body's command is computed from when none of its pairs is in range (its
+/// push is empty). Floats compare as numbers: `-0.0` equals `0.0`.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Inputs {
+    handle: RigidBodyHandle,
+    snapshot: Snapshot,
+    goal: Goal,
+    settings: BodySettings,
+    sub_goal: Option<Vec3>,
+    escape_switches: u32,
+    no_route: bool,
+    goal_block: Option<GoalBlock>,
+    docking: Option<DockingReport>,
+    gravity: Vec3,
+    substep_dt: f32,
+    tolerances: Tolerances,
+}
+
+/// Whether a body may be quiet: exactly at rest (a moving body's inputs change every step,
+/// and are not worth keeping), and none of its `pairs` in range.
+pub(super) fn may_be_quiet<'a>(
+    snapshot: &Snapshot,
+    mut pairs: impl Iterator<Item = &'a PairSlot>,
+) -> bool {
+    let state = &snapshot.state;
+    state.velocity == Vec3::ZERO
+        && state.angular_velocity == Vec3::ZERO
+        && !pairs.any(|slot| {
+            matches!(
+                slot.outcome,
+                PairOutcome::Within(_) | PairOutcome::Near { .. }
+            )
+        })
+}
+
+impl Inputs {
+    /// What a body's command this step is computed from.
+    pub fn of(
+        guided: &GuidedBody,
+        snapshot: &Snapshot,
+        world: &BodyWorld,
+        tolerances: &Tolerances,
+    ) -> Self {
+        Self {
+            handle: guided.handle,
+            snapshot: *snapshot,
+            goal: guided.goal,
+            settings: guided.settings,
+            sub_goal: guided.escape.sub_goal(),
+            escape_switches: guided.escape.switches,
+            no_route: guided.escape.no_route,
+            goal_block: guided.goal_block,
+            docking: guided.docking.as_ref().map(|d| d.report),
+            gravity: world.gravity,
+            substep_dt: world.substep_dt,
+            tolerances: *tolerances,
+        }
+    }
+
+    /// Whether the command is computed from these inputs this step too (compared where
+    /// they are, without a copy; the snapshot first, as the likeliest to differ).
+    pub fn unchanged(
+        &self,
+        guided: &GuidedBody,
+        snapshot: &Snapshot,
+        world: &BodyWorld,
+        tolerances: &Tolerances,
+    ) -> bool {
+        self.snapshot == *snapshot
+            && self.handle == guided.handle
+            && self.goal == guided.goal
+            && self.settings == guided.settings
+            && self.sub_goal == guided.escape.sub_goal()
+            && self.escape_switches == guided.escape.switches
+            && self.no_route == guided.escape.no_route
+            && self.goal_block == guided.goal_block
+            && self.docking == guided.docking.as_ref().map(|d| d.report)
+            && self.gravity == world.gravity
+            && self.substep_dt == world.substep_dt
+            && self.tolerances == *tolerances
+    }
+}

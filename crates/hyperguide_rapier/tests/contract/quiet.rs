@@ -1,0 +1,127 @@
+//! Quiet bodies (SPEC §5): a body at rest to the bit, with no pair in range and nothing
+//! changed, keeps last step's command; anything that changes what the command is computed
+//! from ends it, and the body is guided as before.
+
+use glam::Vec3;
+use hyperguide_rapier::{Guidance, StepReport};
+use hyperguide_testing::{self as common, ball, free_space, goal};
+use rapier3d::prelude::*;
+
+/// One physics step: the guidance, then rapier.
+fn step(guidance: &mut Guidance, world: &mut PhysicsWorld) -> StepReport {
+    let report = guidance.step_world(world).clone();
+    world.step();
+    report
+}
+
+/// Two balls at rest at their goals, 2 m apart, stepped until rapier has them asleep (it
+/// waits 2 s).
+fn asleep() -> (PhysicsWorld, Guidance, [RigidBodyHandle; 2]) {
+    let mut world = free_space();
+    let bodies = [
+        ball(&mut world, Vec3::ZERO),
+        ball(&mut world, 2.0 * Vec3::X),
+    ];
+    let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
+    for (&handle, x) in bodies.iter().zip([0.0, 2.0]) {
+        guidance
+            .register(&world.bodies, handle, goal(x, 0.0, 0.0))
+            .unwrap();
+    }
+    let mut report = StepReport::default();
+    for _ in 0..180 {
+        report = step(&mut guidance, &mut world);
+    }
+    assert!(bodies.iter().all(|&h| world.bodies[h].is_sleeping()));
+    assert_eq!(
+        report.quiet_bodies, 2,
+        "asleep at their goals, nothing changed"
+    );
+    (world, guidance, bodies)
+}
+
+#[test]
+fn a_quiet_body_given_a_new_goal_goes_to_it() {
+    let (mut world, mut guidance, [first, _]) = asleep();
+    guidance.set_goal(first, goal(0.0, 0.6, 0.0)).unwrap();
+    let report = step(&mut guidance, &mut world);
+    assert_eq!(report.quiet_bodies, 1, "the other is still quiet");
+    let moved = report.body(first).unwrap();
+    assert!(moved.commanded_accel.y > 0.0, "{moved:?}");
+    assert!(!world.bodies[first].is_sleeping(), "the guidance woke it");
+    let mut report = report;
+    for _ in 0..1200 {
+        report = step(&mut guidance, &mut world);
+    }
+    let arrived = report.body(first).unwrap();
+    assert!(arrived.converged, "{arrived:?}");
+}
+
+/// rapier moves a sleeping body the user places without waking it; the guidance sees the
+/// new pose and brings it back.
+#[test]
+fn a_quiet_body_the_user_moves_is_guided_back() {
+    let (mut world, mut guidance, [first, _]) = asleep();
+    world.bodies[first].set_translation(Vec3::new(0.3, 0.0, 0.0), false);
+    let report = step(&mut guidance, &mut world);
+    assert_eq!(report.quiet_bodies, 1);
+    let moved = report.body(first).unwrap();
+    assert!((moved.position_error - 0.3).abs() < 1e-6, "{moved:?}");
+    assert!(moved.commanded_accel.x < 0.0, "{moved:?}");
+    let mut report = report;
+    for _ in 0..1200 {
+        report = step(&mut guidance, &mut world);
+    }
+    assert!(report.body(first).unwrap().converged);
+    assert!(world.bodies[first].translation().length() < 0.01);
+}
+
+/// A quiet body whose neighbour comes within `d0` is pushed again: the pair in range ends
+/// the quiet.
+#[test]
+fn a_quiet_body_is_pushed_by_a_neighbour_that_comes_close() {
+    let (mut world, mut guidance, [first, second]) = asleep();
+    // The balls' surfaces end up 0.4 m apart, within d0 = 0.5 m.
+    guidance.set_goal(second, goal(0.9, 0.0, 0.0)).unwrap();
+    let mut pushed = false;
+    for _ in 0..1200 {
+        let report = step(&mut guidance, &mut world);
+        let held = report.body(first).unwrap();
+        pushed |= held.commanded_accel.x < 0.0;
+    }
+    assert!(pushed, "the barrier never pushed the first ball");
+    assert!(
+        world.bodies[first].translation().x < -1e-3,
+        "the first ball did not make way: {}",
+        world.bodies[first].translation()
+    );
+}
+
+/// A body rapier put to sleep within its tolerances, short of its goal, whose tolerances are
+/// then tightened: its force is what it was, but it is no longer settled, so the guidance
+/// wakes it to go on.
+#[test]
+fn a_quiet_body_short_of_tightened_tolerances_is_woken() {
+    let mut world = free_space();
+    let body = ball(&mut world, Vec3::new(0.0008, 0.0, 0.0));
+    let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
+    guidance
+        .register(&world.bodies, body, goal(0.0, 0.0, 0.0))
+        .unwrap();
+    let mut report = StepReport::default();
+    for _ in 0..600 {
+        report = step(&mut guidance, &mut world);
+    }
+    assert!(world.bodies[body].is_sleeping());
+    assert_eq!(report.quiet_bodies, 1);
+    let error = report.body(body).unwrap().position_error;
+    assert!(error > 0.0, "it fell asleep short of its goal");
+    let tolerances = hyperguide_rapier::Tolerances {
+        position: 0.5 * error,
+        ..guidance.config().tolerances
+    };
+    guidance.set_tolerances(tolerances).unwrap();
+    let report = guidance.step_world(&mut world).clone();
+    assert_eq!(report.quiet_bodies, 0, "its tolerances changed");
+    assert!(!world.bodies[body].is_sleeping(), "not woken: {report:?}");
+}
