@@ -43,10 +43,14 @@ struct Timing {
     guidance_start: Option<Instant>,
     rapier_start: Option<Instant>,
     guidance_ms: f64,
+    /// The adapter's own step within `guidance_ms`.
+    step_ms: f64,
     rapier_ms: f64,
     frames: usize,
-    /// Per timed frame: (frame, guidance, rapier) ms.
-    samples: Vec<(f64, f64, f64)>,
+    /// The telemetry's step count at the last frame, to tell a new step.
+    steps: u64,
+    /// Per timed frame: (frame, guidance, rapier, the adapter's step) ms.
+    samples: Vec<(f64, f64, f64, f64)>,
     worst_error: f32,
     contact_steps: u64,
 }
@@ -88,6 +92,7 @@ fn turn_goals(clock: Res<Clock>, mut goals: Query<(&Home, &mut GuidanceGoal)>) {
 fn frame_start(mut timing: ResMut<Timing>) {
     timing.frame_start = Some(Instant::now());
     timing.guidance_ms = 0.0;
+    timing.step_ms = 0.0;
     timing.rapier_ms = 0.0;
 }
 
@@ -101,6 +106,7 @@ fn frame_end(mut timing: ResMut<Timing>) {
             start.elapsed().as_secs_f64() * 1e3,
             timing.guidance_ms,
             timing.rapier_ms,
+            timing.step_ms,
         );
         timing.samples.push(sample);
     }
@@ -113,6 +119,10 @@ fn guidance_start(mut timing: ResMut<Timing>) {
 fn guidance_end(mut timing: ResMut<Timing>, telemetry: Res<GuidanceTelemetry>, clock: Res<Clock>) {
     if let Some(start) = timing.guidance_start.take() {
         timing.guidance_ms += start.elapsed().as_secs_f64() * 1e3;
+    }
+    if telemetry.steps != timing.steps {
+        timing.steps = telemetry.steps;
+        timing.step_ms += telemetry.step_time.as_secs_f64() * 1e3;
     }
     let report = &telemetry.report;
     timing.contact_steps += u64::from(report.overlapping_pairs > 0);
@@ -139,7 +149,7 @@ fn median(mut values: Vec<f64>) -> Option<f64> {
 fn hud(world: &World) -> String {
     let timing = world.resource::<Timing>();
     match timing.samples.last() {
-        Some(&(frame, guidance, rapier)) => format!(
+        Some(&(frame, guidance, rapier, _)) => format!(
             "{} bodies   frame {frame:.2} ms: guidance {guidance:.2} ms, rapier {rapier:.2} ms   worst goal error {:.3} m",
             SIDE * SIDE * SIDE,
             timing.worst_error
@@ -166,10 +176,13 @@ fn summary(world: &World) -> serde_json::Value {
         "median_rapier_step_ms": median(timing.samples.iter().map(|s| s.2).collect()),
         "median_guidance_share": share(0),
         "median_rapier_share": share(1),
+        "median_adapter_step_ms": median(timing.samples.iter().map(|s| s.3).collect()),
+        "median_plugin_overhead_ms": median(timing.samples.iter().map(|s| s.1 - s.3).collect()),
+        "median_plugin_overhead_of_step": median(timing.samples.iter().map(|s| (s.1 - s.3) / s.3).collect()),
         "worst_goal_error_m": timing.worst_error,
         "goal_error_from_s": CAUGHT_UP,
         "contact_steps": timing.contact_steps,
-        "note": "headless: no rendering in the frame; the guidance share counts the plugin's systems (follow, register, guide, publish)",
+        "note": "headless: no rendering in the frame; the guidance share counts the plugin's systems (follow, register, guide, publish); the plugin's overhead is that less the adapter's step (GuidanceTelemetry::step_time)",
     })
 }
 

@@ -1,9 +1,11 @@
 //! The plugin's resources: the rapier guidance with its entity ↔ handle bookkeeping, and
 //! the docking's.
 
-use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
+use std::time::Duration;
 
+use bevy::ecs::entity::{EntityHashMap, EntityHashSet};
+use bevy::platform::collections::{HashMap, HashSet};
 use bevy::prelude::*;
 use bevy_rapier3d::rapier::prelude::{ColliderHandle, RigidBodyHandle};
 use hyperguide_rapier::{Deflection, Escape, Guidance, GuidanceConfig, Safety, Tolerances};
@@ -17,13 +19,15 @@ pub type SharedObstacleFilter = Arc<hyperguide_rapier::ObstacleFilter>;
 pub struct GuidanceState {
     pub(crate) guidance: Guidance,
     pub(crate) entities: HashMap<RigidBodyHandle, Entity>,
-    handles: HashMap<Entity, RigidBodyHandle>,
-    pub(crate) converged: HashSet<Entity>,
-    pub(crate) stalled: HashSet<Entity>,
+    handles: EntityHashMap<RigidBodyHandle>,
+    pub(crate) converged: EntityHashSet,
+    pub(crate) stalled: EntityHashSet,
     /// The entities whose goal is blocked, told once.
-    pub(crate) blocked: HashSet<Entity>,
+    pub(crate) blocked: EntityHashSet,
     /// Whether the guidance stepped this run of the schedule (not while physics is paused).
     pub(crate) stepped: bool,
+    /// How long the adapter's step took, if it stepped.
+    pub(crate) step_time: Duration,
     /// The colliders of entities marked [`IgnoredByGuidance`](crate::IgnoredByGuidance).
     pub(crate) ignored: HashSet<ColliderHandle>,
     filter: Option<SharedObstacleFilter>,
@@ -33,13 +37,14 @@ impl GuidanceState {
     pub(crate) fn new(guidance: Guidance) -> Self {
         Self {
             guidance,
-            entities: HashMap::new(),
-            handles: HashMap::new(),
-            converged: HashSet::new(),
-            stalled: HashSet::new(),
-            blocked: HashSet::new(),
+            entities: HashMap::default(),
+            handles: EntityHashMap::default(),
+            converged: EntityHashSet::default(),
+            stalled: EntityHashSet::default(),
+            blocked: EntityHashSet::default(),
             stepped: false,
-            ignored: HashSet::new(),
+            step_time: Duration::ZERO,
+            ignored: HashSet::default(),
             filter: None,
         }
     }
@@ -111,18 +116,23 @@ impl GuidanceState {
             self.entities.remove(&old);
         }
         self.entities.insert(handle, entity);
+        self.start_over(entity);
+        old
+    }
+
+    /// Forgets what was told of `entity` toward its last goal: it has a new one.
+    pub(crate) fn start_over(&mut self, entity: Entity) {
         self.converged.remove(&entity);
         self.stalled.remove(&entity);
         self.blocked.remove(&entity);
-        old
     }
 }
 
 /// Which entities have docked, and which `DockWith`s were rejected (until they change).
 #[derive(Resource, Default)]
 pub(crate) struct DockingBook {
-    pub docked: HashSet<Entity>,
-    pub rejected: HashSet<Entity>,
+    pub docked: EntityHashSet,
+    pub rejected: EntityHashSet,
 }
 
 impl DockingBook {

@@ -2,6 +2,8 @@
 //! a buffered message (`MessageReader`) and as an entity event for observers (`On<…>`,
 //! globally or on the entity).
 
+use std::time::Duration;
+
 use bevy::prelude::*;
 use hyperguide_rapier::{BodyReport, DropReason, StepReport};
 
@@ -17,6 +19,9 @@ pub struct GuidanceTelemetry {
     pub closest_pair: Option<(Entity, Option<Entity>)>,
     /// Physics steps guided so far.
     pub steps: u64,
+    /// The wall-clock time of the adapter's latest step (`Guidance::step`), without the
+    /// plugin's own systems around it.
+    pub step_time: Duration,
 }
 
 impl GuidanceTelemetry {

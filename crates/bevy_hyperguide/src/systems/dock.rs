@@ -1,7 +1,6 @@
 //! Handing dockings to the guidance, and the message when a body docks.
 
-use std::collections::HashSet;
-
+use bevy::ecs::entity::EntityHashSet;
 use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
 use bevy_rapier3d::plugin::context::{
@@ -117,7 +116,7 @@ pub(crate) fn dock_entities(
 
 /// `BodyDocked` once per docking, when its phase turns to docked.
 pub(crate) fn docked_messages(
-    docked: &mut HashSet<Entity>,
+    docked: &mut EntityHashSet,
     entity: Entity,
     phase: Option<DockingPhase>,
     messages: &mut MessageWriter<BodyDocked>,

@@ -1,5 +1,6 @@
 //! Stepping the guidance between bevy_rapier's sync and its simulation step.
 
+use bevy::platform::time::Instant;
 use bevy::prelude::*;
 use bevy_rapier3d::plugin::context::{
     DefaultRapierContext, RapierContextColliders, RapierContextSimulation, RapierRigidBodySet,
@@ -72,6 +73,7 @@ pub(crate) fn guide(
     state.stepped = true;
     let mut params = simulation.integration_parameters;
     params.dt = dt;
+    let start = Instant::now();
     state.guidance_mut().step(
         &params,
         configuration.gravity,
@@ -80,4 +82,5 @@ pub(crate) fn guide(
         &simulation.broad_phase,
         &simulation.narrow_phase,
     );
+    state.step_time = start.elapsed();
 }

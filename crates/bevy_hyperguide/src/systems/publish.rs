@@ -53,6 +53,7 @@ pub(crate) fn publish(
     let telemetry = &mut *telemetry;
     telemetry.report.clone_from(report);
     telemetry.steps += 1;
+    telemetry.step_time = state.step_time;
     telemetry.bodies.clear();
     for body in &report.bodies {
         let Some(&entity) = state.entities.get(&body.handle) else {

@@ -206,6 +206,8 @@ fn register(
     };
     match outcome {
         Ok(()) if goal_only && follows => {}
+        // The same body, started over toward a new goal: nothing to re-map.
+        Ok(()) if goal_only => state.start_over(entity),
         Ok(()) => {
             // Re-added under a new handle (its rapier body was replaced): the old handle is
             // no longer this entity's, and must not be guided or dropped in its name.
