@@ -18,22 +18,21 @@ use crate::path::GuidancePath;
 use crate::state::{DockingBook, GuidanceState};
 use crate::telemetry::{GuidanceDropped, GuidanceRejected, announce};
 
-type GoalQuery<'w, 's> = Query<
-    'w,
-    's,
-    (
-        Entity,
-        &'static GuidanceGoal,
-        Option<&'static RapierRigidBodyHandle>,
-        Option<&'static GuidanceGains>,
-        Option<&'static GuidanceLimits>,
-        Option<&'static GuidancePriority>,
-        Option<&'static GuidanceInfluence>,
-        Has<GravityCompensation>,
-        Has<GoalFollows>,
-        Has<GuidancePath>,
-    ),
->;
+/// What registering an entity reads of it.
+type GoalData = (
+    Entity,
+    &'static GuidanceGoal,
+    Option<&'static RapierRigidBodyHandle>,
+    Option<&'static GuidanceGains>,
+    Option<&'static GuidanceLimits>,
+    Option<&'static GuidancePriority>,
+    Option<&'static GuidanceInfluence>,
+    Has<GravityCompensation>,
+    Has<GoalFollows>,
+    Has<GuidancePath>,
+);
+
+type GoalQuery<'w, 's> = Query<'w, 's, GoalData>;
 
 /// One row of [`GoalQuery`].
 type GoalRow<'a> = (
@@ -85,7 +84,7 @@ impl RegisterMessages<'_, '_> {
 #[derive(SystemParam)]
 pub(crate) struct GoalChanges<'w, 's> {
     goals: GoalQuery<'w, 's>,
-    changed: Query<'w, 's, Entity, (With<GuidanceGoal>, ChangedGoals)>,
+    changed: Query<'w, 's, GoalData, (With<GuidanceGoal>, ChangedGoals)>,
     removed_goals: RemovedComponents<'w, 's, GuidanceGoal>,
     /// A settings component removed: the entity goes back to the plugin's default.
     removed_settings: RemovedSettings<'w, 's>,
@@ -145,19 +144,11 @@ pub(crate) fn register_goals(
             });
         }
     }
-    let goals = &changes.goals;
-    let to_register: Vec<Entity> = changes
-        .changed
-        .iter()
-        .chain(
-            changes
-                .removed_settings
-                .read()
-                .filter(|&e| goals.contains(e)),
-        )
-        .collect();
-    for entity in to_register {
-        if let Ok(row) = goals.get(entity) {
+    for row in &changes.changed {
+        register(state, book, &mut set.bodies, row, &mut messages);
+    }
+    for entity in changes.removed_settings.read() {
+        if let Ok(row) = changes.goals.get(entity) {
             register(state, book, &mut set.bodies, row, &mut messages);
         }
     }
