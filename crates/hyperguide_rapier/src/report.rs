@@ -212,6 +212,10 @@ pub struct StepReport {
     /// Candidate pairs left unmeasured this step because how far their colliders can have
     /// moved since a query put them beyond the exact reach proves that they still are.
     pub pairs_kept_apart: usize,
+    /// Candidate pairs that kept last step's measurement: neither collider moved, to the
+    /// bit, and the pair's motion is as it was (SPEC §5 *Pairs at rest*). They are not
+    /// counted in `pairs_kept_apart`.
+    pub quiet_pairs: usize,
     /// Bodies whose command is last step's, not computed again: at rest to the bit (as
     /// rapier leaves a body it has put to sleep), no pair within any range, and their goal,
     /// settings and escape as they were (SPEC §8 *Quiet bodies*).
@@ -249,6 +253,7 @@ impl Default for StepReport {
             candidates_rebuilt: false,
             candidate_pairs: 0,
             pairs_kept_apart: 0,
+            quiet_pairs: 0,
             quiet_bodies: 0,
         }
     }

@@ -187,6 +187,8 @@ pub struct Guidance {
     stall_history: Vec<StallEvent>,
     /// Simulated time of the next step's state, s.
     elapsed: f64,
+    /// The last step's `dt`, s.
+    last_dt: Option<f32>,
     /// Some goal was given, or moved on, since the last goal check.
     goals_given: bool,
     goals_moved: bool,
@@ -214,6 +216,7 @@ impl Guidance {
             report: StepReport::default(),
             stall_history: Vec::new(),
             elapsed: 0.0,
+            last_dt: None,
             goals_given: false,
             goals_moved: false,
             next_goal_check: 0.0,
@@ -559,6 +562,7 @@ impl Guidance {
         self.evaluate_bodies(&world, bodies);
         self.total(bodies, colliders, world.dt);
         self.elapsed += f64::from(world.dt);
+        self.last_dt = Some(world.dt);
         &self.report
     }
 

@@ -54,6 +54,7 @@ impl Guidance {
             dt: world.dt,
             widest,
             naive: self.config.candidate_search == CandidateSearch::AllPairs,
+            same_dt: self.last_dt == Some(world.dt),
             parallel: self.config.parallel,
         };
         let partners = Partners::new(&scratch.partners, &self.movers, world, bodies);
@@ -117,6 +118,11 @@ pub(super) struct PairSlot {
     pub clear: f32,
     /// This step, `clear` proved the pair beyond the exact range without a query.
     pub kept_apart: bool,
+    /// The pair's motion when it was measured.
+    pub motion: Option<PairMotion>,
+    /// This step, the pair kept last step's measurement: neither collider moved, and its
+    /// motion is as it was.
+    pub quiet: bool,
 }
 
 impl PairSlot {
@@ -127,6 +133,8 @@ impl PairSlot {
         axis: Vec3::ZERO,
         clear: f32::NEG_INFINITY,
         kept_apart: false,
+        motion: None,
+        quiet: false,
     };
 }
 
@@ -146,11 +154,13 @@ pub(super) struct PairContext<'a> {
     /// The naive baseline: every pair goes to the exact query, from scratch, with none of
     /// the shortcuts.
     pub naive: bool,
+    /// `dt` is last step's: a pair that has not moved measures as it did.
+    pub same_dt: bool,
     pub parallel: bool,
 }
 
 /// How the bodies of a pair move, for the ranges that depend on it.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct PairMotion {
     /// The first body's velocity less the other's, m/s.
     pub relative_velocity: Vec3,
@@ -172,8 +182,20 @@ fn measure_slots(
     slots.resize(neighbours.pairs.len(), PairSlot::NEW);
     for_each_slot(context.parallel, slots, |k, slot| {
         let pair = &neighbours.pairs[k];
-        let barrier = barrier(pair);
         let motion = motion(pair);
+        // Nothing the measurement depends on changed (SPEC §5 *Pairs at rest*).
+        slot.quiet = context.same_dt
+            && !context.naive
+            && motion.is_some()
+            && slot.motion == motion
+            && !matches!(slot.outcome, PairOutcome::Docking(_))
+            && neighbours.still(pair);
+        if slot.quiet {
+            slot.kept_apart = false;
+            return;
+        }
+        slot.motion = motion;
+        let barrier = barrier(pair);
         let safety_distance = match motion {
             Some(PairMotion {
                 relative_velocity,

@@ -53,6 +53,7 @@ fn pair_totals(
     let mut pair_energy = 0.0f64;
     for (pair, slot) in neighbours.pairs.iter().zip(slots) {
         report.pairs_kept_apart += usize::from(slot.kept_apart);
+        report.quiet_pairs += usize::from(slot.quiet);
         let separation = match slot.outcome {
             PairOutcome::Apart | PairOutcome::Near { .. } => continue,
             PairOutcome::Unsupported => {

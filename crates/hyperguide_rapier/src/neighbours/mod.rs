@@ -217,12 +217,14 @@ impl Neighbours {
         for (handle, collider) in colliders.iter() {
             let i = index(handle);
             let (Some(Some(tracked)), Some(Some(sphere))) =
-                (self.tracked.get(i), self.spheres.get_mut(i))
+                (self.tracked.get_mut(i), self.spheres.get_mut(i))
             else {
                 valid = false;
                 continue;
             };
             let pose = collider.position();
+            sphere.still = *pose == tracked.last_pose;
+            tracked.last_pose = *pose;
             sphere.centre = pose * tracked.local_centre;
             sphere.moved = displacement(&tracked.built_at, pose, tracked.radius);
             valid = valid
@@ -296,6 +298,12 @@ impl Neighbours {
             (Some(Some(a)), Some(Some(b))) => Some((a, b)),
             _ => None,
         }
+    }
+
+    /// Whether neither collider of a listed pair has moved since last step, to the bit.
+    pub fn still(&self, pair: &CandidatePair) -> bool {
+        self.spheres_of(pair)
+            .is_some_and(|(a, b)| a.still && b.still)
     }
 
     /// The bounding spheres (centre, radius) of a listed pair's two colliders.

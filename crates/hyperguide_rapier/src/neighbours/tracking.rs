@@ -41,6 +41,8 @@ pub(super) struct Tracked {
     pub signature: Signature,
     /// Its pose when the list was built.
     pub built_at: Pose,
+    /// Its pose at the last step.
+    pub last_pose: Pose,
     /// The farthest any point of its shape is from its origin, m.
     pub radius: f32,
     /// Its bounding sphere's centre, in its own frame.
@@ -62,6 +64,8 @@ pub(super) struct Sphere {
     pub velocity: Vec3,
     /// Its body's guided number, if it is guided.
     pub guided: Option<usize>,
+    /// Its pose is last step's, to the bit (a sleeping or fixed body's collider).
+    pub still: bool,
 }
 
 impl Neighbours {
@@ -90,6 +94,7 @@ impl Neighbours {
             self.tracked[i] = Some(Tracked {
                 signature: Signature::of(handle, collider),
                 built_at: *pose,
+                last_pose: *pose,
                 radius: sphere.center.length() + sphere.radius,
                 local_centre: sphere.center,
             });
@@ -102,6 +107,8 @@ impl Neighbours {
                     .parent()
                     .and_then(|parent| guided.get(parent.0))
                     .copied(),
+                // The pairs' slots start over at a build.
+                still: false,
             });
         }
         self.tracked_count = colliders.len();

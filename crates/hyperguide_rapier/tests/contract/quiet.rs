@@ -125,3 +125,63 @@ fn a_quiet_body_short_of_tightened_tolerances_is_woken() {
     assert_eq!(report.quiet_bodies, 0, "its tolerances changed");
     assert!(!world.bodies[body].is_sleeping(), "not woken: {report:?}");
 }
+
+/// A pair whose colliders have not moved keeps its measurement; one whose obstacle moved
+/// is measured again, even by less than the neighbour list's skin.
+#[test]
+fn a_quiet_pair_is_measured_again_when_its_obstacle_moves() {
+    let mut world = free_space();
+    let body = ball(&mut world, Vec3::ZERO);
+    // A fixed wall 0.52 m from the ball: listed (within d0 + skin), beyond d0 = 0.5 m.
+    let wall = world.colliders.insert(
+        ColliderBuilder::cuboid(0.1, 1.0, 1.0).translation(Vec3::new(0.25 + 0.52 + 0.1, 0.0, 0.0)),
+    );
+    let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
+    guidance
+        .register(&world.bodies, body, goal(0.0, 0.0, 0.0))
+        .unwrap();
+    let mut report = StepReport::default();
+    for _ in 0..180 {
+        report = step(&mut guidance, &mut world);
+    }
+    assert_eq!((report.candidate_pairs, report.pairs_evaluated), (1, 0));
+    assert_eq!(report.quiet_pairs, 1, "nothing moved");
+    // 4 cm closer: within d0, and less than half the skin, so the list is not rebuilt.
+    world.colliders[wall].set_translation(Vec3::new(0.25 + 0.48 + 0.1, 0.0, 0.0));
+    let report = guidance.step_world(&mut world).clone();
+    assert!(!report.candidates_rebuilt);
+    assert_eq!(report.quiet_pairs, 0, "the wall moved");
+    assert_eq!(report.pairs_evaluated, 1, "the wall is within d0 now");
+    assert!(report.body(body).unwrap().commanded_accel.x < 0.0);
+}
+
+/// A pair whose colliders are where they were, but whose motion changed, is measured again
+/// at once: a kinematic ball set moving toward a quiet one is guarded in the very step its
+/// velocity is set, before it has moved.
+#[test]
+fn a_quiet_pair_is_measured_again_when_its_motion_changes() {
+    let mut world = free_space();
+    let body = ball(&mut world, Vec3::ZERO);
+    let (mover, _) = world.insert(
+        RigidBodyBuilder::kinematic_velocity_based().translation(Vec3::new(1.05, 0.0, 0.0)),
+        ColliderBuilder::ball(0.25),
+    );
+    let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
+    guidance
+        .register(&world.bodies, body, goal(0.0, 0.0, 0.0))
+        .unwrap();
+    let mut report = StepReport::default();
+    for _ in 0..180 {
+        report = step(&mut guidance, &mut world);
+    }
+    assert_eq!(report.quiet_pairs, 1, "nothing moved");
+    assert_eq!(report.body(body).unwrap().commanded_accel, Vec3::ZERO);
+    world.bodies[mover].set_linvel(Vec3::new(-3.0, 0.0, 0.0), true);
+    let report = guidance.step_world(&mut world).clone();
+    let guarded = report.body(body).unwrap();
+    assert!(
+        guarded.safety_active && guarded.commanded_accel != Vec3::ZERO,
+        "{guarded:?}"
+    );
+    assert_eq!(report.quiet_pairs, 0, "the pair's motion changed");
+}
