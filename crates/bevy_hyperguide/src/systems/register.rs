@@ -2,6 +2,7 @@
 //! compensation go to the guidance; removed goals leave it.
 
 use bevy::ecs::entity::Entities;
+use bevy::ecs::query::ROQueryItem;
 use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
 use bevy_rapier3d::plugin::context::{DefaultRapierContext, RapierRigidBodySet};
@@ -35,18 +36,7 @@ type GoalData = (
 type GoalQuery<'w, 's> = Query<'w, 's, GoalData>;
 
 /// One row of [`GoalQuery`].
-type GoalRow<'a> = (
-    Entity,
-    &'a GuidanceGoal,
-    Option<&'a RapierRigidBodyHandle>,
-    Option<&'a GuidanceGains>,
-    Option<&'a GuidanceLimits>,
-    Option<&'a GuidancePriority>,
-    Option<&'a GuidanceInfluence>,
-    bool,
-    bool,
-    bool,
-);
+type GoalRow<'a> = ROQueryItem<'a, 'a, GoalData>;
 
 type ChangedGoals = Or<(
     Changed<GuidanceGoal>,

@@ -1,6 +1,7 @@
-//! Quiet bodies (SPEC §5): a body at rest to the bit, with no pair in range and nothing
-//! changed, keeps last step's command; anything that changes what the command is computed
-//! from ends it, and the body is guided as before.
+//! Quiet bodies and pairs at rest (SPEC §8, §5): a body at rest to the bit, with no pair in
+//! range and nothing changed, keeps last step's command, and a pair that has not moved its
+//! measurement; anything that changes what they are computed from ends it, and the body is
+//! guided as before.
 
 use glam::Vec3;
 use hyperguide_rapier::{Guidance, StepReport};
@@ -14,6 +15,25 @@ fn step(guidance: &mut Guidance, world: &mut PhysicsWorld) -> StepReport {
     report
 }
 
+/// Guides each body to its goal and steps `steps` times; the last report.
+fn settle(
+    world: &mut PhysicsWorld,
+    goals: &[(RigidBodyHandle, Vec3)],
+    steps: usize,
+) -> (Guidance, StepReport) {
+    let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
+    for &(handle, at) in goals {
+        guidance
+            .register(&world.bodies, handle, goal(at.x, at.y, at.z))
+            .unwrap();
+    }
+    let mut report = StepReport::default();
+    for _ in 0..steps {
+        report = step(&mut guidance, world);
+    }
+    (guidance, report)
+}
+
 /// Two balls at rest at their goals, 2 m apart, stepped until rapier has them asleep (it
 /// waits 2 s).
 fn asleep() -> (PhysicsWorld, Guidance, [RigidBodyHandle; 2]) {
@@ -22,16 +42,8 @@ fn asleep() -> (PhysicsWorld, Guidance, [RigidBodyHandle; 2]) {
         ball(&mut world, Vec3::ZERO),
         ball(&mut world, 2.0 * Vec3::X),
     ];
-    let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
-    for (&handle, x) in bodies.iter().zip([0.0, 2.0]) {
-        guidance
-            .register(&world.bodies, handle, goal(x, 0.0, 0.0))
-            .unwrap();
-    }
-    let mut report = StepReport::default();
-    for _ in 0..180 {
-        report = step(&mut guidance, &mut world);
-    }
+    let goals = [(bodies[0], Vec3::ZERO), (bodies[1], 2.0 * Vec3::X)];
+    let (guidance, report) = settle(&mut world, &goals, 180);
     assert!(bodies.iter().all(|&h| world.bodies[h].is_sleeping()));
     assert_eq!(
         report.quiet_bodies, 2,
@@ -104,14 +116,7 @@ fn a_quiet_body_is_pushed_by_a_neighbour_that_comes_close() {
 fn a_quiet_body_short_of_tightened_tolerances_is_woken() {
     let mut world = free_space();
     let body = ball(&mut world, Vec3::new(0.0008, 0.0, 0.0));
-    let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
-    guidance
-        .register(&world.bodies, body, goal(0.0, 0.0, 0.0))
-        .unwrap();
-    let mut report = StepReport::default();
-    for _ in 0..600 {
-        report = step(&mut guidance, &mut world);
-    }
+    let (mut guidance, report) = settle(&mut world, &[(body, Vec3::ZERO)], 600);
     assert!(world.bodies[body].is_sleeping());
     assert_eq!(report.quiet_bodies, 1);
     let error = report.body(body).unwrap().position_error;
@@ -136,14 +141,7 @@ fn a_quiet_pair_is_measured_again_when_its_obstacle_moves() {
     let wall = world.colliders.insert(
         ColliderBuilder::cuboid(0.1, 1.0, 1.0).translation(Vec3::new(0.25 + 0.52 + 0.1, 0.0, 0.0)),
     );
-    let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
-    guidance
-        .register(&world.bodies, body, goal(0.0, 0.0, 0.0))
-        .unwrap();
-    let mut report = StepReport::default();
-    for _ in 0..180 {
-        report = step(&mut guidance, &mut world);
-    }
+    let (mut guidance, report) = settle(&mut world, &[(body, Vec3::ZERO)], 180);
     assert_eq!((report.candidate_pairs, report.pairs_evaluated), (1, 0));
     assert_eq!(report.quiet_pairs, 1, "nothing moved");
     // 4 cm closer: within d0, and less than half the skin, so the list is not rebuilt.
@@ -166,14 +164,7 @@ fn a_quiet_pair_is_measured_again_when_its_motion_changes() {
         RigidBodyBuilder::kinematic_velocity_based().translation(Vec3::new(1.05, 0.0, 0.0)),
         ColliderBuilder::ball(0.25),
     );
-    let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
-    guidance
-        .register(&world.bodies, body, goal(0.0, 0.0, 0.0))
-        .unwrap();
-    let mut report = StepReport::default();
-    for _ in 0..180 {
-        report = step(&mut guidance, &mut world);
-    }
+    let (mut guidance, report) = settle(&mut world, &[(body, Vec3::ZERO)], 180);
     assert_eq!(report.quiet_pairs, 1, "nothing moved");
     assert_eq!(report.body(body).unwrap().commanded_accel, Vec3::ZERO);
     world.bodies[mover].set_linvel(Vec3::new(-3.0, 0.0, 0.0), true);
