@@ -41,6 +41,12 @@ struct Home(Vec3);
 struct Timing {
     frame_start: Option<Instant>,
     guidance_start: Option<Instant>,
+    /// Within the plugin's span: the end of `Register`, then of `Guide`.
+    registered: Option<Instant>,
+    guided: Option<Instant>,
+    /// Per timed frame, the plugin's span in parts, ms: following and registering, the
+    /// `Guide` system less the adapter's step, publishing.
+    parts: Vec<[f64; 3]>,
     rapier_start: Option<Instant>,
     guidance_ms: f64,
     /// The adapter's own step within `guidance_ms`.
@@ -116,7 +122,28 @@ fn guidance_start(mut timing: ResMut<Timing>) {
     timing.guidance_start = Some(Instant::now());
 }
 
+fn registered(mut timing: ResMut<Timing>) {
+    timing.registered = Some(Instant::now());
+}
+
+fn guided(mut timing: ResMut<Timing>) {
+    timing.guided = Some(Instant::now());
+}
+
 fn guidance_end(mut timing: ResMut<Timing>, telemetry: Res<GuidanceTelemetry>, clock: Res<Clock>) {
+    let marks = (timing.guidance_start, timing.registered, timing.guided);
+    if let (Some(start), Some(registered), Some(guided)) = marks
+        && timing.frames >= WARM_UP
+    {
+        let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+        let step = ms(telemetry.step_time);
+        let parts = [
+            ms(registered - start),
+            ms(guided - registered) - step,
+            ms(guided.elapsed()),
+        ];
+        timing.parts.push(parts);
+    }
     if let Some(start) = timing.guidance_start.take() {
         timing.guidance_ms += start.elapsed().as_secs_f64() * 1e3;
     }
@@ -179,6 +206,9 @@ fn summary(world: &World) -> serde_json::Value {
         "median_adapter_step_ms": median(timing.samples.iter().map(|s| s.3).collect()),
         "median_plugin_overhead_ms": median(timing.samples.iter().map(|s| s.1 - s.3).collect()),
         "median_plugin_overhead_of_step": median(timing.samples.iter().map(|s| (s.1 - s.3) / s.3).collect()),
+        "median_follow_and_register_ms": median(timing.parts.iter().map(|p| p[0]).collect()),
+        "median_guide_system_less_step_ms": median(timing.parts.iter().map(|p| p[1]).collect()),
+        "median_publish_ms": median(timing.parts.iter().map(|p| p[2]).collect()),
         "worst_goal_error_m": timing.worst_error,
         "goal_error_from_s": CAUGHT_UP,
         "contact_steps": timing.contact_steps,
@@ -214,6 +244,12 @@ fn main() -> ExitCode {
                 (
                     turn_goals.in_set(Steer),
                     guidance_start.before(HyperguideSystems::Follow),
+                    registered
+                        .after(HyperguideSystems::Register)
+                        .before(HyperguideSystems::Guide),
+                    guided
+                        .after(HyperguideSystems::Guide)
+                        .before(HyperguideSystems::Publish),
                     guidance_end.after(HyperguideSystems::Publish),
                     rapier_start
                         .after(guidance_end)
