@@ -1,6 +1,6 @@
 //! No allocation per step in steady state: a counting allocator (allocation-counter, which
 //! counts on the calling thread) watches the guidance step of a moving lattice, rebuilds
-//! of the neighbour list included.
+//! of the neighbour list included, and of a lattice at rest, its bodies quiet.
 //!
 //! rapier itself allocates whenever a body is touched mutably: `RigidBodySet::get_mut`
 //! records the body in a list that `PhysicsPipeline::step` takes (`mem::take`) each step,
@@ -8,7 +8,7 @@
 //! counts that part separately, by touching the guided bodies first, so that what remains
 //! is the guidance's own.
 
-use hyperguide_testing::lattice::{LatticeShapes, lattice};
+use hyperguide_testing::lattice::{LatticeShapes, lattice, resting_lattice};
 
 #[test]
 fn steady_state_steps_do_not_allocate() {
@@ -42,4 +42,26 @@ fn steady_state_steps_do_not_allocate() {
     println!(
         "120 steps, {rebuilds} list rebuilds: rapier's bookkeeping {rapiers}, guidance {ours}"
     );
+}
+
+/// Quiet bodies keep their inputs once made: a lattice asleep at its goals steps without
+/// allocating, and without touching a body (so rapier's list of modified bodies stays
+/// empty).
+#[test]
+fn quiet_steps_do_not_allocate() {
+    let mut scene = resting_lattice(125).build().unwrap();
+    // rapier puts the bodies to sleep after about 2 s; the next step finds them quiet.
+    for _ in 0..180 {
+        scene.step();
+    }
+    let (mut ours, mut quiet) = (0, 0);
+    for _ in 0..120 {
+        let counted = allocation_counter::measure(|| {
+            quiet += scene.guidance.step_world(&mut scene.world).quiet_bodies;
+        });
+        ours += counted.count_total;
+        scene.world.step();
+    }
+    assert_eq!(quiet, 120 * 125, "every body quiet at every step");
+    assert_eq!(ours, 0, "{ours} allocations in 120 quiet guidance steps");
 }
