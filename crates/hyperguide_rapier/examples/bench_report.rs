@@ -103,12 +103,7 @@ fn profile(n: usize, args: &[String]) {
         count(|b| b.escaping),
         count(|b| b.stalled),
     );
-    let asleep = world
-        .world
-        .bodies
-        .iter()
-        .filter(|(_, body)| body.is_sleeping())
-        .count();
+    let asleep = support::asleep(&world);
     let contacts = world
         .world
         .narrow_phase

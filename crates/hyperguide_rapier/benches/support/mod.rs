@@ -144,13 +144,14 @@ pub fn lockstep(
     }
     timings.candidates_per_body /= steps as f64;
     timings.within_per_body /= steps as f64;
-    let sleeping = worlds[0]
-        .world
-        .bodies
-        .iter()
-        .filter(|(_, b)| b.is_sleeping());
-    timings.asleep = sleeping.count() as f64 / bodies;
+    timings.asleep = asleep(&worlds[0]) as f64 / bodies;
     timings
+}
+
+/// How many of the world's bodies rapier has asleep.
+pub fn asleep(world: &ScenarioWorld) -> usize {
+    let bodies = world.world.bodies.iter();
+    bodies.filter(|(_, body)| body.is_sleeping()).count()
 }
 
 /// The part of a physics step a benchmark times.

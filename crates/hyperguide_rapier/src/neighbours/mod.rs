@@ -66,6 +66,9 @@ impl Default for CandidateSearch {
     }
 }
 
+/// A pair's two bounding spheres, (centre, radius) each: its first collider's first.
+pub(crate) type Spheres = ((Vec3, f32), (Vec3, f32));
+
 /// A pair to measure: a collider of guided body number `guided1` and an obstacle
 /// collider, which may belong to guided body number `guided2`. Guided numbers index the
 /// guidance's bodies.
@@ -306,8 +309,8 @@ impl Neighbours {
             .is_some_and(|(a, b)| a.still && b.still)
     }
 
-    /// The bounding spheres (centre, radius) of a listed pair's two colliders.
-    pub(crate) fn spheres(&self, pair: &CandidatePair) -> Option<((Vec3, f32), (Vec3, f32))> {
+    /// The bounding spheres of a listed pair's two colliders.
+    pub(crate) fn spheres(&self, pair: &CandidatePair) -> Option<Spheres> {
         let (a, b) = self.spheres_of(pair)?;
         Some(((a.centre, a.radius), (b.centre, b.radius)))
     }

@@ -10,6 +10,7 @@ use super::super::pairs::{PairOutcome, PairSlot};
 use super::super::partners::Partner;
 use super::super::passing::{Approach, Pass, is_passing};
 use super::super::snapshot::Snapshot;
+use crate::neighbours::Spheres;
 
 /// The safety filter keeps at most this many pairs per body, the most urgent (the least
 /// `h`); the rest are counted in [`BodyReport::unguarded_pairs`](crate::BodyReport::unguarded_pairs).
@@ -69,9 +70,6 @@ impl Push {
         }
     }
 }
-
-/// A pair's two bounding spheres, (centre, radius) each: this body's collider's first.
-pub(super) type Spheres = ((Vec3, f32), (Vec3, f32));
 
 /// One pair as seen from this body: the normal points toward it.
 #[derive(Clone, Copy)]
@@ -227,6 +225,7 @@ impl Guard<'_> {
         if partner.priority.is_some() || !is_passing(state.velocity, partner.velocity) {
             return None;
         }
+        // An unguided partner is always its pair's second collider: this body's comes first.
         let (own, theirs) = spheres()?;
         let approach = Approach {
             own_centre: state.position,

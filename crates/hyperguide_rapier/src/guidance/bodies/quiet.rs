@@ -74,8 +74,10 @@ impl Inputs {
         }
     }
 
-    /// Whether the command is computed from these inputs this step too (compared where
-    /// they are, without a copy; the snapshot first, as the likeliest to differ).
+    /// Whether the command is computed from these inputs this step too: every field of
+    /// [`Inputs::of`], compared where it is, the snapshot first as the likeliest to differ.
+    /// (Building the inputs to compare them whole cost 11 % of a sleeping body's step, and
+    /// 1.6 % of the moving lattice's, in callgrind.)
     pub fn unchanged(
         &self,
         guided: &GuidedBody,
