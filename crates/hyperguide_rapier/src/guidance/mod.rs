@@ -45,7 +45,7 @@ use crate::escape::{Escape, EscapeState};
 use crate::neighbours::{CandidateSearch, Neighbours, ObstacleFilter};
 use crate::report::{GoalBlock, StallEvent, StepReport, record_stall};
 use bodies::BodySlot;
-use goals::GoalCheck;
+use goals::{GoalCheck, GoalChecks};
 use movers::Movers;
 use pairs::PairSlot;
 use partners::Partner;
@@ -189,11 +189,8 @@ pub struct Guidance {
     elapsed: f64,
     /// The last step's `dt`, s.
     last_dt: Option<f32>,
-    /// Some goal was given, or moved on, since the last goal check.
-    goals_given: bool,
-    goals_moved: bool,
-    /// The earliest time at which moved goals are checked again, s.
-    next_goal_check: f64,
+    /// When goals are next checked, and the trees kept between checks.
+    goal_checks: GoalChecks,
 }
 
 impl Guidance {
@@ -217,9 +214,7 @@ impl Guidance {
             stall_history: Vec::new(),
             elapsed: 0.0,
             last_dt: None,
-            goals_given: false,
-            goals_moved: false,
-            next_goal_check: 0.0,
+            goal_checks: GoalChecks::default(),
         })
     }
 
@@ -391,7 +386,7 @@ impl Guidance {
             self.bodies
                 .push(GuidedBody::new(handle, goal, settings, under_actuated));
         }
-        self.goals_given = true;
+        self.goal_checks.given = true;
         Ok(())
     }
 
@@ -408,7 +403,7 @@ impl Guidance {
         self.bodies[i].progress = Progress::START;
         self.bodies[i].escape.reset();
         self.bodies[i].goal_check = GoalCheck::Given;
-        self.goals_given = true;
+        self.goal_checks.given = true;
         Ok(())
     }
 
@@ -426,7 +421,7 @@ impl Guidance {
         if self.bodies[i].goal_check == GoalCheck::Done {
             self.bodies[i].goal_check = GoalCheck::Moved;
         }
-        self.goals_moved = true;
+        self.goal_checks.moved = true;
         Ok(())
     }
 
@@ -479,7 +474,7 @@ impl Guidance {
         }
         // A body no longer guided is no longer stalled, and its goal blocks no other.
         record_stall(&mut self.stall_history, handle, false, self.elapsed);
-        self.goals_given = true;
+        self.goal_checks.given = true;
         self.reindex();
         Ok(())
     }

@@ -185,3 +185,106 @@ fn a_body_with_no_way_out_stops_trying() {
         "{report:?}"
     );
 }
+
+/// Goals given again at every step (a game writing each goal each frame) are checked where
+/// they are now, not where the kept trees last had them. Thirty cuboids and balls get new
+/// random goals in a 3 m box every step, 200 steps in a row, beside a fixed wall: each
+/// step's blocks equal a check of every pair, with the first blocking goal in registration
+/// order reported. The goals' tree is refitted between checks, not rebuilt, so this fails if
+/// a refit misses a goal that moved.
+#[test]
+fn goals_given_every_step_are_checked_where_they_are() {
+    use hyperguide_field::Goal;
+    use rand::{Rng, SeedableRng, rngs::StdRng};
+
+    let mut world = free_space();
+    let (_, wall) = world.insert(
+        RigidBodyBuilder::fixed().translation(Vec3::new(0.0, -1.6, 0.0)),
+        ColliderBuilder::cuboid(2.0, 0.1, 2.0),
+    );
+    let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
+    let mut rng = StdRng::seed_from_u64(24);
+    let mut handles = Vec::new();
+    for k in 0..30 {
+        let at = Vec3::new(k as f32, 10.0, 0.0);
+        let handle = if k % 2 == 0 {
+            ball(&mut world, at)
+        } else {
+            let half = Vec3::new(0.4, 0.1, 0.2);
+            let builder = ColliderBuilder::cuboid(half.x, half.y, half.z);
+            world
+                .insert(RigidBodyBuilder::dynamic().translation(at), builder)
+                .0
+        };
+        guidance
+            .register(&world.bodies, handle, goal(at.x, at.y, at.z))
+            .unwrap();
+        handles.push(handle);
+    }
+    let margin = guidance.config().safety.margin;
+    let (mut blocked_by_goals, mut blocked_by_wall) = (0, 0);
+    for _ in 0..200 {
+        let goals: Vec<Goal> = handles
+            .iter()
+            .map(|_| {
+                let position = Vec3::new(
+                    rng.random_range(-1.5..1.5),
+                    rng.random_range(-1.5..1.5),
+                    rng.random_range(-1.5..1.5),
+                );
+                let axis = Vec3::new(rng.random(), rng.random(), rng.random()) + Vec3::splat(0.1);
+                let rotation =
+                    glam::Quat::from_axis_angle(axis.normalize(), rng.random_range(0.0..6.0));
+                Goal::at(position, rotation)
+            })
+            .collect();
+        for (&handle, &goal) in handles.iter().zip(&goals) {
+            guidance.set_goal(handle, goal).unwrap();
+        }
+        let report = guidance.step_world(&mut world);
+        // Every collider at its body's goal pose (each body's centre of mass is its origin).
+        let placed: Vec<(Pose, &dyn Shape)> = handles
+            .iter()
+            .zip(&goals)
+            .map(|(&handle, goal)| {
+                let collider = &world.colliders[world.bodies[handle].colliders()[0]];
+                (
+                    Pose::from_parts(goal.position, goal.rotation),
+                    collider.shape(),
+                )
+            })
+            .collect();
+        let wall_collider = &world.colliders[wall];
+        for (i, &(pose, shape)) in placed.iter().enumerate() {
+            let on_wall = query::intersection_test(
+                &pose,
+                shape,
+                wall_collider.position(),
+                wall_collider.shape(),
+            )
+            .unwrap();
+            let expected = if on_wall {
+                blocked_by_wall += 1;
+                Some(GoalBlock::Obstacle(wall))
+            } else {
+                placed
+                    .iter()
+                    .enumerate()
+                    .find(|&(j, &(other, other_shape))| {
+                        j != i
+                            && query::distance(&pose, shape, &other, other_shape).unwrap() < margin
+                    })
+                    .map(|(j, _)| {
+                        blocked_by_goals += 1;
+                        GoalBlock::Goal(handles[j])
+                    })
+            };
+            assert_eq!(report.bodies[i].goal_blocked, expected, "body {i}");
+        }
+    }
+    // The scene blocks often enough to test both kinds.
+    assert!(
+        blocked_by_goals > 500 && blocked_by_wall > 200,
+        "{blocked_by_goals} {blocked_by_wall}"
+    );
+}
