@@ -243,7 +243,10 @@ fn main() -> ExitCode {
                 demo::PhysicsStep,
                 (
                     turn_goals.in_set(Steer),
-                    guidance_start.before(HyperguideSystems::Follow),
+                    // The plugin's span starts after rapier's sync, as its sets do.
+                    guidance_start
+                        .after(PhysicsSet::SyncBackend)
+                        .before(HyperguideSystems::Follow),
                     registered
                         .after(HyperguideSystems::Register)
                         .before(HyperguideSystems::Guide),

@@ -122,9 +122,17 @@ impl GuidanceState {
 
     /// Forgets what was told of `entity` toward its last goal: it has a new one.
     pub(crate) fn start_over(&mut self, entity: Entity) {
-        self.converged.remove(&entity);
-        self.stalled.remove(&entity);
-        self.blocked.remove(&entity);
+        unmark(&mut self.converged, entity);
+        unmark(&mut self.stalled, entity);
+        unmark(&mut self.blocked, entity);
+    }
+}
+
+/// Takes `entity` out of `set`. Most of these sets are empty most of the time, and a
+/// removal hashes even from an empty set; this runs for every guided entity every frame.
+pub(crate) fn unmark(set: &mut EntityHashSet, entity: Entity) {
+    if !set.is_empty() {
+        set.remove(&entity);
     }
 }
 

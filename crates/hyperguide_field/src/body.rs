@@ -149,6 +149,37 @@ impl Goal {
     /// [`ParameterError`] naming `position.x` … `angular_acceleration.z`, or `rotation`
     /// when its norm is off by more than 1e-3.
     pub fn validate(&self) -> Result<Self, ParameterError> {
+        // Games give goals every frame: test the numbers at once, and name the field only
+        // for a goal that fails.
+        let all_finite = [
+            self.position,
+            self.velocity,
+            self.acceleration,
+            self.angular_velocity,
+            self.angular_acceleration,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
+            && self.rotation.is_finite();
+        if !all_finite {
+            self.first_not_finite()?;
+        }
+        let norm = self.rotation.length();
+        if (norm - 1.0).abs() > 1e-3 {
+            return Err(ParameterError::OutOfRange {
+                field: "rotation",
+                value: norm,
+                range: "unit norm (1 ± 1e-3)",
+            });
+        }
+        Ok(Self {
+            rotation: self.rotation / norm,
+            ..*self
+        })
+    }
+
+    /// The first field that is not finite, as an error.
+    fn first_not_finite(&self) -> Result<(), ParameterError> {
         let fields = [
             ("position.x", self.position.x),
             ("position.y", self.position.y),
@@ -173,18 +204,7 @@ impl Goal {
         for (field, value) in fields {
             finite(field, value)?;
         }
-        let norm = self.rotation.length();
-        if (norm - 1.0).abs() > 1e-3 {
-            return Err(ParameterError::OutOfRange {
-                field: "rotation",
-                value: norm,
-                range: "unit norm (1 ± 1e-3)",
-            });
-        }
-        Ok(Self {
-            rotation: self.rotation / norm,
-            ..*self
-        })
+        Ok(())
     }
 }
 
@@ -224,6 +244,48 @@ mod tests {
         ));
         let nearly = Goal::at(Vec3::ZERO, Quat::from_xyzw(0.0, 0.0, 0.0, 1.0005));
         assert_eq!(nearly.validate().unwrap().rotation, Quat::IDENTITY);
+    }
+
+    /// Each of the 19 numbers, made NaN or infinite alone, is refused by its own name: the
+    /// quick test of all of them at once lets none through.
+    #[test]
+    fn every_goal_field_is_checked() {
+        let names = [
+            "position",
+            "velocity",
+            "acceleration",
+            "rotation",
+            "angular_velocity",
+            "angular_acceleration",
+        ];
+        let axes = ["x", "y", "z", "w"];
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            for (n, name) in names.iter().enumerate() {
+                let count = if *name == "rotation" { 4 } else { 3 };
+                for (a, axis) in axes.iter().enumerate().take(count) {
+                    let mut goal = Goal::at(Vec3::ONE, Quat::IDENTITY);
+                    match n {
+                        0 => goal.position[a] = bad,
+                        1 => goal.velocity[a] = bad,
+                        2 => goal.acceleration[a] = bad,
+                        3 => {
+                            let mut q = goal.rotation.to_array();
+                            q[a] = bad;
+                            goal.rotation = Quat::from_array(q);
+                        }
+                        4 => goal.angular_velocity[a] = bad,
+                        _ => goal.angular_acceleration[a] = bad,
+                    }
+                    let expected = format!("{name}.{axis}");
+                    match goal.validate() {
+                        Err(ParameterError::NotFinite { field, .. }) => {
+                            assert_eq!(field, expected);
+                        }
+                        other => panic!("{expected} = {bad}: {other:?}"),
+                    }
+                }
+            }
+        }
     }
 
     /// A point offset in a turning, accelerating goal frame moves as a point of a rigid

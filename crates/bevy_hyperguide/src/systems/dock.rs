@@ -11,7 +11,7 @@ use bevy_rapier3d::rapier::math::Pose;
 use hyperguide_rapier::{Docking, DockingPhase};
 
 use crate::docking::DockWith;
-use crate::state::{DockingBook, GuidanceState};
+use crate::state::{DockingBook, GuidanceState, unmark};
 use crate::telemetry::{BodyDocked, GuidanceRejected, announce};
 
 /// Where rejected dockings are reported.
@@ -127,6 +127,6 @@ pub(crate) fn docked_messages(
             announce(messages, commands, BodyDocked(entity));
         }
     } else {
-        docked.remove(&entity);
+        unmark(docked, entity);
     }
 }

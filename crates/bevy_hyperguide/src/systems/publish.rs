@@ -9,7 +9,7 @@ use bevy_rapier3d::plugin::context::{
 
 use super::dock::docked_messages;
 use crate::components::GuidanceStatus;
-use crate::state::{DockingBook, GuidanceState};
+use crate::state::{DockingBook, GuidanceState, unmark};
 use crate::telemetry::{
     BodyConverged, BodyDocked, BodyStalled, GoalBlocked, GuidanceDropped, GuidanceTelemetry,
     announce,
@@ -70,7 +70,7 @@ pub(crate) fn publish(
                 BodyConverged(entity),
             );
         } else if !body.converged {
-            state.converged.remove(&entity);
+            unmark(&mut state.converged, entity);
         }
         docked_messages(
             &mut book.docked,
@@ -92,12 +92,12 @@ pub(crate) fn publish(
                 announce(&mut messages.blocked, &mut commands, event);
             }
         } else {
-            state.blocked.remove(&entity);
+            unmark(&mut state.blocked, entity);
         }
         if body.stalled && state.stalled.insert(entity) {
             announce(&mut messages.stalled, &mut commands, BodyStalled(entity));
         } else if !body.stalled {
-            state.stalled.remove(&entity);
+            unmark(&mut state.stalled, entity);
         }
     }
     telemetry.closest_pair = report.min_separation_pair.and_then(|pair| {
