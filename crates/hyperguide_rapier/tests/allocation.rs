@@ -1,6 +1,7 @@
 //! No allocation per step in steady state: a counting allocator (allocation-counter, which
 //! counts on the calling thread) watches the guidance step of a moving lattice, rebuilds
-//! of the neighbour list included, and of a lattice at rest, its bodies quiet.
+//! of the neighbour list included, of a lattice at rest, its bodies quiet, and of one whose
+//! goals are given at every step.
 //!
 //! rapier itself allocates whenever a body is touched mutably: `RigidBodySet::get_mut`
 //! records the body in a list that `PhysicsPipeline::step` takes (`mem::take`) each step,
@@ -8,6 +9,7 @@
 //! counts that part separately, by touching the guided bodies first, so that what remains
 //! is the guidance's own.
 
+use hyperguide_rapier::scenario::ScenarioWorld;
 use hyperguide_testing::lattice::{LatticeShapes, lattice, resting_lattice};
 
 #[test]
@@ -64,4 +66,41 @@ fn quiet_steps_do_not_allocate() {
     }
     assert_eq!(quiet, 120 * 125, "every body quiet at every step");
     assert_eq!(ours, 0, "{ours} allocations in 120 quiet guidance steps");
+}
+
+/// A game that writes every goal every frame gives goals at every step, so every step
+/// checks them (SPEC §10): those steps do not allocate either, once the check's buffers
+/// have grown. The lattice's goals turn a little about the vertical at every step. The
+/// bodies are touched first, as above, so that rapier's own list of modified bodies is
+/// not counted.
+#[test]
+fn steps_with_goals_given_do_not_allocate() {
+    let mut scene = lattice(125, LatticeShapes::Mixed, 3).build().unwrap();
+    let turn = glam::Quat::from_rotation_y(1e-3);
+    let give_goals = |scene: &mut ScenarioWorld| {
+        for &handle in &scene.bodies {
+            let mut goal = *scene.guidance.goal(handle).unwrap();
+            goal.position = turn * goal.position;
+            scene.guidance.set_goal(handle, goal).unwrap();
+        }
+    };
+    for _ in 0..120 {
+        give_goals(&mut scene);
+        scene.step();
+    }
+    let mut ours = 0;
+    for _ in 0..60 {
+        allocation_counter::measure(|| {
+            for &handle in &scene.bodies {
+                let _ = scene.world.bodies.get_mut(handle);
+            }
+        });
+        let counted = allocation_counter::measure(|| {
+            give_goals(&mut scene);
+            scene.guidance.step_world(&mut scene.world);
+        });
+        ours += counted.count_total;
+        scene.world.step();
+    }
+    assert_eq!(ours, 0, "{ours} allocations in 60 steps with goals given");
 }

@@ -12,7 +12,7 @@
 //! goals every step*).
 
 use rapier3d::dynamics::{RigidBody, RigidBodySet};
-use rapier3d::geometry::{Collider, ColliderHandle};
+use rapier3d::geometry::ColliderHandle;
 use rapier3d::math::Pose;
 use rapier3d::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier3d::parry::partitioning::{Bvh, BvhBuildStrategy, BvhWorkspace};
@@ -31,7 +31,8 @@ pub(super) enum GoalCheck {
     Given,
 }
 
-/// What the goal checks keep from one to the next.
+/// What the goal checks keep from one to the next: their trees, and their buffers, so that
+/// checks at every step do not allocate.
 #[derive(Default)]
 pub(super) struct GoalChecks {
     /// Some goal was given, or moved on, since the last check.
@@ -39,21 +40,27 @@ pub(super) struct GoalChecks {
     pub moved: bool,
     /// The earliest time at which moved goals are checked again, s.
     next: f64,
-    /// The fixed colliders' handles and boxes the fixed tree was built from.
+    /// The fixed colliders' handles and boxes the fixed tree was built from, and this
+    /// check's.
     fixed: Vec<(ColliderHandle, Aabb)>,
+    fixed_now: Vec<(ColliderHandle, Aabb)>,
     fixed_tree: Bvh,
-    /// One leaf per placed collider, loosened by the margin.
+    /// This check's colliders at their goals; leaf `k` of the goal tree is `placed[k]`,
+    /// its box loosened by the margin.
+    placed: Vec<Placed>,
     goal_tree: Bvh,
     workspace: BvhWorkspace,
+    /// Each body's block, by body.
+    blocks: Vec<Option<GoalBlock>>,
     /// The goal leaves near one placed collider, in leaf order.
     near: Vec<u32>,
 }
 
 /// One collider of a guided body, placed at its body's goal pose.
-struct Placed<'a> {
+struct Placed {
     body: usize,
+    collider: ColliderHandle,
     pose: Pose,
-    collider: &'a Collider,
     aabb: Aabb,
 }
 
@@ -68,37 +75,44 @@ impl Guidance {
         (checks.given, checks.moved) = (false, false);
         checks.next = self.elapsed + f64::from(self.config.escape.check_interval);
         let margin = self.config.safety.margin;
-        let placed = self.placed_at_goals(world, bodies);
-        let fixed = self.fixed_colliders(world, bodies);
-        let checks = &mut self.goal_checks;
-        checks.refresh_trees(&fixed, &placed, margin);
-        let mut blocks: Vec<Option<GoalBlock>> = vec![None; self.bodies.len()];
-        for (i, guided) in self.bodies.iter().enumerate() {
-            // A fixed collider blocks a goal until the goal changes.
-            if guided.goal_check == GoalCheck::Done
-                && matches!(guided.goal_block, Some(GoalBlock::Obstacle(_)))
-            {
-                blocks[i] = guided.goal_block;
-            }
-        }
-        for p in &placed {
+        let mut checks = std::mem::take(&mut self.goal_checks);
+        self.place_at_goals(world, bodies, &mut checks.placed);
+        self.fixed_colliders(world, bodies, &mut checks.fixed_now);
+        checks.refresh_trees(margin);
+        let GoalChecks {
+            fixed,
+            fixed_tree,
+            placed,
+            goal_tree,
+            blocks,
+            near,
+            ..
+        } = &mut checks;
+        blocks.clear();
+        // A fixed collider blocks a goal until the goal changes.
+        blocks.extend(self.bodies.iter().map(|guided| {
+            let kept = guided.goal_check == GoalCheck::Done
+                && matches!(guided.goal_block, Some(GoalBlock::Obstacle(_)));
+            if kept { guided.goal_block } else { None }
+        }));
+        for p in placed.iter() {
             let guided = &self.bodies[p.body];
+            let shape = world.colliders[p.collider].shape();
             if guided.goal_check != GoalCheck::Done && blocks[p.body].is_none() {
-                blocks[p.body] = checks
-                    .fixed_tree
+                blocks[p.body] = fixed_tree
                     .leaves(|node| node.aabb().intersects(&p.aabb))
-                    .map(|k| fixed[k as usize])
+                    .map(|k| fixed[k as usize].0)
                     // A pair of shapes parry cannot test does not block: the pair
                     // stage counts it as unsupported once the body is near.
-                    .find(|&(h, _)| {
+                    .find(|&h| {
                         let c = &world.colliders[h];
                         let pos12 = p.pose.inv_mul(c.position());
                         world
                             .dispatcher
-                            .intersection_test(&pos12, p.collider.shape(), c.shape())
+                            .intersection_test(&pos12, shape, c.shape())
                             .unwrap_or(false)
                     })
-                    .map(|(handle, _)| GoalBlock::Obstacle(handle));
+                    .map(GoalBlock::Obstacle);
             }
             if blocks[p.body].is_some() {
                 continue;
@@ -106,22 +120,19 @@ impl Guidance {
             // In leaf order, not the tree's: a refitted tree walks its leaves in an order
             // that depends on its history, and the first goal found is the one reported.
             let loosened = p.aabb.loosened(margin);
-            checks.near.clear();
-            checks.near.extend(
-                checks
-                    .goal_tree
-                    .leaves(|node| node.aabb().intersects(&loosened)),
-            );
-            checks.near.sort_unstable();
-            for &k in &checks.near {
+            near.clear();
+            near.extend(goal_tree.leaves(|node| node.aabb().intersects(&loosened)));
+            near.sort_unstable();
+            for &k in near.iter() {
                 let q = &placed[k as usize];
                 if q.body == p.body {
                     continue;
                 }
                 let pos12 = p.pose.inv_mul(&q.pose);
+                let other = world.colliders[q.collider].shape();
                 let distance = world
                     .dispatcher
-                    .distance(&pos12, p.collider.shape(), q.collider.shape())
+                    .distance(&pos12, shape, other)
                     .unwrap_or(f32::INFINITY);
                 if distance < margin {
                     blocks[p.body] = Some(GoalBlock::Goal(self.bodies[q.body].handle));
@@ -129,7 +140,7 @@ impl Guidance {
                 }
             }
         }
-        for (guided, block) in self.bodies.iter_mut().zip(blocks) {
+        for (guided, &block) in self.bodies.iter_mut().zip(blocks.iter()) {
             if block.is_some() && block != guided.goal_block {
                 log::warn!(
                     "hyperguide: the goal of body {:?} cannot be reached: {block:?}",
@@ -139,16 +150,18 @@ impl Guidance {
             guided.goal_block = block;
             guided.goal_check = GoalCheck::Done;
         }
+        self.goal_checks = checks;
     }
 
     /// Every solid collider of every guided body that is not docking, placed at its body's
-    /// goal pose.
-    fn placed_at_goals<'c>(
+    /// goal pose, into `placed`.
+    fn place_at_goals(
         &self,
-        world: &StepWorld<'c>,
-        bodies: &'c RigidBodySet,
-    ) -> Vec<Placed<'c>> {
-        let mut placed = Vec::new();
+        world: &StepWorld<'_>,
+        bodies: &RigidBodySet,
+        placed: &mut Vec<Placed>,
+    ) {
+        placed.clear();
         for (i, guided) in self.bodies.iter().enumerate() {
             let Some(body) = bodies.get(guided.handle) else {
                 continue;
@@ -157,33 +170,35 @@ impl Guidance {
                 continue;
             }
             let frame = goal_frame(body, guided.goal.position, guided.goal.rotation);
-            let solid = body
-                .colliders()
-                .iter()
-                .filter_map(|&c| world.colliders.get(c))
-                .filter(|c| !c.is_sensor() && c.is_enabled());
-            for collider in solid {
+            for &handle in body.colliders() {
+                let Some(collider) = world.colliders.get(handle) else {
+                    continue;
+                };
+                if collider.is_sensor() || !collider.is_enabled() {
+                    continue;
+                }
                 let pose = frame * collider.position_wrt_parent().copied().unwrap_or_default();
                 let aabb = collider.shape().compute_aabb(&pose);
                 placed.push(Placed {
                     body: i,
+                    collider: handle,
                     pose,
-                    collider,
                     aabb,
                 });
             }
         }
-        placed
     }
 
     /// The solid colliders on no body or on a fixed one that the obstacle filter accepts,
-    /// with their boxes.
+    /// with their boxes, into `fixed`.
     fn fixed_colliders(
         &self,
         world: &StepWorld<'_>,
         bodies: &RigidBodySet,
-    ) -> Vec<(ColliderHandle, Aabb)> {
-        world
+        fixed: &mut Vec<(ColliderHandle, Aabb)>,
+    ) {
+        fixed.clear();
+        let solid = world
             .colliders
             .iter()
             .filter(|(_, c)| !c.is_sensor() && c.is_enabled())
@@ -191,9 +206,8 @@ impl Guidance {
                 c.parent()
                     .is_none_or(|b| bodies.get(b).is_some_and(RigidBody::is_fixed))
             })
-            .filter(|&(h, c)| self.filter.as_deref().is_none_or(|accept| accept(h, c)))
-            .map(|(h, c)| (h, c.compute_aabb()))
-            .collect()
+            .filter(|&(h, c)| self.filter.as_deref().is_none_or(|accept| accept(h, c)));
+        fixed.extend(solid.map(|(h, c)| (h, c.compute_aabb())));
     }
 }
 
@@ -202,26 +216,24 @@ impl GoalChecks {
     /// the fixed colliders or their boxes changed, so it is the tree a fresh build gives.
     /// The goal tree is built afresh when the number of placed colliders changed, and
     /// otherwise refitted to the new boxes and optimised a little, as rapier keeps its
-    /// broad phase: leaf `k` is always `placed[k]`.
-    fn refresh_trees(
-        &mut self,
-        fixed: &[(ColliderHandle, Aabb)],
-        placed: &[Placed<'_>],
-        margin: f32,
-    ) {
-        if self.fixed != fixed {
+    /// broad phase.
+    fn refresh_trees(&mut self, margin: f32) {
+        if self.fixed != self.fixed_now {
+            std::mem::swap(&mut self.fixed, &mut self.fixed_now);
             self.fixed_tree = Bvh::from_iter(
                 BvhBuildStrategy::default(),
-                fixed.iter().enumerate().map(|(k, &(_, aabb))| (k, aabb)),
+                self.fixed
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &(_, aabb))| (k, aabb)),
             );
-            self.fixed.clear();
-            self.fixed.extend_from_slice(fixed);
         }
-        let boxes = placed
+        let boxes = self
+            .placed
             .iter()
             .enumerate()
             .map(|(k, p)| (k, p.aabb.loosened(margin)));
-        if self.goal_tree.leaf_count() as usize == placed.len() {
+        if self.goal_tree.leaf_count() as usize == self.placed.len() {
             for (k, aabb) in boxes {
                 self.goal_tree
                     .insert_or_update_partially(aabb, k as u32, 0.0);
