@@ -12,7 +12,8 @@ use hyperguide_rapier::{BodyReport, DockingPhase, StallReason};
 /// frame when the goal moves and turns.
 ///
 /// Changing it gives the body a new goal: its stall detection and escape start over. A goal
-/// that [`GoalFollows`](crate::GoalFollows) drives moves on instead. The default is the
+/// that [`GoalFollows`](crate::GoalFollows) drives moves on instead. Writing the value it
+/// already has changes nothing, so a system may write it every frame. The default is the
 /// origin, at rest.
 #[derive(Component, Reflect, Clone, Copy, Debug, Default, PartialEq)]
 #[reflect(Component, Debug, Default, PartialEq, Clone)]

@@ -174,11 +174,20 @@ fn register(
     let goal_only = state.handle(entity) == Some(handle)
         && state.guidance().settings(handle) == Some(&settings);
     let guidance = state.guidance_mut();
+    let mut unchanged = false;
     let outcome = match bodies.get(handle) {
         None => Err(GuidanceError::UnknownBody(handle)),
         Some(body) => {
             let goal = centre_of_mass_goal(body, goal.as_goal());
+            // A write of the goal it has (bevy's change detection sees any write) is no
+            // new goal: starting over every frame would drop the escape's route and keep
+            // a stuck body from ever being reported stalled.
+            unchanged = goal_only
+                && goal
+                    .validate()
+                    .is_ok_and(|valid| guidance.goal(handle) == Some(&valid));
             match (goal_only, follows) {
+                _ if unchanged => Ok(()),
                 (true, true) => guidance.move_goal(handle, goal),
                 (true, false) => guidance.set_goal(handle, goal),
                 (false, _) => guidance.register_with(bodies, handle, goal, settings),
@@ -186,7 +195,7 @@ fn register(
         }
     };
     match outcome {
-        Ok(()) if goal_only && follows => {}
+        Ok(()) if unchanged || (goal_only && follows) => {}
         // The same body, started over toward a new goal: nothing to re-map.
         Ok(()) if goal_only => state.start_over(entity),
         Ok(()) => {

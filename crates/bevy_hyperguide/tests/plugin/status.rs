@@ -34,9 +34,26 @@ fn observe_everything(app: &mut App) {
         });
 }
 
+/// Writes every goal with the value it has, every frame, as game code that sets its goals
+/// each frame does.
+fn rewrite_goals(mut goals: Query<&mut GuidanceGoal>) {
+    for mut goal in &mut goals {
+        let same = *goal;
+        *goal = same;
+    }
+}
+
 /// Runs the cup trap (seed 0) through the plugin, and returns every phase its body's status
 /// went through, in order, and the body.
 fn phases_in_the_cup(escape: Escape, seconds: f32) -> (Vec<GuidancePhase>, Entity, App) {
+    phases_in_the_cup_with(escape, seconds, |_| {})
+}
+
+fn phases_in_the_cup_with(
+    escape: Escape,
+    seconds: f32,
+    extra: impl FnOnce(&mut App),
+) -> (Vec<GuidancePhase>, Entity, App) {
     let mut scenario = scene("cup", 0).scenario;
     scenario.escape = escape;
     let dt = scenario.dt;
@@ -50,6 +67,7 @@ fn phases_in_the_cup(escape: Escape, seconds: f32) -> (Vec<GuidancePhase>, Entit
         dt,
     )));
     observe_everything(&mut app);
+    extra(&mut app);
     app.update();
     let body = app.world().resource::<ScenarioEntities>().bodies[0];
     let mut phases = Vec::new();
@@ -80,6 +98,17 @@ fn the_status_goes_through_moving_escaping_and_arrived() {
     let status = app.world().get::<GuidanceStatus>(body).unwrap();
     assert!(status.position_error <= 0.01, "{status:?}");
     assert_eq!(app.world().resource::<Seen>().converged, vec![body]);
+}
+
+/// Without the escape, a body whose goal is written every frame unchanged is still
+/// reported stalled: each write used to start its stall detection over.
+#[test]
+fn a_goal_written_every_frame_unchanged_still_stalls() {
+    let (phases, body, app) = phases_in_the_cup_with(Escape::OFF, 120.0, |app| {
+        app.add_systems(Update, rewrite_goals);
+    });
+    assert!(phases.contains(&GuidancePhase::Stalled), "{phases:?}");
+    assert_eq!(app.world().resource::<Seen>().stalled.first(), Some(&body));
 }
 
 #[test]
