@@ -38,8 +38,8 @@ fn observe_everything(app: &mut App) {
 /// each frame does.
 fn rewrite_goals(mut goals: Query<&mut GuidanceGoal>) {
     for mut goal in &mut goals {
-        let same = *goal;
-        *goal = same;
+        // What `*goal = same` does to change detection.
+        goal.set_changed();
     }
 }
 
