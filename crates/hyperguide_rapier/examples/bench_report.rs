@@ -7,9 +7,10 @@
 //!
 //! `--quick` stops at N = 1,000 and times fewer steps. The full run goes to N = 100,000.
 //! `--parallel N` repeats the parallel table's row for N bodies five times, for a median
-//! on a noisy machine. `--profile N [--floor | --balls | --resting]` only steps the mixed
-//! lattice of N bodies (160 steps, or `--steps S`; on the floor, balls only, or at rest for
-//! 300 steps, if asked), for `valgrind --tool=callgrind`.
+//! on a noisy machine. `--profile N [--floor | --balls | --resting] [--goals]` only steps
+//! the mixed lattice of N bodies (160 steps, or `--steps S`; on the floor, balls only, or at
+//! rest for 300 steps, if asked; its goals turned and given anew before every step with
+//! `--goals`), for `valgrind --tool=callgrind`.
 
 #[path = "../benches/support/mod.rs"]
 mod support;
@@ -66,6 +67,7 @@ fn main() {
     lattice_table(sizes, steps_at);
     floor_table(sizes, steps_at);
     resting_table(sizes, steps_at);
+    goals_table(sizes, steps_at);
     plain_law_table(sizes, steps_at);
     parallel_table(cores, sizes.iter().filter(|&&n| n >= 1000), steps_at);
     peer_table(quick);
@@ -85,16 +87,24 @@ fn profile(n: usize, args: &[String]) {
         LatticeShapes::Mixed
     };
     let mut world = support::scene(n, shapes);
+    // `--goals`: every goal turned and given anew before every step.
+    let goals = args.iter().any(|a| a == "--goals");
     // At rest, rapier puts the bodies to sleep after 2 s (120 steps).
     let steps = match args.iter().position(|a| a == "--steps") {
         Some(at) => args.get(at + 1).and_then(|s| s.parse().ok()).unwrap_or(160),
         None if shapes == LatticeShapes::MixedAtRest => 300,
         None => 160,
     };
+    let step = |world: &mut hyperguide_rapier::scenario::ScenarioWorld| {
+        if goals {
+            support::turn_goals(world, true);
+        }
+        world.step().clone()
+    };
     for _ in 1..steps {
-        world.step();
+        step(&mut world);
     }
-    let report = world.step().clone();
+    let report = step(&mut world);
     let count = |f: fn(&hyperguide_rapier::BodyReport) -> bool| {
         report.bodies.iter().filter(|b| f(b)).count()
     };
@@ -220,6 +230,37 @@ fn resting_table(sizes: &[usize], steps_at: impl Fn(usize) -> usize) {
             ms(rapier),
             ms(guidance),
             guidance / rapier
+        );
+    }
+}
+
+/// Goals that turn at every step, given anew (checked at every step) against moved on
+/// (checked once per `check_interval`): what a game that writes each goal each frame pays.
+fn goals_table(sizes: &[usize], steps_at: impl Fn(usize) -> usize) {
+    println!(
+        "\n## A fourth scene: the lattice, its goals turning and given at every step (SPEC §10)\n"
+    );
+    println!(
+        "| N | rapier step (ms) | goals moved on (ms) | goals given (ms) | given / moved on | given / rapier |"
+    );
+    println!("|---|---|---|---|---|---|");
+    for &n in sizes.iter().filter(|&&n| (1000..=10_000).contains(&n)) {
+        let t = lockstep(
+            n,
+            LatticeShapes::Mixed,
+            &[Variant::GoalsSet, Variant::GoalsMoved],
+            60,
+            steps_at(n),
+        );
+        let rapier = median(&t.rapier);
+        let (given, moved) = (median(&t.guidance[0]), median(&t.guidance[1]));
+        println!(
+            "| {n} | {} | {} | {} | {:.2} | {:.2} |",
+            ms(rapier),
+            ms(moved),
+            ms(given),
+            given / moved,
+            given / rapier
         );
     }
 }

@@ -33,6 +33,35 @@ pub enum Variant {
     AllPairs,
     /// Serial, with the deflection and the escape off: the paper's law alone.
     PlainLaw,
+    /// Serial, every goal turned a little about the vertical before every step and given
+    /// with `set_goal`, as a game that writes each goal each frame gives it: every step
+    /// checks the goals (timed with the step).
+    GoalsSet,
+    /// The same goals moved on with `move_goal`: checked once per `check_interval`.
+    GoalsMoved,
+}
+
+/// How far the goals turn per step in [`Variant::GoalsSet`] and [`Variant::GoalsMoved`], rad.
+const GOAL_TURN: f32 = 1e-3;
+
+/// Turns every goal by [`GOAL_TURN`] about the vertical, given anew or moved on.
+pub fn turn_goals(world: &mut ScenarioWorld, given: bool) {
+    let turn = Quat::from_rotation_y(GOAL_TURN);
+    for &handle in &world.bodies {
+        let Some(&goal) = world.guidance.goal(handle) else {
+            continue;
+        };
+        let goal = Goal {
+            position: turn * goal.position,
+            ..goal
+        };
+        let done = if given {
+            world.guidance.set_goal(handle, goal)
+        } else {
+            world.guidance.move_goal(handle, goal)
+        };
+        done.expect("a guided body and a valid goal");
+    }
 }
 
 /// The lattice of `count` bodies, or the truss for `count == 7`. On a floor, the guidance
@@ -61,7 +90,7 @@ pub fn scene(count: usize, shapes: LatticeShapes) -> ScenarioWorld {
 fn configure(world: &mut ScenarioWorld, variant: Variant) {
     let guidance = &mut world.guidance;
     match variant {
-        Variant::Serial => {}
+        Variant::Serial | Variant::GoalsSet | Variant::GoalsMoved => {}
         Variant::Parallel => guidance
             .set_parallel(true)
             .expect("built with the `parallel` feature"),
@@ -123,6 +152,11 @@ pub fn lockstep(
         let timed = step >= warmup;
         for (k, world) in worlds.iter_mut().enumerate() {
             let start = Instant::now();
+            match variants[k] {
+                Variant::GoalsSet => turn_goals(world, true),
+                Variant::GoalsMoved => turn_goals(world, false),
+                _ => {}
+            }
             let report = world.guidance.step_world(&mut world.world);
             let elapsed = start.elapsed().as_secs_f64() * 1e9;
             if timed {
