@@ -216,8 +216,9 @@ impl GoalChecks {
     /// the fixed colliders or their boxes changed, so it is the tree a fresh build gives.
     /// The goal tree is built afresh when the number of placed colliders changed, and
     /// otherwise refitted to the new boxes and optimised a little, as rapier keeps its
-    /// broad phase (without `refit`'s reordering of the nodes in memory, which cost five
-    /// times the refit itself and did not make the queries cheaper).
+    /// broad phase. The optimisation rebuilds subtrees into new nodes at the end of the
+    /// tree's storage, and only `refit` (not `refit_without_opt`) packs them again: the
+    /// pair keeps the storage from growing with every check.
     fn refresh_trees(&mut self, margin: f32) {
         if self.fixed != self.fixed_now {
             std::mem::swap(&mut self.fixed, &mut self.fixed_now);
@@ -239,7 +240,7 @@ impl GoalChecks {
                 self.goal_tree
                     .insert_or_update_partially(aabb, k as u32, 0.0);
             }
-            self.goal_tree.refit_without_opt();
+            self.goal_tree.refit(&mut self.workspace);
             self.goal_tree.optimize_incremental(&mut self.workspace);
         } else {
             self.goal_tree = Bvh::from_iter(BvhBuildStrategy::default(), boxes);
