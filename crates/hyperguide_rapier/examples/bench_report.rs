@@ -7,10 +7,10 @@
 //!
 //! `--quick` stops at N = 1,000 and times fewer steps. The full run goes to N = 100,000.
 //! `--parallel N` repeats the parallel table's row for N bodies five times, for a median
-//! on a noisy machine. `--profile N [--floor | --balls | --resting] [--goals]` only steps
+//! on a noisy machine. `--profile N [--floor | --balls | --resting] [--goals | --moved-goals]` only steps
 //! the mixed lattice of N bodies (160 steps, or `--steps S`; on the floor, balls only, or at
-//! rest for 300 steps, if asked; its goals turned and given anew before every step with
-//! `--goals`), for `valgrind --tool=callgrind`.
+//! rest for 300 steps, if asked; its goals turned before every step and given anew with
+//! `--goals`, moved on with `--moved-goals`), for `valgrind --tool=callgrind`.
 
 #[path = "../benches/support/mod.rs"]
 mod support;
@@ -87,8 +87,13 @@ fn profile(n: usize, args: &[String]) {
         LatticeShapes::Mixed
     };
     let mut world = support::scene(n, shapes);
-    // `--goals`: every goal turned and given anew before every step.
-    let goals = args.iter().any(|a| a == "--goals");
+    // `--goals`: every goal turned and given anew before every step; `--moved-goals`: moved
+    // on instead.
+    let goals = args.iter().find_map(|a| match a.as_str() {
+        "--goals" => Some(true),
+        "--moved-goals" => Some(false),
+        _ => None,
+    });
     // At rest, rapier puts the bodies to sleep after 2 s (120 steps).
     let steps = match args.iter().position(|a| a == "--steps") {
         Some(at) => args.get(at + 1).and_then(|s| s.parse().ok()).unwrap_or(160),
@@ -96,8 +101,8 @@ fn profile(n: usize, args: &[String]) {
         None => 160,
     };
     let step = |world: &mut hyperguide_rapier::scenario::ScenarioWorld| {
-        if goals {
-            support::turn_goals(world, true);
+        if let Some(given) = goals {
+            support::turn_goals(world, given);
         }
         world.step().clone()
     };

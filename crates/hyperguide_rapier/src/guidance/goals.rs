@@ -52,8 +52,8 @@ pub(super) struct GoalChecks {
     workspace: BvhWorkspace,
     /// Each body's block, by body.
     blocks: Vec<Option<GoalBlock>>,
-    /// The goal leaves near one placed collider, in leaf order.
-    near: Vec<u32>,
+    /// The pairs of goal leaves whose boxes overlap, both ways round, in leaf order.
+    overlaps: Vec<(u32, u32)>,
 }
 
 /// One collider of a guided body, placed at its body's goal pose.
@@ -84,10 +84,21 @@ impl Guidance {
             fixed_tree,
             placed,
             goal_tree,
+            workspace,
             blocks,
-            near,
+            overlaps,
             ..
         } = &mut checks;
+        // Every pair of placed colliders whose loosened boxes overlap, found in one walk of
+        // the tree against itself. In leaf order, not the walk's: a refitted tree walks in
+        // an order that depends on its history, and the first goal found is the one
+        // reported.
+        overlaps.clear();
+        goal_tree.traverse_bvtt_single_tree::<false>(workspace, &mut |a, b| {
+            overlaps.extend([(a, b), (b, a)]);
+        });
+        overlaps.sort_unstable();
+        let mut rest = &overlaps[..];
         blocks.clear();
         // A fixed collider blocks a goal until the goal changes.
         blocks.extend(self.bodies.iter().map(|guided| {
@@ -95,7 +106,11 @@ impl Guidance {
                 && matches!(guided.goal_block, Some(GoalBlock::Obstacle(_)));
             if kept { guided.goal_block } else { None }
         }));
-        for p in placed.iter() {
+        for (k, p) in placed.iter().enumerate() {
+            // This collider's pairs come first in what is left.
+            let count = rest.iter().take_while(|&&(a, _)| a as usize == k).count();
+            let near;
+            (near, rest) = rest.split_at(count);
             let guided = &self.bodies[p.body];
             let shape = world.colliders[p.collider].shape();
             if guided.goal_check != GoalCheck::Done && blocks[p.body].is_none() {
@@ -117,14 +132,8 @@ impl Guidance {
             if blocks[p.body].is_some() {
                 continue;
             }
-            // In leaf order, not the tree's: a refitted tree walks its leaves in an order
-            // that depends on its history, and the first goal found is the one reported.
-            let loosened = p.aabb.loosened(margin);
-            near.clear();
-            near.extend(goal_tree.leaves(|node| node.aabb().intersects(&loosened)));
-            near.sort_unstable();
-            for &k in near.iter() {
-                let q = &placed[k as usize];
+            for &(_, other) in near {
+                let q = &placed[other as usize];
                 if q.body == p.body {
                     continue;
                 }
