@@ -130,6 +130,11 @@ impl Goal {
     /// are the goal's own.
     #[must_use]
     pub fn offset_by(&self, offset: Vec3) -> Self {
+        // Most bodies have their centre of mass at their origin; a game gives goals every
+        // frame. (The sums below would only turn a -0.0 into 0.0.)
+        if offset == Vec3::ZERO {
+            return *self;
+        }
         let rho = self.rotation * offset;
         let w = self.angular_velocity;
         Self {
@@ -150,18 +155,14 @@ impl Goal {
     /// when its norm is off by more than 1e-3.
     pub fn validate(&self) -> Result<Self, ParameterError> {
         // Games give goals every frame: test the numbers at once, and name the field only
-        // for a goal that fails.
-        let all_finite = [
-            self.position,
-            self.velocity,
-            self.acceleration,
-            self.angular_velocity,
-            self.angular_acceleration,
-        ]
-        .iter()
-        .all(|v| v.is_finite())
-            && self.rotation.is_finite();
-        if !all_finite {
+        // for a goal that fails. A NaN or an infinity in any term makes the sum one; a sum
+        // of finite numbers that overflows only sends the test the slow way.
+        let vectors = self.position
+            + self.velocity
+            + self.acceleration
+            + self.angular_velocity
+            + self.angular_acceleration;
+        if !(vectors.element_sum() + self.rotation.to_array().iter().sum::<f32>()).is_finite() {
             self.first_not_finite()?;
         }
         let norm = self.rotation.length();
@@ -247,9 +248,15 @@ mod tests {
     }
 
     /// Each of the 19 numbers, made NaN or infinite alone, is refused by its own name: the
-    /// quick test of all of them at once lets none through.
+    /// quick test of all of them at once lets none through. Finite numbers whose sum
+    /// overflows are accepted.
     #[test]
     fn every_goal_field_is_checked() {
+        let huge = Goal {
+            velocity: Vec3::splat(f32::MAX),
+            ..Goal::at(Vec3::splat(f32::MAX), Quat::IDENTITY)
+        };
+        assert_eq!(huge.validate().unwrap(), huge);
         let names = [
             "position",
             "velocity",

@@ -8,6 +8,7 @@ use bevy::prelude::*;
 use bevy_rapier3d::plugin::context::{DefaultRapierContext, RapierRigidBodySet};
 use bevy_rapier3d::prelude::RapierRigidBodyHandle;
 use bevy_rapier3d::rapier::prelude::RigidBodySet;
+use hyperguide_field::Goal;
 use hyperguide_rapier::{BodySettings, DropReason, GuidanceError, centre_of_mass_goal};
 
 use crate::components::{
@@ -182,10 +183,16 @@ fn register(
             // A write of the goal it has (bevy's change detection sees any write) is no
             // new goal: starting over every frame would drop the escape's route and keep
             // a stuck body from ever being reported stalled.
+            // Compared as the guidance keeps it: with its rotation normalised as
+            // `Goal::validate` does.
             unchanged = goal_only
-                && goal
-                    .validate()
-                    .is_ok_and(|valid| guidance.goal(handle) == Some(&valid));
+                && guidance.goal(handle).is_some_and(|kept| {
+                    *kept
+                        == Goal {
+                            rotation: goal.rotation / goal.rotation.length(),
+                            ..goal
+                        }
+                });
             match (goal_only, follows) {
                 _ if unchanged => Ok(()),
                 (true, true) => guidance.move_goal(handle, goal),
