@@ -182,9 +182,8 @@ fn register(
             let goal = centre_of_mass_goal(body, goal.as_goal());
             // A write of the goal it has (bevy's change detection sees any write) is no
             // new goal: starting over every frame would drop the escape's route and keep
-            // a stuck body from ever being reported stalled.
-            // Compared as the guidance keeps it: with its rotation normalised as
-            // `Goal::validate` does.
+            // a stuck body from ever being reported stalled. It is compared as the
+            // guidance keeps it, its rotation normalised as `Goal::validate` does.
             unchanged = goal_only
                 && guidance.goal(handle).is_some_and(|kept| {
                     *kept
