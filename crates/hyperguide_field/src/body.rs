@@ -173,10 +173,17 @@ impl Goal {
                 range: "unit norm (1 ± 1e-3)",
             });
         }
-        Ok(Self {
-            rotation: self.rotation / norm,
+        Ok(self.with_unit_rotation())
+    }
+
+    /// The goal with its rotation divided by its norm, as [`Goal::validate`] returns a
+    /// valid one: a goal given again can be compared with the one kept, to the bit.
+    #[must_use]
+    pub fn with_unit_rotation(&self) -> Self {
+        Self {
+            rotation: self.rotation / self.rotation.length(),
             ..*self
-        })
+        }
     }
 
     /// The first field that is not finite, as an error.

@@ -7,10 +7,11 @@
 //!
 //! `--quick` stops at N = 1,000 and times fewer steps. The full run goes to N = 100,000.
 //! `--parallel N` repeats the parallel table's row for N bodies five times, for a median
-//! on a noisy machine. `--profile N [--floor | --balls | --resting] [--goals | --moved-goals]` only steps
-//! the mixed lattice of N bodies (160 steps, or `--steps S`; on the floor, balls only, or at
-//! rest for 300 steps, if asked; its goals turned before every step and given anew with
-//! `--goals`, moved on with `--moved-goals`), for `valgrind --tool=callgrind`.
+//! on a noisy machine. `--profile N [--floor | --balls | --resting] [--goals |
+//! --moved-goals]` only steps the mixed lattice of N bodies (160 steps, or `--steps S`; on
+//! the floor, balls only, or at rest for 300 steps, if asked; its goals turned before every
+//! step and given anew with `--goals`, moved on with `--moved-goals`), for
+//! `valgrind --tool=callgrind`.
 
 #[path = "../benches/support/mod.rs"]
 mod support;
@@ -100,16 +101,10 @@ fn profile(n: usize, args: &[String]) {
         None if shapes == LatticeShapes::MixedAtRest => 300,
         None => 160,
     };
-    let step = |world: &mut hyperguide_rapier::scenario::ScenarioWorld| {
-        if let Some(given) = goals {
-            support::turn_goals(world, given);
-        }
-        world.step().clone()
-    };
     for _ in 1..steps {
-        step(&mut world);
+        step(&mut world, goals);
     }
-    let report = step(&mut world);
+    let report = step(&mut world, goals).clone();
     let count = |f: fn(&hyperguide_rapier::BodyReport) -> bool| {
         report.bodies.iter().filter(|b| f(b)).count()
     };
@@ -132,6 +127,18 @@ fn profile(n: usize, args: &[String]) {
         report.pairs_kept_apart,
         report.min_separation
     );
+}
+
+/// One step of the scene, its goals first turned and given anew (`Some(true)`) or moved on
+/// (`Some(false)`) if asked.
+fn step(
+    world: &mut hyperguide_rapier::scenario::ScenarioWorld,
+    goals: Option<bool>,
+) -> &hyperguide_rapier::StepReport {
+    if let Some(given) = goals {
+        support::turn_goals(world, given);
+    }
+    world.step()
 }
 
 /// The guidance step against a rapier step, and against all pairs, at every size.

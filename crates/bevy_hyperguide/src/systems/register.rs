@@ -8,7 +8,6 @@ use bevy::prelude::*;
 use bevy_rapier3d::plugin::context::{DefaultRapierContext, RapierRigidBodySet};
 use bevy_rapier3d::prelude::RapierRigidBodyHandle;
 use bevy_rapier3d::rapier::prelude::RigidBodySet;
-use hyperguide_field::Goal;
 use hyperguide_rapier::{BodySettings, DropReason, GuidanceError, centre_of_mass_goal};
 
 use crate::components::{
@@ -184,14 +183,7 @@ fn register(
             // new goal: starting over every frame would drop the escape's route and keep
             // a stuck body from ever being reported stalled. It is compared as the
             // guidance keeps it, its rotation normalised as `Goal::validate` does.
-            unchanged = goal_only
-                && guidance.goal(handle).is_some_and(|kept| {
-                    *kept
-                        == Goal {
-                            rotation: goal.rotation / goal.rotation.length(),
-                            ..goal
-                        }
-                });
+            unchanged = goal_only && guidance.goal(handle) == Some(&goal.with_unit_rotation());
             match (goal_only, follows) {
                 _ if unchanged => Ok(()),
                 (true, true) => guidance.move_goal(handle, goal),
