@@ -61,8 +61,8 @@ fn draw(
 ) {
     let (_, settings) = store.config::<HyperguideGizmos>();
     let d0 = state.guidance().config().barrier.influence();
-    for (entity, report) in &telemetry.bodies {
-        let Ok((goal, transform, collider)) = guided.get(*entity) else {
+    for (entity, report) in telemetry.bodies() {
+        let Ok((goal, transform, collider)) = guided.get(entity) else {
             continue;
         };
         let ghost = Isometry3d::new(goal.position, goal.rotation);

@@ -20,6 +20,9 @@ pub struct GuidanceState {
     pub(crate) guidance: Guidance,
     pub(crate) entities: HashMap<RigidBodyHandle, Entity>,
     handles: EntityHashMap<RigidBodyHandle>,
+    /// Each body of the last report with its entity, in the report's order, mapped again
+    /// only where that order changed: a steady frame publishes without hashing.
+    pub(crate) report_entities: Vec<(RigidBodyHandle, Option<Entity>)>,
     pub(crate) converged: EntityHashSet,
     pub(crate) stalled: EntityHashSet,
     /// The entities whose goal is blocked, told once.
@@ -39,6 +42,7 @@ impl GuidanceState {
             guidance,
             entities: HashMap::default(),
             handles: EntityHashMap::default(),
+            report_entities: Vec::new(),
             converged: EntityHashSet::default(),
             stalled: EntityHashSet::default(),
             blocked: EntityHashSet::default(),
@@ -99,6 +103,7 @@ impl GuidanceState {
     pub(crate) fn forget(&mut self, entity: Entity) -> Option<RigidBodyHandle> {
         let handle = self.handles.remove(&entity)?;
         self.entities.remove(&handle);
+        self.report_entities.clear();
         self.converged.remove(&entity);
         self.stalled.remove(&entity);
         self.blocked.remove(&entity);
@@ -116,8 +121,31 @@ impl GuidanceState {
             self.entities.remove(&old);
         }
         self.entities.insert(handle, entity);
+        self.report_entities.clear();
         self.start_over(entity);
         old
+    }
+
+    /// Brings [`GuidanceState::report_entities`] up to the last report: a body whose place
+    /// in the report holds the handle it held before keeps its entity (the map from
+    /// handles to entities changes only in `remember` and `forget`, which empty it).
+    pub(crate) fn map_report(&mut self) {
+        let bodies = &self.guidance.report().bodies;
+        self.report_entities.truncate(bodies.len());
+        for (i, body) in bodies.iter().enumerate() {
+            let slot = self.report_entities.get_mut(i);
+            if slot
+                .as_ref()
+                .is_some_and(|(handle, _)| *handle == body.handle)
+            {
+                continue;
+            }
+            let mapped = (body.handle, self.entities.get(&body.handle).copied());
+            match slot {
+                Some(slot) => *slot = mapped,
+                None => self.report_entities.push(mapped),
+            }
+        }
     }
 
     /// Forgets what was told of `entity` toward its last goal: it has a new one.

@@ -12,8 +12,9 @@ use hyperguide_rapier::{BodyReport, DropReason, StepReport};
 pub struct GuidanceTelemetry {
     /// The adapter's report of the latest step (rapier handles).
     pub report: StepReport,
-    /// Per guided entity, its report, in the same order as `report.bodies`.
-    pub bodies: Vec<(Entity, BodyReport)>,
+    /// The entity of each of `report.bodies`, in the same order (`None` for a body the
+    /// plugin knows no entity of). [`GuidanceTelemetry::bodies`] pairs them up.
+    pub entities: Vec<Option<Entity>>,
     /// The entities of the closest pair, when both are known (an obstacle collider without
     /// an entity is `None`).
     pub closest_pair: Option<(Entity, Option<Entity>)>,
@@ -25,13 +26,18 @@ pub struct GuidanceTelemetry {
 }
 
 impl GuidanceTelemetry {
-    /// The report of one guided entity.
+    /// Each guided entity with its report, in the order of `report.bodies`.
+    pub fn bodies(&self) -> impl Iterator<Item = (Entity, &BodyReport)> {
+        self.entities
+            .iter()
+            .zip(&self.report.bodies)
+            .filter_map(|(entity, report)| Some(((*entity)?, report)))
+    }
+
+    /// The report of one guided entity (a linear search).
     #[must_use]
     pub fn body(&self, entity: Entity) -> Option<&BodyReport> {
-        self.bodies
-            .iter()
-            .find(|(e, _)| *e == entity)
-            .map(|(_, r)| r)
+        self.bodies().find(|(e, _)| *e == entity).map(|(_, r)| r)
     }
 }
 

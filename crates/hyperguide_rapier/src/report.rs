@@ -147,7 +147,7 @@ pub struct StallEvent {
 }
 
 /// The result of one [`Guidance::step`](crate::Guidance::step).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct StepReport {
     /// Simulated time of the state this step read, s (the sum of the earlier steps' `dt`).
     pub time: f64,
@@ -220,6 +220,32 @@ pub struct StepReport {
     /// rapier leaves a body it has put to sleep), no pair within any range, and their goal,
     /// settings and escape as they were (SPEC §8 *Quiet bodies*).
     pub quiet_bodies: usize,
+}
+
+// By hand, so that `clone_from` (a bevy app copies the report every frame) reuses the
+// copy's buffers; the derived one allocates both lists again.
+impl Clone for StepReport {
+    fn clone(&self) -> Self {
+        Self {
+            bodies: self.bodies.clone(),
+            dropped: self.dropped.clone(),
+            ..*self
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        let (mut bodies, mut dropped) = (
+            std::mem::take(&mut self.bodies),
+            std::mem::take(&mut self.dropped),
+        );
+        bodies.clone_from(&source.bodies);
+        dropped.clone_from(&source.dropped);
+        *self = Self {
+            bodies,
+            dropped,
+            ..*source
+        };
+    }
 }
 
 impl Default for StepReport {

@@ -1,7 +1,8 @@
 //! No allocation per step in steady state: a counting allocator (allocation-counter, which
 //! counts on the calling thread) watches the guidance step of a moving lattice, rebuilds
 //! of the neighbour list included, of a lattice at rest, its bodies quiet, and of one whose
-//! goals are given at every step.
+//! goals are given at every step. Copying the report into one kept from the last step (as
+//! a bevy app keeps its telemetry) reuses the copy's lists.
 //!
 //! rapier itself allocates whenever a body is touched mutably: `RigidBodySet::get_mut`
 //! records the body in a list that `PhysicsPipeline::step` takes (`mem::take`) each step,
@@ -20,6 +21,7 @@ fn steady_state_steps_do_not_allocate() {
         scene.step();
     }
     let (mut ours, mut rapiers, mut rebuilds, mut pairs) = (0, 0, 0, 0);
+    let mut kept = scene.guidance.report().clone();
     for _ in 0..120 {
         let touched = allocation_counter::measure(|| {
             for &handle in &scene.bodies {
@@ -31,6 +33,7 @@ fn steady_state_steps_do_not_allocate() {
             let report = scene.guidance.step_world(&mut scene.world);
             rebuilds += usize::from(report.candidates_rebuilt);
             pairs += report.pairs_evaluated;
+            kept.clone_from(report);
         });
         ours += counted.count_total;
         scene.world.step();
@@ -41,6 +44,7 @@ fn steady_state_steps_do_not_allocate() {
     assert!(pairs > 0, "no pair within d0 in the window");
     assert!(rapiers > 0, "the counter saw none of rapier's allocations");
     assert_eq!(ours, 0, "{ours} allocations in 120 guidance steps");
+    assert_eq!(&kept, scene.guidance.report());
     println!(
         "120 steps, {rebuilds} list rebuilds: rapier's bookkeeping {rapiers}, guidance {ours}"
     );

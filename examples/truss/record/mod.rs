@@ -104,10 +104,9 @@ impl Recording {
 pub fn stalled_now(world: &World) -> Vec<String> {
     world
         .resource::<GuidanceTelemetry>()
-        .bodies
-        .iter()
+        .bodies()
         .filter(|(_, body)| body.stalled)
-        .map(|(entity, _)| name_in(world, Some(*entity)))
+        .map(|(entity, _)| name_in(world, Some(entity)))
         .collect()
 }
 
@@ -167,8 +166,8 @@ fn record(
             min_separation_m: report.min_separation,
             max_accel_mps2: report.max_accel,
         });
-        for (entity, report) in &telemetry.bodies {
-            let Some(body) = state.handle(*entity).and_then(|h| set.bodies.get(h)) else {
+        for (entity, report) in telemetry.bodies() {
+            let Some(body) = state.handle(entity).and_then(|h| set.bodies.get(h)) else {
                 continue;
             };
             let (p, q, v, w, a) = (
@@ -180,7 +179,7 @@ fn record(
             );
             r.rows.push(Row {
                 t,
-                body: name_of(&names, Some(*entity)),
+                body: name_of(&names, Some(entity)),
                 x: p.x,
                 y: p.y,
                 z: p.z,

@@ -54,12 +54,16 @@ pub(crate) fn publish(
     telemetry.report.clone_from(report);
     telemetry.steps += 1;
     telemetry.step_time = state.step_time;
-    telemetry.bodies.clear();
-    for body in &report.bodies {
-        let Some(&entity) = state.entities.get(&body.handle) else {
+    state.map_report();
+    let report = state.guidance.report();
+    telemetry.entities.clear();
+    telemetry
+        .entities
+        .extend(state.report_entities.iter().map(|&(_, entity)| entity));
+    for (body, &(_, entity)) in report.bodies.iter().zip(&state.report_entities) {
+        let Some(entity) = entity else {
             continue;
         };
-        telemetry.bodies.push((entity, *body));
         if let Ok(mut status) = statuses.get_mut(entity) {
             status.set_if_neq(GuidanceStatus::from(body));
         }

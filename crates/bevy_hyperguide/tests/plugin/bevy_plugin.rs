@@ -112,7 +112,12 @@ fn scene(schedule: Schedule) {
         );
         let telemetry = app.world().resource::<GuidanceTelemetry>();
         assert!(telemetry.body(doomed).is_none());
-        assert_eq!(telemetry.bodies.len(), 2);
+        assert_eq!(telemetry.bodies().count(), 2);
+        // After the roster changed, each report still carries its own entity.
+        for (entity, report) in telemetry.bodies() {
+            let body = app.world().get::<RapierRigidBodyHandle>(entity).unwrap();
+            assert_eq!(body.0, report.handle, "{entity}");
+        }
     }
 
     // A new goal at run time.

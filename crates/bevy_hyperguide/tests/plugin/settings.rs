@@ -233,3 +233,59 @@ fn an_entity_keeps_its_own_influence_distance() {
     );
     assert!(wide > plain + 1e-3, "{wide} against {plain}: not pushed");
 }
+
+/// Registration reads the settings components' change ticks, so that a frame in which only
+/// goals change compares no settings: a setting given, changed or removed in a frame that
+/// also writes the goal must still reach the guidance.
+#[test]
+fn settings_changed_while_the_goal_moves_every_frame_reach_the_guidance() {
+    use bevy_hyperguide::{GravityCompensation, GuidanceGoal, GuidanceInfluence, GuidancePriority};
+    let mut app = app();
+    let ball = crate::guided_ball(app.world_mut(), Vec3::ZERO, Vec3::new(2.0, 0.0, 0.0));
+    let handle = |app: &mut App| {
+        app.update();
+        app.world().get::<RapierRigidBodyHandle>(ball).unwrap().0
+    };
+    let handle = handle(&mut app);
+    let step = |app: &mut App, change: &dyn Fn(&mut EntityWorldMut)| {
+        let mut entity = app.world_mut().entity_mut(ball);
+        entity.get_mut::<GuidanceGoal>().unwrap().position.x += 1e-3;
+        change(&mut entity);
+        app.update();
+        let state = app.world().resource::<GuidanceState>();
+        *state.guidance().settings(handle).unwrap()
+    };
+    let defaults = step(&mut app, &|_| {});
+    let limits = ActuatorLimits {
+        max_force: 3.0,
+        max_torque: 2.0,
+    };
+    let given = step(&mut app, &|e| {
+        e.insert((
+            GuidancePriority(5.0),
+            GuidanceInfluence(0.75),
+            GuidanceLimits(limits),
+            GravityCompensation,
+        ));
+    });
+    assert_eq!(
+        (given.priority, given.influence, given.limits),
+        (5.0, Some(0.75), limits)
+    );
+    assert!(given.gravity_compensation);
+    let changed = step(&mut app, &|e| {
+        e.get_mut::<GuidancePriority>().unwrap().0 = 2.0;
+    });
+    assert_eq!(changed.priority, 2.0);
+    let unchanged = step(&mut app, &|_| {});
+    assert_eq!(unchanged, changed);
+    let removed = step(&mut app, &|e| {
+        e.remove::<(
+            GuidancePriority,
+            GuidanceInfluence,
+            GuidanceLimits,
+            GravityCompensation,
+        )>();
+    });
+    assert_eq!(removed, defaults);
+}
