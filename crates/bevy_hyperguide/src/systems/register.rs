@@ -19,16 +19,16 @@ use crate::path::GuidancePath;
 use crate::state::{DockingBook, GuidanceState};
 use crate::telemetry::{GuidanceDropped, GuidanceRejected, announce};
 
-/// What registering an entity reads of it, the settings with their change ticks.
+/// What registering an entity reads of it.
 type GoalData = (
     Entity,
     &'static GuidanceGoal,
-    Option<Ref<'static, RapierRigidBodyHandle>>,
-    Option<Ref<'static, GuidanceGains>>,
-    Option<Ref<'static, GuidanceLimits>>,
-    Option<Ref<'static, GuidancePriority>>,
-    Option<Ref<'static, GuidanceInfluence>>,
-    Option<Ref<'static, GravityCompensation>>,
+    Option<&'static RapierRigidBodyHandle>,
+    Option<&'static GuidanceGains>,
+    Option<&'static GuidanceLimits>,
+    Option<&'static GuidancePriority>,
+    Option<&'static GuidanceInfluence>,
+    Has<GravityCompensation>,
     Has<GoalFollows>,
     Has<GuidancePath>,
 );
@@ -135,37 +135,13 @@ pub(crate) fn register_goals(
         }
     }
     for row in &changes.changed {
-        register(
-            state,
-            book,
-            &mut set.bodies,
-            row,
-            Settings::Ticks,
-            &mut messages,
-        );
+        register(state, book, &mut set.bodies, row, &mut messages);
     }
     for entity in changes.removed_settings.read() {
         if let Ok(row) = changes.goals.get(entity) {
-            let bodies = &mut set.bodies;
-            register(state, book, bodies, row, Settings::Compare, &mut messages);
+            register(state, book, &mut set.bodies, row, &mut messages);
         }
     }
-}
-
-/// Whether an optional component changed (or was added) since registration last ran.
-fn ticked<T>(component: &Option<Ref<'_, T>>) -> bool {
-    component.as_ref().is_some_and(DetectChanges::is_changed)
-}
-
-/// How registration tells whether an entity's settings may have changed.
-#[derive(Clone, Copy, PartialEq)]
-enum Settings {
-    /// By the settings components' change ticks: none changed or was added, so the
-    /// guidance has the settings it was given (most frames, where only goals change).
-    Ticks,
-    /// By comparing them with the guidance's: a settings component was removed, which
-    /// leaves no tick.
-    Compare,
 }
 
 /// Registers one entity, gives it its new goal, or reports why it cannot be guided.
@@ -176,36 +152,27 @@ fn register(
     (entity, goal, handle, gains, limits, priority, influence, compensation, follows, on_path): GoalRow<
         '_,
     >,
-    how: Settings,
     messages: &mut RegisterMessages,
 ) {
-    let Some(handle_ref) = handle else {
+    let Some(&RapierRigidBodyHandle(handle)) = handle else {
         let error = "the entity has no rapier rigid body (add a dynamic `RigidBody`)".to_owned();
         warn!("GuidanceGoal on {entity} ignored: {error}");
         messages.rejected(GuidanceRejected { entity, error });
         return;
     };
-    let handle = handle_ref.0;
     // A goal that a target or a path moves moves on, without starting over.
     let follows = follows || on_path;
-    let settings_ticked = ticked(&gains)
-        || ticked(&limits)
-        || ticked(&priority)
-        || ticked(&influence)
-        || compensation.as_ref().is_some_and(Ref::is_added)
-        || handle_ref.is_added();
     let defaults = state.guidance().config().default_settings;
     let settings = BodySettings {
         gains: gains.map_or(defaults.gains, |g| g.0),
         limits: limits.map_or(defaults.limits, |l| l.0),
-        gravity_compensation: compensation.is_some(),
+        gravity_compensation: compensation,
         priority: priority.map_or(defaults.priority, |p| p.0),
         influence: influence.map_or(defaults.influence, |d| Some(d.0)),
     };
     // Only the goal changed: a followed goal moves on, one set by hand starts over.
     let goal_only = state.handle(entity) == Some(handle)
-        && ((how == Settings::Ticks && !settings_ticked)
-            || state.guidance().settings(handle) == Some(&settings));
+        && state.guidance().settings(handle) == Some(&settings);
     let guidance = state.guidance_mut();
     let mut unchanged = false;
     let outcome = match bodies.get(handle) {

@@ -234,9 +234,9 @@ fn an_entity_keeps_its_own_influence_distance() {
     assert!(wide > plain + 1e-3, "{wide} against {plain}: not pushed");
 }
 
-/// Registration reads the settings components' change ticks, so that a frame in which only
-/// goals change compares no settings: a setting given, changed or removed in a frame that
-/// also writes the goal must still reach the guidance.
+/// A frame in which only goals change is the common one, and registration takes it as a
+/// goal change: a setting given, changed or removed in a frame that also writes the goal
+/// must still reach the guidance.
 #[test]
 fn settings_changed_while_the_goal_moves_every_frame_reach_the_guidance() {
     use bevy_hyperguide::{GravityCompensation, GuidanceGoal, GuidanceInfluence, GuidancePriority};
