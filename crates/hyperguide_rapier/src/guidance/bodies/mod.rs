@@ -63,7 +63,9 @@ impl Guidance {
             if slot.reused {
                 return;
             }
-            let push = obstacle_push(
+            let mut push = Push::default();
+            obstacle_push(
+                &mut push,
                 pairs,
                 pair_slots,
                 snapshot,

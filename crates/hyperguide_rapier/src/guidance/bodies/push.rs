@@ -2,6 +2,7 @@
 //! deflection's turn rate, and the pairs the safety filter must keep able to stop, ranked
 //! by urgency.
 
+use arrayvec::ArrayVec;
 use glam::Vec3;
 use hyperguide_field::safety::{HalfSpace, PairState};
 use hyperguide_field::{Deflection, ObstacleWrench, Safety};
@@ -17,8 +18,9 @@ use crate::neighbours::Spheres;
 pub(super) const MAX_SAFETY_PAIRS: usize = hyperguide_field::safety::MAX_CONSTRAINTS;
 
 /// What a body's pairs do to it: the barrier's push, the deflection's turn rate, and the
-/// pairs the safety filter must keep able to stop.
-#[derive(Clone, Copy, Debug, Default)]
+/// pairs the safety filter must keep able to stop. Filled in place: with its constraints'
+/// room it is several hundred bytes, which a returned value copied twice per body.
+#[derive(Clone, Debug, Default)]
 pub(super) struct Push {
     pub wrench: ObstacleWrench,
     /// `Σ Ω_k`, rad/s (see [`Deflection`]).
@@ -32,8 +34,7 @@ pub(super) struct Push {
     /// Some pushing pair's partner is guided and escaping: it makes way for this one.
     pub given_way: bool,
     /// The most urgent pairs' constraints, before this body's own bias.
-    pub safety: [Guarded; MAX_SAFETY_PAIRS],
-    pub safety_count: usize,
+    pub safety: ArrayVec<Guarded, MAX_SAFETY_PAIRS>,
     /// Pairs that asked for something but were left out for more urgent ones.
     pub unguarded: u32,
 }
@@ -54,11 +55,10 @@ impl Push {
     /// Keeps a pair's constraint if it is among the most urgent (least slack); a pair
     /// that is not, or that one pushes out, is counted as unguarded.
     fn keep(&mut self, guarded: Guarded) {
-        if self.safety_count < MAX_SAFETY_PAIRS {
-            self.safety[self.safety_count] = guarded;
-            self.safety_count += 1;
+        let Err(full) = self.safety.try_push(guarded) else {
             return;
-        }
+        };
+        let guarded = full.element();
         self.unguarded += 1;
         if let Some(least_urgent) = self
             .safety
@@ -133,7 +133,7 @@ impl Own {
     }
 }
 
-/// The pushes of a body's pairs within `d0`, added up in list order, each at its witness
+/// Adds to `push` (a fresh one) the pushes of a body's pairs within `d0`, in list order, each at its witness
 /// point; the turn rates of its closing pairs within the deflection's range (exact within
 /// `d0`, from the bounding spheres beyond); and its pairs for the safety filter, with their
 /// closing speeds at the witness points, ranked by urgency. `partner_of(k, second)` is
@@ -141,6 +141,7 @@ impl Own {
 /// radius), for the pass of an unguided partner.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn obstacle_push(
+    push: &mut Push,
     pairs: &[(usize, bool)],
     slots: &[PairSlot],
     snap: &Snapshot,
@@ -150,7 +151,7 @@ pub(super) fn obstacle_push(
     dt: f32,
     partner_of: impl Fn(usize, bool) -> Partner,
     spheres_of: impl Fn(usize) -> Option<Spheres>,
-) -> Push {
+) {
     let guard = safety.enabled.then_some(Guard {
         snap,
         safety,
@@ -159,7 +160,6 @@ pub(super) fn obstacle_push(
     });
     let state = &snap.state;
     let centre = state.position;
-    let mut push = Push::default();
     for &(k, second) in pairs {
         let slot = &slots[k];
         // The normal points from the pair's second collider toward its first.
@@ -209,7 +209,6 @@ pub(super) fn obstacle_push(
             push.keep(guarded);
         }
     }
-    push
 }
 
 impl Guard<'_> {

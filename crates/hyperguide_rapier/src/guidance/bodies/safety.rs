@@ -45,7 +45,7 @@ pub(super) fn filter(
     let coasting = -(mass.world_inverse_inertia * gyroscopic);
     let fall = snap.gravity_scale * gravity;
     let mut constraints = [HalfSpace::default(); MAX_SAFETY_PAIRS];
-    let kept = &push.safety[..push.safety_count];
+    let kept = &push.safety[..];
     for (c, g) in constraints.iter_mut().zip(kept) {
         let bias = coasting.cross(g.arm) + w.cross(w.cross(g.arm)) + fall - g.partner_accel;
         *c = HalfSpace {
