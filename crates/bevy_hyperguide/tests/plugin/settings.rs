@@ -242,11 +242,8 @@ fn settings_changed_while_the_goal_moves_every_frame_reach_the_guidance() {
     use bevy_hyperguide::{GravityCompensation, GuidanceGoal, GuidanceInfluence, GuidancePriority};
     let mut app = app();
     let ball = crate::guided_ball(app.world_mut(), Vec3::ZERO, Vec3::new(2.0, 0.0, 0.0));
-    let handle = |app: &mut App| {
-        app.update();
-        app.world().get::<RapierRigidBodyHandle>(ball).unwrap().0
-    };
-    let handle = handle(&mut app);
+    app.update();
+    let handle = app.world().get::<RapierRigidBodyHandle>(ball).unwrap().0;
     let step = |app: &mut App, change: &dyn Fn(&mut EntityWorldMut)| {
         let mut entity = app.world_mut().entity_mut(ball);
         entity.get_mut::<GuidanceGoal>().unwrap().position.x += 1e-3;
