@@ -133,12 +133,12 @@ impl Own {
     }
 }
 
-/// Adds to `push` (a fresh one) the pushes of a body's pairs within `d0`, in list order, each at its witness
-/// point; the turn rates of its closing pairs within the deflection's range (exact within
-/// `d0`, from the bounding spheres beyond); and its pairs for the safety filter, with their
-/// closing speeds at the witness points, ranked by urgency. `partner_of(k, second)` is
-/// pair `k`'s partner, and `spheres_of(k)` its colliders' bounding spheres (centre,
-/// radius), for the pass of an unguided partner.
+/// Adds to `push` (a fresh one) the pushes of a body's pairs within `d0`, in list order,
+/// each at its witness point; the turn rates of its closing pairs within the deflection's
+/// range (exact within `d0`, from the bounding spheres beyond); and its pairs for the
+/// safety filter, with their closing speeds at the witness points, ranked by urgency.
+/// `partner_of(k, second)` is pair `k`'s partner, and `spheres_of(k)` its colliders'
+/// bounding spheres (centre, radius), for the pass of an unguided partner.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn obstacle_push(
     push: &mut Push,
