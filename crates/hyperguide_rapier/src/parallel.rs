@@ -54,3 +54,28 @@ pub(crate) fn for_each_chunk<T: Send>(
         slot(i, s);
     }
 }
+
+/// [`for_each_slot`] over two slices of the same length side by side: `slot(&mut
+/// firsts[i], &mut seconds[i])` for every `i`.
+pub(crate) fn for_each_zipped<A: Send, B: Send>(
+    parallel: bool,
+    firsts: &mut [A],
+    seconds: &mut [B],
+    slot: impl Fn(&mut A, &mut B) + Sync,
+) {
+    debug_assert_eq!(firsts.len(), seconds.len(), "zipped slots differ in length");
+    #[cfg(feature = "parallel")]
+    if parallel && firsts.len() >= MIN_SLOTS_IN_PARALLEL {
+        use rayon::prelude::*;
+        firsts
+            .par_iter_mut()
+            .zip(seconds.par_iter_mut())
+            .with_min_len(MIN_SLOTS_PER_TASK)
+            .for_each(|(a, b)| slot(a, b));
+        return;
+    }
+    let _ = parallel;
+    for (a, b) in firsts.iter_mut().zip(seconds.iter_mut()) {
+        slot(a, b);
+    }
+}

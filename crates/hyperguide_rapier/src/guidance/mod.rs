@@ -12,7 +12,7 @@
 //! | escape | `escape.rs` | routes around static colliders that block the way, and sidesteps |
 //! | pairs | `pairs.rs` | each pair's partner (`partners.rs`, `movers.rs`), every candidate pair measured into its slot, the docking faces allowed to touch |
 //! | bodies | `bodies/` | each body's command from its snapshot and its pairs: the law, the deflection, the limits, the safety filter (an unguided partner's pass predicted in `passing.rs`) |
-//! | totals | `totals.rs` | apply the commands, judge progress (`progress.rs`), add up `W` and the report, in a fixed order |
+//! | totals | `totals.rs` | judge each body's progress (`progress.rs`, in parallel if asked), then apply the commands and add up `W` and the report, in a fixed order |
 //!
 //! `settings.rs` holds the configuration and its checks. The per-slot kernels of the pair
 //! and body stages are shared by the serial and the parallel path (see `parallel.rs`), so
@@ -151,9 +151,10 @@ impl GuidedBody {
 /// until something has moved half its skin ([`CandidateSearch`]); a bounding-sphere test,
 /// the lower bound a query found earlier less how far the pair can have moved since, and
 /// the pair's last separating axis skip listed pairs beyond `d0` without the exact query
-/// (SPEC §5). Steady-state steps do not allocate. With the `parallel`
-/// feature and [`GuidanceConfig::parallel`], list rebuilds, pairs and bodies run on rayon's pool,
-/// with the serial results. `BENCHMARKS.md` has the measurements.
+/// (SPEC §5). Steady-state steps do not allocate. With the `parallel` feature and
+/// [`GuidanceConfig::parallel`], the reading of the bodies, list rebuilds, pairs, bodies and
+/// each body's part of the totals run on rayon's pool, with the serial results.
+/// `BENCHMARKS.md` has the measurements.
 ///
 /// # Interaction with rapier
 ///

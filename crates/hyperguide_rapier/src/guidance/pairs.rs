@@ -12,7 +12,7 @@ use rapier3d::dynamics::RigidBodySet;
 use super::partners::{Partner, Partners};
 use super::{Guidance, StepWorld};
 use crate::neighbours::{CandidatePair, CandidateSearch, Neighbours};
-use crate::parallel::for_each_slot;
+use crate::parallel::{fill, for_each_slot};
 use crate::separation::{Measured, ObstacleModel, Separation};
 
 impl Guidance {
@@ -21,27 +21,22 @@ impl Guidance {
     /// touch.
     pub(super) fn measure_pairs(&mut self, world: &StepWorld<'_>, bodies: &RigidBodySet) {
         let widest = self.ranges(world.dt).widest();
-        let scratch = &mut self.scratch;
-        scratch.partners.clear();
-        scratch.partners.extend(
-            self.bodies
-                .iter()
-                .zip(&scratch.readings)
-                .zip(&scratch.brakings)
-                .map(|((guided, reading), &braking)| {
-                    reading.as_ref().ok().map(|snapshot| Partner {
-                        velocity: snapshot.state.velocity,
-                        angular_velocity: snapshot.state.angular_velocity,
-                        centre: snapshot.state.position,
-                        accel: Vec3::ZERO,
-                        braking,
-                        strained: guided.strained,
-                        advancing: guided.progress.advancing,
-                        escaping: guided.escape.sub_goal().is_some(),
-                        priority: Some(guided.settings.priority),
-                    })
-                }),
-        );
+        let (guided, scratch) = (&self.bodies, &mut self.scratch);
+        let (readings, brakings) = (&scratch.readings, &scratch.brakings);
+        scratch.partners.resize(guided.len(), None);
+        fill(self.config.parallel, &mut scratch.partners, |i| {
+            readings[i].as_ref().ok().map(|snapshot| Partner {
+                velocity: snapshot.state.velocity,
+                angular_velocity: snapshot.state.angular_velocity,
+                centre: snapshot.state.position,
+                accel: Vec3::ZERO,
+                braking: brakings[i],
+                strained: guided[i].strained,
+                advancing: guided[i].progress.advancing,
+                escaping: guided[i].escape.sub_goal().is_some(),
+                priority: Some(guided[i].settings.priority),
+            })
+        });
         self.movers
             .refresh(&self.neighbours.pairs, world.colliders, bodies, world.dt);
         let context = PairContext {
@@ -58,9 +53,7 @@ impl Guidance {
             parallel: self.config.parallel,
         };
         let partners = Partners::new(&scratch.partners, &self.movers, world, bodies);
-        let brakings = &scratch.brakings;
         // A pair's barrier has the larger influence distance of its guided bodies.
-        let guided = &self.bodies;
         let barrier = |pair: &CandidatePair| {
             let d0 = |k: usize| guided[k].settings.influence_under(&context.barrier);
             let theirs = pair.guided2.map_or(f32::NEG_INFINITY, d0);

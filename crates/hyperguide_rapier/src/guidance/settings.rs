@@ -129,8 +129,9 @@ pub struct GuidanceConfig {
     pub default_settings: BodySettings,
     /// How the pairs within `d0` are found.
     pub candidate_search: CandidateSearch,
-    /// Measure pairs and evaluate bodies on rayon's thread pool. Needs the `parallel`
-    /// feature; the results are the serial ones, bit for bit.
+    /// Read the bodies, rebuild the neighbour list, measure pairs, evaluate bodies and
+    /// judge their progress on rayon's thread pool. Needs the `parallel` feature; the
+    /// results are the serial ones, bit for bit.
     pub parallel: bool,
     /// The zero-work gyroscopic deflection that turns closing bodies around each other
     /// and around obstacles (on by default; [`Deflection::OFF`] for the paper's law).

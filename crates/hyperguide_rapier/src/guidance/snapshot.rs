@@ -26,21 +26,15 @@ impl Guidance {
         if readings.iter().any(Result::is_err) {
             self.drop_unguidable(bodies);
         }
-        let scratch = &mut self.scratch;
-        scratch.brakings.clear();
-        scratch
-            .brakings
-            .extend(
-                self.bodies
-                    .iter()
-                    .zip(&scratch.readings)
-                    .map(|(guided, reading)| {
-                        reading.as_ref().map_or(0.0, |snap| {
-                            let g = (snap.gravity_scale * gravity).length();
-                            guided.settings.braking(snap.mass.mass, g)
-                        })
-                    }),
-            );
+        let (guided, scratch) = (&self.bodies, &mut self.scratch);
+        let readings = &scratch.readings;
+        scratch.brakings.resize(guided.len(), 0.0);
+        fill(self.config.parallel, &mut scratch.brakings, |i| {
+            readings[i].as_ref().map_or(0.0, |snap| {
+                let g = (snap.gravity_scale * gravity).length();
+                guided[i].settings.braking(snap.mass.mass, g)
+            })
+        });
     }
 
     /// Drops the bodies whose reading this step says they can no longer be guided (removed,

@@ -1,15 +1,17 @@
-//! The totals stage, in a fixed order: each body's command applied, its progress and
-//! stall judged, and the report's figures added up over the pairs and the bodies.
+//! The totals stage: each body's progress and stall judged (each on its own, so on
+//! rayon's pool if asked), then, serially and in a fixed order, each body's command
+//! applied and the report's figures added up over the pairs and the bodies.
 
 use rapier3d::dynamics::RigidBodySet;
 use rapier3d::geometry::{Collider, ColliderSet};
 
-use super::bodies::BodySlot;
+use super::bodies::{BodySlot, Pending};
 use super::pairs::{PairOutcome, PairSlot};
 use super::settings::Tolerances;
 use super::snapshot::{leaves_unchanged, replace_applied};
 use super::{Guidance, GuidedBody};
 use crate::neighbours::Neighbours;
+use crate::parallel::for_each_zipped;
 use crate::report::{ColliderPair, StallEvent, StallReason, StepReport, record_stall};
 
 impl Guidance {
@@ -27,16 +29,14 @@ impl Guidance {
         let body_energy = apply_and_total(
             &mut self.report,
             &mut self.bodies,
-            &self.scratch.body_steps,
+            &mut self.scratch.body_steps,
             bodies,
             &self.config.tolerances,
             dt,
             &mut self.stall_history,
+            self.config.parallel,
         );
-        let report = &mut self.report;
-        report.w = body_energy + pair_energy;
-        report.converged = !report.bodies.is_empty() && report.bodies.iter().all(|b| b.converged);
-        report.stalled = report.bodies.iter().any(|b| b.stalled);
+        self.report.w = body_energy + pair_energy;
     }
 }
 
@@ -87,37 +87,34 @@ fn pair_totals(
     pair_energy
 }
 
-/// Applies each body's step in registration order: swaps its wrench in, updates its
-/// progress, stall and stall history, fills the report's body figures, and returns the
-/// bodies' part of `W`.
+/// Applies each body's step and fills the report's body figures; returns the bodies' part
+/// of `W`. Each body's own part (its progress and stall, its report, whether its
+/// accumulators change) runs on rayon's pool if asked; what is shared (the writes to
+/// `bodies`, the stall history, the sums) follows serially, in registration order.
+#[allow(clippy::too_many_arguments)]
 fn apply_and_total(
     report: &mut StepReport,
     guided: &mut [GuidedBody],
-    steps: &[BodySlot],
+    slots: &mut [BodySlot],
     bodies: &mut RigidBodySet,
     tolerances: &Tolerances,
     dt: f32,
     stall_history: &mut Vec<StallEvent>,
+    parallel: bool,
 ) -> f64 {
+    let readable: &RigidBodySet = bodies;
+    for_each_zipped(parallel, guided, slots, |guided, slot| {
+        finish(guided, slot, readable, tolerances, dt);
+    });
     let mut energy = 0.0f64;
-    for (guided, slot) in guided.iter_mut().zip(steps) {
-        let step = &slot.step;
-        report.quiet_bodies += usize::from(slot.reused);
-        let mut body_report = step.report;
-        let was_stalled = guided.progress.stalled;
-        body_report.stalled = guided.progress.judge(&body_report, step, tolerances, dt);
-        body_report.stall_reason = body_report.stalled.then(|| {
-            if body_report.goal_blocked.is_some() {
-                StallReason::GoalBlocked
-            } else if guided.escape.gave_up {
-                StallReason::EscapeExhausted
-            } else if body_report.no_route {
-                StallReason::NoRoute
-            } else {
-                StallReason::Held
-            }
-        });
-        if body_report.stalled != was_stalled {
+    let (mut converged, mut stalled) = (true, false);
+    for (guided, slot) in guided.iter().zip(slots.iter()) {
+        let (step, pending) = (&slot.step, slot.pending);
+        if let Some((previous, wake)) = pending.write {
+            replace_applied(&mut bodies[guided.handle], previous, step.applied, wake);
+        }
+        let body_report = &step.report;
+        if pending.stall_changed {
             record_stall(
                 stall_history,
                 guided.handle,
@@ -125,24 +122,7 @@ fn apply_and_total(
                 report.time,
             );
         }
-
-        // A settled body may sleep, unless an obstacle presses on it: it must be awake
-        // to make way. A body whose accumulators would not change is not touched, so that
-        // rapier does not count it as modified (and wake its island's bookkeeping).
-        let wake = !step.settled || step.pressed;
-        if !leaves_unchanged(&bodies[guided.handle], guided.applied, step.applied, wake) {
-            replace_applied(
-                &mut bodies[guided.handle],
-                guided.applied,
-                step.applied,
-                wake,
-            );
-        }
-        guided.applied = step.applied;
-        // A body that could not meet its constraints, or had to leave some out, leaves
-        // its partners the whole of their pairs' requirement next step.
-        guided.strained = step.report.infeasible || step.report.unguarded_pairs > 0;
-        if step.report.under_actuated && !guided.under_actuated {
+        if pending.newly_under_actuated {
             log::warn!(
                 "hyperguide: body {:?} is under-actuated: its actuators give less braking than \
                  its gains ask for (or none beyond holding it up); the safety filter brakes \
@@ -150,9 +130,7 @@ fn apply_and_total(
                 guided.handle
             );
         }
-        guided.under_actuated = step.report.under_actuated;
-        guided.held = step.held;
-
+        report.quiet_bodies += usize::from(slot.reused);
         energy += f64::from(body_report.energy);
         report.max_accel = report.max_accel.max(body_report.commanded_accel.length());
         report.max_angular_accel = report
@@ -166,7 +144,54 @@ fn apply_and_total(
         report.infeasible += usize::from(body_report.infeasible);
         report.blocked_goals += usize::from(body_report.goal_blocked.is_some());
         report.unguarded_pairs += body_report.unguarded_pairs as usize;
-        report.bodies.push(body_report);
+        converged &= body_report.converged;
+        stalled |= body_report.stalled;
+        report.bodies.push(*body_report);
     }
+    report.converged = converged && !report.bodies.is_empty();
+    report.stalled = stalled;
     energy
+}
+
+/// One body's own part of the totals: its progress and stall judged into its report, what
+/// it keeps for the next step, and what the serial pass must do for it.
+fn finish(
+    guided: &mut GuidedBody,
+    slot: &mut BodySlot,
+    bodies: &RigidBodySet,
+    tolerances: &Tolerances,
+    dt: f32,
+) {
+    let step = &mut slot.step;
+    let was_stalled = guided.progress.stalled;
+    let stalled = guided.progress.judge(&step.report, step, tolerances, dt);
+    let report = &mut step.report;
+    report.stalled = stalled;
+    report.stall_reason = stalled.then(|| {
+        if report.goal_blocked.is_some() {
+            StallReason::GoalBlocked
+        } else if guided.escape.gave_up {
+            StallReason::EscapeExhausted
+        } else if report.no_route {
+            StallReason::NoRoute
+        } else {
+            StallReason::Held
+        }
+    });
+    // A settled body may sleep, unless an obstacle presses on it: it must be awake to make
+    // way. A body whose accumulators would not change is not touched, so that rapier does
+    // not count it as modified (and wake its island's bookkeeping).
+    let wake = !step.settled || step.pressed;
+    let untouched = leaves_unchanged(&bodies[guided.handle], guided.applied, step.applied, wake);
+    slot.pending = Pending {
+        write: (!untouched).then_some((guided.applied, wake)),
+        stall_changed: stalled != was_stalled,
+        newly_under_actuated: report.under_actuated && !guided.under_actuated,
+    };
+    guided.applied = step.applied;
+    // A body that could not meet its constraints, or had to leave some out, leaves its
+    // partners the whole of their pairs' requirement next step.
+    guided.strained = report.infeasible || report.unguarded_pairs > 0;
+    guided.under_actuated = report.under_actuated;
+    guided.held = step.held;
 }

@@ -2,10 +2,11 @@
 //! all-pairs search and the parallel path give the same commands on a moving lattice, and
 //! the lattice never touches.
 
+use glam::Vec3;
 use hyperguide_rapier::scenario::ScenarioWorld;
 use hyperguide_rapier::{CandidateSearch, Guidance, GuidanceError, StepReport};
 use hyperguide_testing::lattice::{LatticeShapes, lattice};
-use rapier3d::prelude::PhysicsWorld;
+use rapier3d::prelude::{PhysicsWorld, RigidBodySet};
 
 use hyperguide_testing as common;
 
@@ -26,8 +27,16 @@ fn variant(scene: &ScenarioWorld, search: CandidateSearch, parallel: bool) -> Gu
 /// `guidance`'s report on the state of `world`, measured on a copy of the bodies so that
 /// its forces do not act.
 fn on_a_copy(world: &PhysicsWorld, guidance: &mut Guidance) -> StepReport {
-    let mut bodies = world.bodies.clone();
-    guidance
+    on(world, world.bodies.clone(), guidance).0
+}
+
+/// `guidance`'s report on `bodies` in `world`, and the bodies with its forces.
+fn on(
+    world: &PhysicsWorld,
+    mut bodies: RigidBodySet,
+    guidance: &mut Guidance,
+) -> (StepReport, RigidBodySet) {
+    let report = guidance
         .step(
             &world.integration_parameters,
             world.gravity,
@@ -36,7 +45,16 @@ fn on_a_copy(world: &PhysicsWorld, guidance: &mut Guidance) -> StepReport {
             &world.broad_phase,
             &world.narrow_phase,
         )
-        .clone()
+        .clone();
+    (report, bodies)
+}
+
+/// Each body's force and torque accumulators, and whether it is asleep.
+fn accumulators(bodies: &RigidBodySet) -> Vec<(Vec3, Vec3, bool)> {
+    bodies
+        .iter()
+        .map(|(_, body)| (body.user_force(), body.user_torque(), body.is_sleeping()))
+        .collect()
 }
 
 /// Each step, a BVH query every step (skin 0) and the naive all-pairs search measure the
@@ -105,8 +123,10 @@ fn parallel_path_gives_the_serial_bits() {
     let mut scene = lattice(4096, LatticeShapes::Mixed, 2).build().unwrap();
     let mut parallel = variant(&scene, CandidateSearch::default(), true);
     for step in 0..20 {
+        // Both start from the same accumulators: the reference adds its forces to them.
+        let before = scene.world.bodies.clone();
         let reference = scene.guidance.step_world(&mut scene.world).clone();
-        let report = on_a_copy(&scene.world, &mut parallel);
+        let (report, bodies) = on(&scene.world, before, &mut parallel);
         assert!(
             reference.candidate_pairs >= 4096,
             "{} pairs",
@@ -116,6 +136,16 @@ fn parallel_path_gives_the_serial_bits() {
         assert_eq!(report.w, reference.w, "step {step}");
         assert_eq!(
             report.min_separation, reference.min_separation,
+            "step {step}"
+        );
+        assert_eq!(
+            accumulators(&bodies),
+            accumulators(&scene.world.bodies),
+            "step {step}"
+        );
+        assert_eq!(
+            parallel.stall_history(),
+            scene.guidance.stall_history(),
             "step {step}"
         );
         scene.world.step();

@@ -103,6 +103,8 @@ pub(super) struct BodySlot {
     has_inputs: bool,
     /// `step` is last step's: the body is quiet.
     pub reused: bool,
+    /// Left for the totals stage's serial pass (see [`Pending`]).
+    pub pending: Pending,
 }
 
 impl BodySlot {
@@ -112,8 +114,22 @@ impl BodySlot {
             inputs: None,
             has_inputs: false,
             reused: false,
+            pending: Pending::default(),
         }
     }
+}
+
+/// What the totals stage's serial pass does for one body, decided on the pool (see
+/// `totals.rs`).
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Pending {
+    /// The body's accumulators change, or it must be woken: what this guidance had
+    /// applied before, and whether to wake it.
+    pub write: Option<(Wrench, bool)>,
+    /// Its stall began or ended this step.
+    pub stall_changed: bool,
+    /// It became under-actuated this step.
+    pub newly_under_actuated: bool,
 }
 
 /// One body's command this step, before it is applied.
