@@ -55,13 +55,13 @@ pub(crate) fn for_each_chunk<T: Send>(
     }
 }
 
-/// [`for_each_slot`] over two slices of the same length side by side: `slot(&mut
+/// [`for_each_slot`] over two slices of the same length side by side: `slot(i, &mut
 /// firsts[i], &mut seconds[i])` for every `i`.
 pub(crate) fn for_each_zipped<A: Send, B: Send>(
     parallel: bool,
     firsts: &mut [A],
     seconds: &mut [B],
-    slot: impl Fn(&mut A, &mut B) + Sync,
+    slot: impl Fn(usize, &mut A, &mut B) + Sync,
 ) {
     debug_assert_eq!(firsts.len(), seconds.len(), "zipped slots differ in length");
     #[cfg(feature = "parallel")]
@@ -70,12 +70,13 @@ pub(crate) fn for_each_zipped<A: Send, B: Send>(
         firsts
             .par_iter_mut()
             .zip(seconds.par_iter_mut())
+            .enumerate()
             .with_min_len(MIN_SLOTS_PER_TASK)
-            .for_each(|(a, b)| slot(a, b));
+            .for_each(|(i, (a, b))| slot(i, a, b));
         return;
     }
     let _ = parallel;
-    for (a, b) in firsts.iter_mut().zip(seconds.iter_mut()) {
-        slot(a, b);
+    for (i, (a, b)) in firsts.iter_mut().zip(seconds.iter_mut()).enumerate() {
+        slot(i, a, b);
     }
 }

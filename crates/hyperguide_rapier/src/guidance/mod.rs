@@ -44,7 +44,7 @@ use crate::error::{GuidanceError, ParameterScope};
 use crate::escape::{Escape, EscapeState};
 use crate::neighbours::{CandidateSearch, Neighbours, ObstacleFilter};
 use crate::report::{GoalBlock, StallEvent, StepReport, record_stall};
-use bodies::BodySlot;
+use bodies::{BodySlot, BodyWorld};
 use goals::{GoalCheck, GoalChecks};
 use movers::Movers;
 use pairs::PairSlot;
@@ -53,7 +53,7 @@ use progress::Progress;
 use settings::{
     guidance_wide, validate_goal, validate_parallel, validate_search, validate_settings,
 };
-use snapshot::{Reading, has_usable_mass, replace_applied};
+use snapshot::{ReadFrom, Reading, has_usable_mass, replace_applied};
 
 pub use settings::{BodySettings, GuidanceConfig, Tolerances};
 
@@ -74,11 +74,15 @@ struct StepWorld<'a> {
 #[derive(Default)]
 struct StepScratch {
     readings: Vec<Reading>,
+    /// What each reading was read from, beside it.
+    read_from: Vec<ReadFrom>,
     /// Each body's braking this step, m/s² (see [`BodySettings::braking`]).
     brakings: Vec<f32>,
     /// Each body as its partners see it (`None` if it could not be read).
     partners: Vec<Option<Partner>>,
     body_steps: Vec<BodySlot>,
+    /// What every body shared last step, which the kept inputs of `body_steps` hold for.
+    body_world: Option<BodyWorld>,
     /// The bounding spheres of the bodies sidestepping, for the escape stage.
     sidestepping: Vec<(Vec3, f32)>,
 }

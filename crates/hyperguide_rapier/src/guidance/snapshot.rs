@@ -10,20 +10,27 @@ use rapier3d::parry::utils::SdpMatrix3;
 
 use super::Guidance;
 
-use crate::parallel::fill;
+use crate::parallel::{fill, for_each_zipped};
 use crate::report::{DropReason, DroppedBody, record_stall};
 
 impl Guidance {
-    /// The snapshot stage: reads every guided body (in parallel if asked), drops the ones
-    /// that can no longer be guided, and finds what each one's actuators can brake with,
-    /// for the safety filter.
+    /// The snapshot stage: reads every guided body (in parallel if asked; a sleeping one
+    /// that nothing changed keeps last step's reading), drops the ones that can no longer
+    /// be guided, and finds what each one's actuators can brake with, for the safety
+    /// filter.
     pub(super) fn snapshot(&mut self, bodies: &mut RigidBodySet, gravity: Vec3) {
-        let (guided, readings) = (&self.bodies, &mut self.scratch.readings);
-        readings.resize(guided.len(), Err(DropReason::Removed));
-        fill(self.config.parallel, readings, |i| {
-            read(bodies.get(guided[i].handle))
-        });
-        if readings.iter().any(Result::is_err) {
+        let (guided, scratch) = (&self.bodies, &mut self.scratch);
+        scratch
+            .readings
+            .resize(guided.len(), Err(DropReason::Removed));
+        scratch.read_from.resize(guided.len(), ReadFrom::NONE);
+        for_each_zipped(
+            self.config.parallel,
+            &mut scratch.readings,
+            &mut scratch.read_from,
+            |i, reading, from| reread(bodies.get(guided[i].handle), reading, from),
+        );
+        if self.scratch.readings.iter().any(Result::is_err) {
             self.drop_unguidable(bodies);
         }
         let (guided, scratch) = (&self.bodies, &mut self.scratch);
@@ -57,6 +64,11 @@ impl Guidance {
             });
             false
         });
+        // A reading and what it was read from stay side by side.
+        let mut readings = self.scratch.readings.iter();
+        self.scratch
+            .read_from
+            .retain(|_| readings.next().is_some_and(Result::is_ok));
         self.scratch.readings.retain(Result::is_ok);
         self.reindex();
     }
@@ -73,6 +85,71 @@ pub(super) struct Snapshot {
 
 /// A guided body as this step reads it: its snapshot, or why it can no longer be guided.
 pub(super) type Reading = Result<Snapshot, DropReason>;
+
+/// Everything [`read`] reads of a body, as bits, kept for a sleeping one (a moving body's
+/// bits change every step). SPEC §8 *Sleeping bodies not read again*.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct ReadFrom {
+    bits: [u32; 34],
+    /// `bits` are a sleeping body's, and its reading's.
+    kept: bool,
+    /// This step's reading is last step's: the body sleeps and its bits are as they were.
+    pub again: bool,
+}
+
+impl ReadFrom {
+    pub const NONE: Self = Self {
+        bits: [0; 34],
+        kept: false,
+        again: false,
+    };
+
+    /// The bits of a body: its pose, velocities, mass properties, locked axes, type,
+    /// gyroscopic flag and gravity scale.
+    fn of(body: &RigidBody) -> [u32; 34] {
+        let props = body.mass_properties();
+        let (local, inverse) = (&props.local_mprops, &props.effective_world_inv_inertia);
+        let (rotation, frame) = (*body.rotation(), local.principal_inertia_local_frame);
+        let floats = [
+            body.translation().to_array(),
+            props.world_com.to_array(),
+            body.linvel().to_array(),
+            body.angvel().to_array(),
+            local.inv_principal_inertia.to_array(),
+            [inverse.m11, inverse.m12, inverse.m13],
+            [inverse.m22, inverse.m23, inverse.m33],
+            [rotation.x, rotation.y, rotation.z],
+            [rotation.w, frame.x, frame.y],
+            [frame.z, frame.w, local.inv_mass],
+        ];
+        let mut bits = [0; 34];
+        for (out, float) in bits.iter_mut().zip(floats.as_flattened()) {
+            *out = float.to_bits();
+        }
+        bits[30] = body.gravity_scale().to_bits();
+        bits[31] = u32::from(props.flags.bits());
+        bits[32] = body.body_type() as u32;
+        bits[33] = u32::from(body.gyroscopic_forces_enabled());
+        bits
+    }
+}
+
+/// Reads a guided body into `reading`. A sleeping body whose bits are those its last
+/// reading came from keeps that reading: [`read`] is a function of them alone.
+fn reread(body: Option<&RigidBody>, reading: &mut Reading, from: &mut ReadFrom) {
+    let sleeping = body.filter(|b| b.is_sleeping());
+    from.again = from.kept && sleeping.is_some_and(|b| ReadFrom::of(b) == from.bits);
+    if !from.again {
+        *reading = read(body);
+        from.kept = false;
+        if let Some(body) = sleeping
+            && reading.is_ok()
+        {
+            from.bits = ReadFrom::of(body);
+            from.kept = true;
+        }
+    }
+}
 
 /// Reads a guided body, if it is still in the set and can be guided.
 pub(super) fn read(body: Option<&RigidBody>) -> Reading {
@@ -185,4 +262,81 @@ pub(super) fn bounding_radius(body: &RigidBody, colliders: &ColliderSet, centre:
             sphere.center.distance(centre) + sphere.radius
         })
         .fold(0.0, f32::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Quat;
+    use rapier3d::dynamics::{RigidBodyBuilder, RigidBodyType};
+    use rapier3d::geometry::ColliderSet;
+    use rapier3d::parry::mass_properties::MassProperties as RapierMass;
+
+    use super::*;
+
+    /// A field's name, and a change to it that does not wake the body.
+    type Change = (&'static str, fn(&mut RigidBody));
+
+    /// Gives a body without colliders these mass properties: its centre of mass, mass,
+    /// principal moments and their frame.
+    fn give(body: &mut RigidBody, centre: Vec3, mass: f32, moments: Vec3, frame: Quat) {
+        let props = RapierMass::with_principal_inertia_frame(centre, mass, moments, frame);
+        body.set_additional_mass_properties(props, false);
+        body.recompute_mass_properties_from_colliders(&ColliderSet::new());
+    }
+
+    const MOMENTS: Vec3 = Vec3::new(0.1, 0.2, 0.3);
+
+    /// A sleeping body keeps last step's reading only while every bit [`read`] reads of it
+    /// is as it was: each change below, to one field and without waking the body, changes
+    /// its reading, and `reread` must give the fresh one.
+    #[test]
+    fn a_sleeping_body_keeps_its_reading_only_while_nothing_read_changed() {
+        let changes: [Change; 12] = [
+            ("translation", |b| b.set_translation(Vec3::X, false)),
+            ("rotation", |b| {
+                b.set_rotation(Quat::from_rotation_x(0.1), false)
+            }),
+            ("linvel", |b| b.set_linvel(Vec3::X, false)),
+            ("angvel", |b| b.set_angvel(Vec3::Y, false)),
+            ("gravity scale", |b| b.set_gravity_scale(0.5, false)),
+            ("gyroscopic", |b| b.enable_gyroscopic_forces(false)),
+            ("locked axes", |b| b.lock_rotations(true, false)),
+            ("type", |b| {
+                b.set_body_type(RigidBodyType::KinematicPositionBased, false)
+            }),
+            ("mass", |b| {
+                give(b, Vec3::ZERO, 3.0, MOMENTS, Quat::IDENTITY)
+            }),
+            ("moments", |b| {
+                give(b, Vec3::ZERO, 2.0, 2.0 * MOMENTS, Quat::IDENTITY)
+            }),
+            ("principal frame", |b| {
+                give(b, Vec3::ZERO, 2.0, MOMENTS, Quat::from_rotation_z(0.3))
+            }),
+            ("centre of mass", |b| {
+                give(b, Vec3::X, 2.0, MOMENTS, Quat::IDENTITY)
+            }),
+        ];
+        let mut body = RigidBodyBuilder::dynamic()
+            .translation(Vec3::new(1.0, 2.0, 3.0))
+            .sleeping(true)
+            .build();
+        give(&mut body, Vec3::ZERO, 2.0, MOMENTS, Quat::IDENTITY);
+        let (mut reading, mut from) = (Err(DropReason::Removed), ReadFrom::NONE);
+        reread(Some(&body), &mut reading, &mut from);
+        let first = reading;
+        assert!(first.is_ok() && from.kept && !from.again);
+        reread(Some(&body), &mut reading, &mut from);
+        assert!(from.again, "nothing changed");
+        for (field, change) in changes {
+            let mut changed = body.clone();
+            change(&mut changed);
+            assert!(changed.is_sleeping(), "{field}: woken");
+            let fresh = read(Some(&changed));
+            assert_ne!(fresh, first, "{field}: the change must change the reading");
+            let (mut kept, mut kept_from) = (first, from);
+            reread(Some(&changed), &mut kept, &mut kept_from);
+            assert_eq!(kept, fresh, "{field}: last step's reading kept");
+        }
+    }
 }

@@ -103,7 +103,7 @@ fn apply_and_total(
     parallel: bool,
 ) -> f64 {
     let readable: &RigidBodySet = bodies;
-    for_each_zipped(parallel, guided, slots, |guided, slot| {
+    for_each_zipped(parallel, guided, slots, |_, guided, slot| {
         finish(guided, slot, readable, tolerances, dt);
     });
     let mut energy = 0.0f64;

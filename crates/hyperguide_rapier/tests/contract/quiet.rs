@@ -131,6 +131,34 @@ fn a_quiet_body_short_of_tightened_tolerances_is_woken() {
     assert!(!world.bodies[body].is_sleeping(), "not woken: {report:?}");
 }
 
+/// A sleeping body keeps last step's reading only while everything it is read from is as
+/// it was: given more mass at its centre without being woken, it is read again, and the
+/// force that holds it short of its goal grows with its mass. (Each field's part is
+/// checked in `snapshot.rs`.)
+#[test]
+fn a_sleeping_body_given_mass_is_read_again() {
+    let mut world = free_space();
+    let body = ball(&mut world, Vec3::new(0.0008, 0.0, 0.0));
+    let (mut guidance, report) = settle(&mut world, &[(body, Vec3::ZERO)], 600);
+    assert!(world.bodies[body].is_sleeping());
+    assert_eq!(report.quiet_bodies, 1);
+    let (mass, force) = (world.bodies[body].mass(), world.bodies[body].user_force());
+    assert!(force.x < 0.0, "held short of its goal: {force}");
+    let rapier_body = &mut world.bodies[body];
+    rapier_body
+        .set_additional_mass_properties(MassProperties::new(Vec3::ZERO, mass, Vec3::ZERO), false);
+    rapier_body.recompute_mass_properties_from_colliders(&world.colliders);
+    assert!(rapier_body.is_sleeping(), "not woken");
+    assert_eq!(rapier_body.mass(), 2.0 * mass);
+    let report = guidance.step_world(&mut world).clone();
+    assert_eq!(report.quiet_bodies, 0, "its mass changed");
+    let heavier = world.bodies[body].user_force();
+    assert!(
+        (heavier - 2.0 * force).length() <= 1e-6 * force.length(),
+        "{heavier} against {force}"
+    );
+}
+
 /// A pair whose colliders have not moved keeps its measurement; one whose obstacle moved
 /// is measured again, even by less than the neighbour list's skin.
 #[test]

@@ -41,11 +41,17 @@ impl Guidance {
         let body_world = BodyWorld {
             gravity: world.gravity,
             substep_dt: world.substep_dt,
+            tolerances,
         };
         let (guided, neighbours, pair_slots) = (&self.bodies, &self.neighbours, &self.pair_slots);
         let scratch = &mut self.scratch;
         let (readings, brakings) = (&scratch.readings, &scratch.brakings);
+        let read_from = &scratch.read_from;
         let partners = Partners::new(&scratch.partners, &self.movers, world, bodies);
+        // What every body shares, compared once: a body's kept inputs were made or
+        // compared last step, under last step's.
+        let same_world = scratch.body_world == Some(body_world);
+        scratch.body_world = Some(body_world);
         scratch.body_steps.resize(guided.len(), BodySlot::empty());
         for_each_slot(self.config.parallel, &mut scratch.body_steps, |i, slot| {
             // Every reading is a snapshot once the unguidable bodies are dropped.
@@ -56,9 +62,10 @@ impl Guidance {
             let pairs = neighbours.pairs_of(i);
             let may_be_quiet = may_be_quiet(snapshot, pairs.iter().map(|&(k, _)| &pair_slots[k]));
             slot.reused = may_be_quiet
+                && same_world
                 && slot.has_inputs
                 && slot.inputs.as_ref().is_some_and(|inputs| {
-                    inputs.unchanged(&guided[i], snapshot, &body_world, &tolerances)
+                    inputs.unchanged(&guided[i], snapshot, read_from[i].again)
                 });
             if slot.reused {
                 return;
@@ -79,10 +86,10 @@ impl Guidance {
                 |k, second| partners.of(&neighbours.pairs[k], second),
                 |k| neighbours.spheres(&neighbours.pairs[k]),
             );
-            slot.step = evaluate(&guided[i], snapshot, &push, &body_world, &tolerances);
+            slot.step = evaluate(&guided[i], snapshot, &push, &body_world);
             slot.has_inputs = may_be_quiet;
             if may_be_quiet {
-                let inputs = Inputs::of(&guided[i], snapshot, &body_world, &tolerances);
+                let inputs = Inputs::of(&guided[i], snapshot);
                 match &mut slot.inputs {
                     Some(kept) => **kept = inputs,
                     None => slot.inputs = Some(Box::new(inputs)),
@@ -196,21 +203,17 @@ impl BodyStep {
 }
 
 /// What every body of a step shares.
-struct BodyWorld {
-    pub gravity: Vec3,
-    pub substep_dt: f32,
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct BodyWorld {
+    gravity: Vec3,
+    substep_dt: f32,
+    tolerances: Tolerances,
 }
 
 /// One body's command from its state and its pairs' push: the corrected Eq. 15 toward its
 /// goal (or its escape's sub-goal), the actuator limits, the deflection within what the
 /// limits leave, the safety filter, and the report.
-fn evaluate(
-    guided: &GuidedBody,
-    snap: &Snapshot,
-    push: &Push,
-    world: &BodyWorld,
-    tolerances: &Tolerances,
-) -> BodyStep {
+fn evaluate(guided: &GuidedBody, snap: &Snapshot, push: &Push, world: &BodyWorld) -> BodyStep {
     let sub_goal = guided.escape.sub_goal();
     let command = command::command(guided, snap, push, world.gravity);
     let filtered = safety::filter(
@@ -224,7 +227,7 @@ fn evaluate(
     if filtered.active {
         wrench = filtered.wrench;
     }
-    let arrival = arrival::judge(guided, snap, tolerances, world.substep_dt);
+    let arrival = arrival::judge(guided, snap, &world.tolerances, world.substep_dt);
     let (state, mass, goal) = (&snap.state, &snap.mass, &guided.goal);
     let settings = &guided.settings;
     // What the body will do under the final wrench: gravity acts on it whether or not it
@@ -305,8 +308,9 @@ mod tests {
         let world = BodyWorld {
             gravity: Vec3::ZERO,
             substep_dt: 1.0 / 240.0,
+            tolerances: Tolerances::default(),
         };
-        let step = evaluate(&guided, &snap, &couple, &world, &Tolerances::default());
+        let step = evaluate(&guided, &snap, &couple, &world);
         assert!(step.settled, "at its goal and at rest");
         assert!(step.pressed, "a pure couple presses on the body");
     }

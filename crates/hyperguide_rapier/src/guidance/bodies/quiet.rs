@@ -1,7 +1,8 @@
 //! Quiet bodies (SPEC §8): at rest to the bit (as rapier leaves a body it has put to
 //! sleep), with no pair in range, and nothing about them changed since last step. Their
-//! command is a function of what [`Inputs`] holds, so last step's is reused instead of
-//! computed again.
+//! command is a function of what [`Inputs`] holds and of what every body shares (the
+//! gravity, the substep and the tolerances, compared once per step), so last step's is
+//! reused instead of computed again.
 
 use glam::Vec3;
 use hyperguide_field::Goal;
@@ -9,14 +10,13 @@ use rapier3d::dynamics::RigidBodyHandle;
 
 use super::super::GuidedBody;
 use super::super::pairs::{PairOutcome, PairSlot};
-use super::super::settings::{BodySettings, Tolerances};
+use super::super::settings::BodySettings;
 use super::super::snapshot::Snapshot;
-use super::BodyWorld;
 use crate::docking::DockingReport;
 use crate::report::GoalBlock;
 
-/// Everything a body's command is computed from when none of its pairs is in range (its
-/// push is empty). Floats compare as numbers: `-0.0` equals `0.0`.
+/// Everything of its own a body's command is computed from when none of its pairs is in
+/// range (its push is empty). Floats compare as numbers: `-0.0` equals `0.0`.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Inputs {
     handle: RigidBodyHandle,
@@ -28,9 +28,6 @@ pub(super) struct Inputs {
     no_route: bool,
     goal_block: Option<GoalBlock>,
     docking: Option<DockingReport>,
-    gravity: Vec3,
-    substep_dt: f32,
-    tolerances: Tolerances,
 }
 
 /// Whether a body may be quiet: exactly at rest (a moving body's inputs change every step,
@@ -52,12 +49,7 @@ pub(super) fn may_be_quiet<'a>(
 
 impl Inputs {
     /// What a body's command this step is computed from.
-    pub fn of(
-        guided: &GuidedBody,
-        snapshot: &Snapshot,
-        world: &BodyWorld,
-        tolerances: &Tolerances,
-    ) -> Self {
+    pub fn of(guided: &GuidedBody, snapshot: &Snapshot) -> Self {
         Self {
             handle: guided.handle,
             snapshot: *snapshot,
@@ -68,25 +60,18 @@ impl Inputs {
             no_route: guided.escape.no_route,
             goal_block: guided.goal_block,
             docking: guided.docking.as_ref().map(|d| d.report),
-            gravity: world.gravity,
-            substep_dt: world.substep_dt,
-            tolerances: *tolerances,
         }
     }
 
     /// Whether the command is computed from these inputs this step too: every field of
-    /// [`Inputs::of`], compared where it is, the snapshot first as the likeliest to differ.
-    /// (Building the inputs to compare them whole cost 11 % of a sleeping body's step, and
-    /// 1.6 % of the moving lattice's, in callgrind.)
-    pub fn unchanged(
-        &self,
-        guided: &GuidedBody,
-        snapshot: &Snapshot,
-        world: &BodyWorld,
-        tolerances: &Tolerances,
-    ) -> bool {
-        self.snapshot == *snapshot
-            && self.handle == guided.handle
+    /// [`Inputs::of`], compared where it is. The snapshot is not compared when the
+    /// snapshot stage kept last step's reading (`read_again`): these inputs were made from
+    /// it or compared with it last step, and the handle, compared first, says they are
+    /// this body's. (Building the inputs to compare them whole cost 11 % of a sleeping
+    /// body's step, and 1.6 % of the moving lattice's, in callgrind.)
+    pub fn unchanged(&self, guided: &GuidedBody, snapshot: &Snapshot, read_again: bool) -> bool {
+        self.handle == guided.handle
+            && (read_again || self.snapshot == *snapshot)
             && self.goal == guided.goal
             && self.settings == guided.settings
             && self.sub_goal == guided.escape.sub_goal()
@@ -94,8 +79,5 @@ impl Inputs {
             && self.no_route == guided.escape.no_route
             && self.goal_block == guided.goal_block
             && self.docking == guided.docking.as_ref().map(|d| d.report)
-            && self.gravity == world.gravity
-            && self.substep_dt == world.substep_dt
-            && self.tolerances == *tolerances
     }
 }
