@@ -131,6 +131,24 @@ fn a_quiet_body_short_of_tightened_tolerances_is_woken() {
     assert!(!world.bodies[body].is_sleeping(), "not woken: {report:?}");
 }
 
+/// What every body shares (the gravity, the substep, the tolerances) is compared once per
+/// step: when the gravity is switched on under two quiet bodies, neither is quiet, and each
+/// report counts its weight in the acceleration it will have.
+#[test]
+fn quiet_bodies_under_new_gravity_are_not_quiet() {
+    let (mut world, mut guidance, bodies) = asleep();
+    world.gravity = Vec3::new(0.0, -9.81, 0.0);
+    let report = guidance.step_world(&mut world).clone();
+    assert_eq!(report.quiet_bodies, 0, "the gravity changed");
+    for handle in bodies {
+        let body = report.body(handle).unwrap();
+        assert!(
+            (body.commanded_accel - world.gravity).length() < 1e-3,
+            "{body:?}"
+        );
+    }
+}
+
 /// A sleeping body keeps last step's reading only while everything it is read from is as
 /// it was: given more mass at its centre without being woken, it is read again, and the
 /// force that holds it short of its goal grows with its mass. (Each field's part is
