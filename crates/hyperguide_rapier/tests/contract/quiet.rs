@@ -52,6 +52,17 @@ fn asleep() -> (PhysicsWorld, Guidance, [RigidBodyHandle; 2]) {
     (world, guidance, bodies)
 }
 
+/// A ball 0.8 mm from its goal, within its tolerances, stepped until rapier has it asleep
+/// there and it is quiet; the last report.
+fn asleep_short_of_its_goal() -> (PhysicsWorld, Guidance, RigidBodyHandle, StepReport) {
+    let mut world = free_space();
+    let body = ball(&mut world, Vec3::new(0.0008, 0.0, 0.0));
+    let (guidance, report) = settle(&mut world, &[(body, Vec3::ZERO)], 600);
+    assert!(world.bodies[body].is_sleeping());
+    assert_eq!(report.quiet_bodies, 1);
+    (world, guidance, body, report)
+}
+
 #[test]
 fn a_quiet_body_given_a_new_goal_goes_to_it() {
     let (mut world, mut guidance, [first, _]) = asleep();
@@ -114,11 +125,7 @@ fn a_quiet_body_is_pushed_by_a_neighbour_that_comes_close() {
 /// wakes it to go on.
 #[test]
 fn a_quiet_body_short_of_tightened_tolerances_is_woken() {
-    let mut world = free_space();
-    let body = ball(&mut world, Vec3::new(0.0008, 0.0, 0.0));
-    let (mut guidance, report) = settle(&mut world, &[(body, Vec3::ZERO)], 600);
-    assert!(world.bodies[body].is_sleeping());
-    assert_eq!(report.quiet_bodies, 1);
+    let (mut world, mut guidance, body, report) = asleep_short_of_its_goal();
     let error = report.body(body).unwrap().position_error;
     assert!(error > 0.0, "it fell asleep short of its goal");
     let tolerances = hyperguide_rapier::Tolerances {
@@ -155,11 +162,7 @@ fn quiet_bodies_under_new_gravity_are_not_quiet() {
 /// checked in `snapshot.rs`.)
 #[test]
 fn a_sleeping_body_given_mass_is_read_again() {
-    let mut world = free_space();
-    let body = ball(&mut world, Vec3::new(0.0008, 0.0, 0.0));
-    let (mut guidance, report) = settle(&mut world, &[(body, Vec3::ZERO)], 600);
-    assert!(world.bodies[body].is_sleeping());
-    assert_eq!(report.quiet_bodies, 1);
+    let (mut world, mut guidance, body, _) = asleep_short_of_its_goal();
     let (mass, force) = (world.bodies[body].mass(), world.bodies[body].user_force());
     assert!(force.x < 0.0, "held short of its goal: {force}");
     let rapier_body = &mut world.bodies[body];
