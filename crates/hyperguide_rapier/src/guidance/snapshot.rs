@@ -137,17 +137,16 @@ impl ReadFrom {
 /// Reads a guided body into `reading`. A sleeping body whose bits are those its last
 /// reading came from keeps that reading: [`read`] is a function of them alone.
 fn reread(body: Option<&RigidBody>, reading: &mut Reading, from: &mut ReadFrom) {
-    let sleeping = body.filter(|b| b.is_sleeping());
-    from.again = from.kept && sleeping.is_some_and(|b| ReadFrom::of(b) == from.bits);
+    let Some(sleeping) = body.filter(|b| b.is_sleeping()) else {
+        (from.kept, from.again) = (false, false);
+        *reading = read(body);
+        return;
+    };
+    let bits = ReadFrom::of(sleeping);
+    from.again = from.kept && bits == from.bits;
     if !from.again {
         *reading = read(body);
-        from.kept = false;
-        if let Some(body) = sleeping
-            && reading.is_ok()
-        {
-            from.bits = ReadFrom::of(body);
-            from.kept = true;
-        }
+        (from.bits, from.kept) = (bits, reading.is_ok());
     }
 }
 
