@@ -125,4 +125,35 @@ proptest! {
         let power = a.dot(e_dot);
         prop_assert!(power.abs() <= 1e-5 * (1.0 + a.length() * e_dot.length()), "a · ė = {power}");
     }
+
+    /// A pair's turn rate is the same, to the bit, from either end: the normal and the
+    /// relative velocity both change sign (the other end's velocity less this one's,
+    /// which differs from the negated one in the sign of its zeros). The guidance computes
+    /// it once per pair and gives it to both bodies.
+    #[test]
+    fn a_pair_turns_the_same_from_either_end(
+        first in vec3(5.0),
+        second in vec3(5.0),
+        normal in vec3(1.0),
+        distance in -0.5f32..3.0,
+        up in vec3(1.0),
+        axis_aligned in 0usize..4,
+    ) {
+        let deflection = Deflection {
+            up: up.try_normalize().unwrap_or(Vec3::Y),
+            ..Deflection::default()
+        };
+        // Normals along a world axis or `up` too, where the axis construction branches.
+        let normal = match axis_aligned {
+            0 => Vec3::X,
+            1 => Vec3::Y,
+            2 => deflection.up,
+            _ => normal.try_normalize().unwrap_or(Vec3::Z),
+        };
+        // Velocities with equal components, for the zeros of their difference.
+        let second = Vec3::new(first.x, second.y, second.z);
+        let one = deflection.turn_rate(distance, normal, first - second);
+        let other = deflection.turn_rate(distance, -normal, second - first);
+        prop_assert_eq!(one.to_array().map(f32::to_bits), other.to_array().map(f32::to_bits));
+    }
 }

@@ -23,6 +23,7 @@
 //!   bisection, each step solved as above), and the nearest point of that problem is the
 //!   command.
 
+use arrayvec::ArrayVec;
 use glam::DVec3;
 
 /// The most half-spaces one problem holds.
@@ -42,7 +43,7 @@ pub enum Outcome {
 
 /// One half-space in the units of the limits: `p·u + q·w ≥ b`, with `|p|² + |q|² = 1`
 /// (or both zero).
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 struct Row {
     p: DVec3,
     q: DVec3,
@@ -56,8 +57,9 @@ struct Row {
 pub struct Problem {
     u0: DVec3,
     w0: DVec3,
-    rows: [Row; MAX_ROWS],
-    count: usize,
+    /// Filled as it is pushed: a full array of rows, zeroed for every body at every step,
+    /// cost more than the filter's work where nothing asks for it.
+    rows: ArrayVec<Row, MAX_ROWS>,
 }
 
 /// Feasibility and complementarity tolerance, in units of the limits.
@@ -77,8 +79,7 @@ impl Problem {
         Self {
             u0: project(u0),
             w0: project(w0),
-            rows: [Row::default(); MAX_ROWS],
-            count: 0,
+            rows: ArrayVec::new(),
         }
     }
 
@@ -100,23 +101,22 @@ impl Problem {
     }
 
     fn add(&mut self, p: DVec3, q: DVec3, b: f64, hard: bool) -> bool {
-        if self.count == MAX_ROWS {
+        if self.rows.is_full() {
             return false;
         }
         let scale = (p.length_squared() + q.length_squared()).sqrt();
         let scale = if scale > 0.0 { scale } else { 1.0 };
-        self.rows[self.count] = Row {
+        self.rows.push(Row {
             p: p / scale,
             q: q / scale,
             b: b / scale,
             hard,
-        };
-        self.count += 1;
+        });
         true
     }
 
     fn rows(&self) -> &[Row] {
-        &self.rows[..self.count]
+        &self.rows
     }
 
     /// The inner minimiser for multipliers `λ`, and the dual's gradient there (each row's
@@ -169,7 +169,7 @@ impl Problem {
         // is met once lowered below -√2 (the least `p·u + q·w` can be in the balls).
         let lowered = |by: f64| {
             let mut relaxed = self.clone();
-            for row in relaxed.rows[..self.count].iter_mut().filter(|r| !r.hard) {
+            for row in relaxed.rows.iter_mut().filter(|r| !r.hard) {
                 row.b -= by;
             }
             relaxed
@@ -197,7 +197,7 @@ impl Problem {
     /// The nearest point that meets every row, or `Infeasible` (with the nominal point)
     /// when there is none or it did not settle.
     fn nearest(&self) -> (DVec3, DVec3, Outcome) {
-        let n = self.count;
+        let n = self.rows.len();
         if self
             .rows()
             .iter()

@@ -11,7 +11,7 @@ use rapier3d::dynamics::RigidBodySet;
 
 use super::partners::{Partner, Partners};
 use super::{Guidance, StepWorld};
-use crate::neighbours::{CandidatePair, CandidateSearch, Neighbours};
+use crate::neighbours::{CandidatePair, CandidateSearch, Neighbours, PairSpheres};
 use crate::parallel::{fill, for_each_slot};
 use crate::separation::{Measured, ObstacleModel, Separation};
 
@@ -65,12 +65,11 @@ impl Guidance {
             &mut self.pair_slots,
             barrier,
             |pair| {
-                let first = scratch.partners[pair.guided1]?;
-                let other = partners.of(pair, false);
-                let braking = brakings[pair.guided1];
+                let first = scratch.partners[pair.guided1].as_ref()?;
+                let (velocity, braking) = partners.motion_of_second(pair);
                 Some(PairMotion {
-                    relative_velocity: first.velocity - other.velocity,
-                    braking: braking + other.braking,
+                    relative_velocity: first.velocity - velocity,
+                    braking: brakings[pair.guided1] + braking,
                 })
             },
         );
@@ -113,6 +112,10 @@ pub(super) struct PairSlot {
     pub kept_apart: bool,
     /// The pair's motion when it was measured.
     pub motion: Option<PairMotion>,
+    /// The deflection's turn rate `Ω` for the pair (see [`Deflection::turn_rate`]), zero
+    /// without its motion: the same for both its bodies, since seen from the other end the
+    /// normal and the relative velocity both change sign and `Ω` does not (SPEC §10).
+    pub turn: Vec3,
     /// This step, the pair kept last step's measurement: neither collider moved, and its
     /// motion is as it was.
     pub quiet: bool,
@@ -127,6 +130,7 @@ impl PairSlot {
         clear: f32::NEG_INFINITY,
         kept_apart: false,
         motion: None,
+        turn: Vec3::ZERO,
         quiet: false,
     };
 }
@@ -175,6 +179,7 @@ fn measure_slots(
     slots.resize(neighbours.pairs.len(), PairSlot::NEW);
     for_each_slot(context.parallel, slots, |k, slot| {
         let pair = &neighbours.pairs[k];
+        let spheres = neighbours.pair_spheres(pair);
         let motion = motion(pair);
         // Nothing the measurement depends on changed (SPEC §5 *Pairs at rest*).
         slot.quiet = context.same_dt
@@ -182,7 +187,7 @@ fn measure_slots(
             && motion.is_some()
             && slot.motion == motion
             && !matches!(slot.outcome, PairOutcome::Docking(_))
-            && neighbours.still(pair);
+            && spheres.still();
         if slot.quiet {
             slot.kept_apart = false;
             return;
@@ -203,25 +208,16 @@ fn measure_slots(
         let exact_within = barrier.influence().max(safety_distance);
         let estimated_within = context.widest.max(exact_within);
         // Beyond the exact range: the bounding spheres' estimate, if anything needs one.
-        let estimate = || {
-            near(
-                context,
-                neighbours,
-                pair,
-                exact_within,
-                estimated_within,
-                motion,
-            )
-        };
+        let estimate = || near(context, spheres, exact_within, estimated_within, motion);
         slot.kept_apart = false;
         if context.naive {
             let mut fresh = Vec3::ZERO;
             (slot.outcome, _) = measure(context, pair, exact_within, &mut fresh, false);
-        } else if neighbours.clearly_apart(pair, estimated_within) {
+        } else if spheres.clearly_apart(estimated_within) {
             slot.outcome = PairOutcome::Apart;
-        } else if neighbours.clearly_apart(pair, exact_within) {
+        } else if spheres.clearly_apart(exact_within) {
             slot.outcome = estimate();
-        } else if slot.clear - neighbours.moved(pair) > exact_within + ROUNDING {
+        } else if slot.clear - spheres.moved() > exact_within + ROUNDING {
             // Temporal coherence without history: what a query would find, proven.
             slot.kept_apart = true;
             slot.outcome = estimate();
@@ -236,7 +232,7 @@ fn measure_slots(
                 measure(context, pair, exact_within, &mut slot.axis, test_axis);
             if matches!(slot.outcome, PairOutcome::Apart) {
                 if let Some(bound) = beyond {
-                    slot.clear = bound - neighbours.moved(pair);
+                    slot.clear = bound - spheres.moved();
                 }
                 slot.outcome = estimate();
             }
@@ -248,6 +244,20 @@ fn measure_slots(
             ),
             _ => (Vec3::ZERO, 0.0),
         };
+        // Once per pair, not once per end.
+        let seen = match slot.outcome {
+            PairOutcome::Within(separation) => Some((separation.distance, separation.normal)),
+            PairOutcome::Near { gap, normal } => Some((gap, normal)),
+            _ => None,
+        };
+        slot.turn = match (seen, motion) {
+            (Some((distance, normal)), Some(motion)) => {
+                context
+                    .deflection
+                    .turn_rate(distance, normal, motion.relative_velocity)
+            }
+            _ => Vec3::ZERO,
+        };
     });
 }
 
@@ -257,13 +267,12 @@ fn measure_slots(
 /// to turn it or is guarded and closing (the body stage ignores it otherwise).
 fn near(
     context: PairContext<'_>,
-    neighbours: &Neighbours,
-    pair: &CandidatePair,
+    spheres: PairSpheres<'_>,
     exact_within: f32,
     estimated_within: f32,
     motion: Option<PairMotion>,
 ) -> PairOutcome {
-    let Some((gap, normal)) = neighbours.sphere_gap(pair) else {
+    let Some((gap, normal)) = spheres.gap() else {
         return PairOutcome::Apart;
     };
     if !(estimated_within > exact_within && gap < estimated_within) {

@@ -83,6 +83,18 @@ impl<'a> Partners<'a> {
         }
     }
 
+    /// The velocity and braking of the first collider's partner, which is all a pair's
+    /// motion needs: a guided partner's read in place, not copied out whole.
+    pub fn motion_of_second(&self, pair: &CandidatePair) -> (Vec3, f32) {
+        match pair.guided2.and_then(|j| self.guided[j].as_ref()) {
+            Some(partner) => (partner.velocity, partner.braking),
+            None => {
+                let partner = self.of(pair, false);
+                (partner.velocity, partner.braking)
+            }
+        }
+    }
+
     /// The partner of a pair's end (`second`: of the pair's second collider, whose partner
     /// is the first). Only a guided partner brakes.
     pub fn of(&self, pair: &CandidatePair, second: bool) -> Partner {
@@ -91,8 +103,8 @@ impl<'a> Partners<'a> {
         } else {
             pair.guided2
         };
-        if let Some(partner) = guided.and_then(|j| self.guided[j]) {
-            return partner;
+        if let Some(partner) = guided.and_then(|j| self.guided[j].as_ref()) {
+            return *partner;
         }
         self.colliders
             .get(pair.collider2)

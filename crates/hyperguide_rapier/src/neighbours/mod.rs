@@ -274,23 +274,10 @@ impl Neighbours {
         self.offsets[body_count] = total;
     }
 
-    /// Whether the bounding spheres of a listed pair are farther apart than `d0`, so that
-    /// the exact query can be skipped.
-    pub fn clearly_apart(&self, pair: &CandidatePair, d0: f32) -> bool {
-        let Some((a, b)) = self.spheres_of(pair) else {
-            return false;
-        };
-        let apart = d0 + a.radius + b.radius;
-        a.centre.distance_squared(b.centre) > apart * apart
-    }
-
-    /// How far the two colliders of a listed pair can have moved since the list was built,
-    /// together, m: a pair at least `L` apart at some step since is at least `L` less this
-    /// and less its value at that step apart now (each collider's motion between the two
-    /// steps is at most its motion since the build, then, plus now).
-    pub fn moved(&self, pair: &CandidatePair) -> f32 {
-        self.spheres_of(pair)
-            .map_or(f32::INFINITY, |(a, b)| a.moved + b.moved)
+    /// The bounding spheres of a listed pair's two colliders, looked up once for the
+    /// pair stage's several tests.
+    pub fn pair_spheres(&self, pair: &CandidatePair) -> PairSpheres<'_> {
+        PairSpheres(self.spheres_of(pair))
     }
 
     fn spheres_of(&self, pair: &CandidatePair) -> Option<(&Sphere, &Sphere)> {
@@ -303,23 +290,47 @@ impl Neighbours {
         }
     }
 
-    /// Whether neither collider of a listed pair has moved since last step, to the bit.
-    pub fn still(&self, pair: &CandidatePair) -> bool {
-        self.spheres_of(pair)
-            .is_some_and(|(a, b)| a.still && b.still)
-    }
-
     /// The bounding spheres of a listed pair's two colliders.
     pub(crate) fn spheres(&self, pair: &CandidatePair) -> Option<Spheres> {
         let (a, b) = self.spheres_of(pair)?;
         Some(((a.centre, a.radius), (b.centre, b.radius)))
     }
+}
 
-    /// The gap between the bounding spheres of a listed pair (a lower bound of its
-    /// distance) and the unit normal between their centres, from the second toward the
-    /// first: a cheap estimate for pairs that only the deflection sees.
-    pub fn sphere_gap(&self, pair: &CandidatePair) -> Option<(f32, Vec3)> {
-        let (a, b) = self.spheres_of(pair)?;
+/// The bounding spheres of a listed pair's two colliders (first, second), if both are
+/// tracked.
+#[derive(Clone, Copy)]
+pub(crate) struct PairSpheres<'a>(Option<(&'a Sphere, &'a Sphere)>);
+
+impl PairSpheres<'_> {
+    /// Whether the spheres are farther apart than `d0`, so that the exact query can be
+    /// skipped.
+    pub fn clearly_apart(&self, d0: f32) -> bool {
+        let Some((a, b)) = self.0 else {
+            return false;
+        };
+        let apart = d0 + a.radius + b.radius;
+        a.centre.distance_squared(b.centre) > apart * apart
+    }
+
+    /// How far the two colliders can have moved since the list was built, together, m: a
+    /// pair at least `L` apart at some step since is at least `L` less this and less its
+    /// value at that step apart now (each collider's motion between the two steps is at
+    /// most its motion since the build, then, plus now).
+    pub fn moved(&self) -> f32 {
+        self.0.map_or(f32::INFINITY, |(a, b)| a.moved + b.moved)
+    }
+
+    /// Whether neither collider has moved since last step, to the bit.
+    pub fn still(&self) -> bool {
+        self.0.is_some_and(|(a, b)| a.still && b.still)
+    }
+
+    /// The gap between the spheres (a lower bound of the pair's distance) and the unit
+    /// normal between their centres, from the second toward the first: a cheap estimate
+    /// for pairs that only the deflection sees.
+    pub fn gap(&self) -> Option<(f32, Vec3)> {
+        let (a, b) = self.0?;
         let between = a.centre - b.centre;
         let length = between.length();
         (length > 0.0).then(|| (length - a.radius - b.radius, between / length))

@@ -135,8 +135,9 @@ impl Own {
 
 /// Adds to `push` (a fresh one) the pushes of a body's pairs within `d0`, in list order,
 /// each at its witness point; the turn rates of its closing pairs within the deflection's
-/// range (exact within `d0`, from the bounding spheres beyond); and its pairs for the
-/// safety filter, with their closing speeds at the witness points, ranked by urgency.
+/// range (exact within `d0`, from the bounding spheres beyond; the pair stage computes
+/// them, once per pair); and its pairs for the safety filter, with their closing speeds
+/// at the witness points, ranked by urgency.
 /// `partner_of(k, second)` is pair `k`'s partner, and `spheres_of(k)` its colliders'
 /// bounding spheres (centre, radius), for the pass of an unguided partner.
 #[allow(clippy::too_many_arguments)]
@@ -193,8 +194,8 @@ pub(super) fn obstacle_push(
             push.given_way |= partner.escaping;
         }
         if deflection.enabled {
-            let relative = state.velocity - partner.velocity;
-            let turn = deflection.turn_rate(seen.distance, seen.normal, relative);
+            // The pair stage's, from the first end: the same from this one.
+            let turn = slot.turn;
             push.turn += match partner.priority {
                 Some(theirs) if theirs != own.priority => own.deflection_share(&partner) * turn,
                 _ => turn,
@@ -267,16 +268,19 @@ impl Guard<'_> {
         let state = &self.snap.state;
         let centre = state.position;
         let (mine, theirs) = seen.witnesses.unwrap_or((centre, partner.centre));
-        let mine_velocity = state.velocity + state.angular_velocity.cross(mine - centre);
         let (arm, their_arm) = (mine - centre, theirs - partner.centre);
+        // What the bodies' turning adds to their witness points' velocities.
+        let (swing, their_swing) = (
+            state.angular_velocity.cross(arm),
+            partner.angular_velocity.cross(their_arm),
+        );
         // A turning body's closest point can jump to a neighbouring corner that turns in as
         // fast as this one turns (a rolling box against a face): the pair is taken to close
         // by its witness points' turning speeds whatever their direction now.
         let sliding = -(state.velocity - partner.velocity).dot(normal);
-        let turning = state.angular_velocity.cross(arm).length()
-            + partner.angular_velocity.cross(their_arm).length();
-        let closing =
-            (-(mine_velocity - partner.velocity_at(theirs)).dot(normal)).max(sliding + turning);
+        let turning = swing.length() + their_swing.length();
+        let witnesses = (state.velocity + swing) - (partner.velocity + their_swing);
+        let closing = (-witnesses.dot(normal)).max(sliding + turning);
         // A pair whose witness points separate, outside the margin, asks for nothing this
         // step (its bound is below -γ h < 0): leave it out.
         if closing <= 0.0 && distance > 2.0 * safety.margin {
@@ -303,7 +307,7 @@ impl Guard<'_> {
             share,
             bias: Vec3::ZERO,
             lever,
-            turn_in: (-state.angular_velocity.cross(arm).dot(normal)).max(0.0),
+            turn_in: (-swing.dot(normal)).max(0.0),
             spin: state.angular_velocity.length_squared() * arm.length()
                 + partner.angular_velocity.length_squared() * their_arm.length(),
         };

@@ -1,6 +1,7 @@
 //! The safety filter, last: it may override the command, force and torque, to keep every
 //! pair able to stop (SPEC §11).
 
+use arrayvec::ArrayVec;
 use glam::Vec3;
 use hyperguide_field::safety::HalfSpace;
 use hyperguide_field::{Safety, Wrench};
@@ -44,19 +45,21 @@ pub(super) fn filter(
     };
     let coasting = -(mass.world_inverse_inertia * gyroscopic);
     let fall = snap.gravity_scale * gravity;
-    let mut constraints = [HalfSpace::default(); MAX_SAFETY_PAIRS];
-    let kept = &push.safety[..];
-    for (c, g) in constraints.iter_mut().zip(kept) {
-        let bias = coasting.cross(g.arm) + w.cross(w.cross(g.arm)) + fall - g.partner_accel;
-        *c = HalfSpace {
-            bound: g.constraint.bound - g.constraint.normal.dot(bias),
-            ..g.constraint
-        };
-    }
+    let constraints: ArrayVec<HalfSpace, MAX_SAFETY_PAIRS> = push
+        .safety
+        .iter()
+        .map(|g| {
+            let bias = coasting.cross(g.arm) + w.cross(w.cross(g.arm)) + fall - g.partner_accel;
+            HalfSpace {
+                bound: g.constraint.bound - g.constraint.normal.dot(bias),
+                ..g.constraint
+            }
+        })
+        .collect();
     let filtered = Safety::filter(
         command.force / mass.mass,
         command.torque,
-        &constraints[..kept.len()],
+        &constraints,
         settings.limits.max_force / mass.mass,
         settings.limits.max_torque,
     );
