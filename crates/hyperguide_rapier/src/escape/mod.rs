@@ -278,6 +278,21 @@ impl EscapeState {
         true
     }
 
+    /// Nothing static is left to block the way (none the user's filter accepts): a check
+    /// of the line of sight would find the goal in sight, and so this ends a route under
+    /// way at once; a sidestep goes on.
+    pub fn goal_in_sight(&mut self) {
+        if self.sidestep.is_some() {
+            return;
+        }
+        self.no_route = false;
+        if !self.route.is_empty() {
+            self.route.clear();
+            self.sub_goal = None;
+            self.switches += 1;
+        }
+    }
+
     /// One step: checks the line of sight when due, plans, follows or ends the route.
     pub fn update(&mut self, sight: &Sight<'_>, step: &EscapeStep, position: Vec3, goal: Vec3) {
         if self.sidestep.is_some() {

@@ -32,6 +32,8 @@ impl Guidance {
         let escape = self.config.escape;
         let stuck_or_stepping = |g: &GuidedBody| g.progress.stalled || g.escape.sidestepping();
         let has_static = self.neighbours.has_static_colliders();
+        // Static colliders the filter leaves out block no line of sight: no cast is made.
+        let sees_static = self.neighbours.has_accepted_static_colliders();
         if !escape.enabled
             || !(has_static || (escape.sidestep && self.bodies.iter().any(stuck_or_stepping)))
         {
@@ -88,7 +90,11 @@ impl Guidance {
                 continue;
             }
             if has_static && guided.escape.due(shared.time) {
-                shared.follow_route(&statics, guided, snapshot, i);
+                if sees_static {
+                    shared.follow_route(&statics, guided, snapshot, i);
+                } else {
+                    guided.escape.goal_in_sight();
+                }
             }
             if escape.sidestep && (guided.progress.stalled || guided.escape.sidestepping()) {
                 shared.sidestep(guided, snapshot, i, sidestepping);

@@ -226,6 +226,9 @@ impl Guidance {
     /// Ignores every obstacle collider for which `filter` returns `false`, in addition to
     /// sensors and to colliders that rapier's collision groups keep apart. A pair of two
     /// guided bodies pushes both, so it is ignored when the filter rejects either collider.
+    ///
+    /// It is asked when the pairs are listed, and by the escape's checks of the line of
+    /// sight; a filter whose answers change is given again with [`Guidance::set_filter`].
     #[must_use]
     pub fn with_filter(
         mut self,

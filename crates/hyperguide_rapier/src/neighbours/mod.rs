@@ -134,6 +134,8 @@ pub(crate) struct Neighbours {
     fresh_tree: Bvh,
     /// Solid colliders without a parent or on a fixed body, at the last rebuild.
     static_colliders: usize,
+    /// Those of them the user's filter accepts: the escape's obstacles.
+    accepted_static_colliders: usize,
 }
 
 impl Neighbours {
@@ -141,6 +143,12 @@ impl Neighbours {
     /// nothing to escape from.
     pub fn has_static_colliders(&self) -> bool {
         self.static_colliders > 0
+    }
+
+    /// Whether the user's filter accepted any of them: without, no line of sight is
+    /// blocked, and the escape's checks would find every goal in sight.
+    pub fn has_accepted_static_colliders(&self) -> bool {
+        self.accepted_static_colliders > 0
     }
 
     /// Forces a rebuild at the next step (the guided bodies changed).

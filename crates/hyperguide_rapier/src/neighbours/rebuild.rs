@@ -56,7 +56,7 @@ impl Neighbours {
         keep_within: Option<(Ranges, f32)>,
         parallel: bool,
     ) {
-        self.track(world.bodies, world.colliders, world.guided);
+        self.track(world);
         // Every pair's watch distance is at most the one at the fastest it can close (this
         // body's speed and the fastest other body's) with its own braking, alone or with
         // the largest other: the safety's watch distance is convex in the braking.

@@ -2,13 +2,12 @@
 //! was at the build, and its bounding sphere and motion since.
 
 use glam::Vec3;
-use rapier3d::data::Coarena;
 use rapier3d::dynamics::{RigidBodyHandle, RigidBodySet};
 use rapier3d::geometry::{Collider, ColliderHandle, ColliderSet, InteractionGroups};
 use rapier3d::math::Pose;
 use rapier3d::parry::partitioning::Bvh;
 
-use super::{Neighbours, index};
+use super::{GuidedColliders, Neighbours, index};
 
 /// What decides whether two colliders are a pair; any change forces a rebuild.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -71,19 +70,19 @@ pub(super) struct Sphere {
 impl Neighbours {
     /// Records every collider's signature, pose, bounding sphere and body. Reuses the
     /// storage.
-    pub(super) fn track(
-        &mut self,
-        bodies: &RigidBodySet,
-        colliders: &ColliderSet,
-        guided: &Coarena<usize>,
-    ) {
+    pub(super) fn track(&mut self, world: &GuidedColliders<'_>) {
+        let (bodies, colliders, guided) = (world.bodies, world.colliders, world.guided);
         self.tracked.iter_mut().for_each(|t| *t = None);
         self.spheres.iter_mut().for_each(|s| *s = None);
         self.static_colliders = 0;
+        self.accepted_static_colliders = 0;
         for (handle, collider) in colliders.iter() {
             let body = collider.parent().and_then(|parent| bodies.get(parent));
             let fixed = body.is_none_or(|b| b.is_fixed());
-            self.static_colliders += usize::from(fixed && !collider.is_sensor());
+            let solid_static = fixed && !collider.is_sensor();
+            self.static_colliders += usize::from(solid_static);
+            self.accepted_static_colliders +=
+                usize::from(solid_static && world.accepts(handle, collider));
             let i = index(handle);
             if i >= self.tracked.len() {
                 self.tracked.resize(i + 1, None);

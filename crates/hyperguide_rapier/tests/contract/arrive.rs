@@ -231,6 +231,34 @@ fn the_escape_is_what_gets_through() {
     assert_eq!(world.guidance.stall_history()[0].until, None);
 }
 
+/// A filter that leaves the wall out leaves nothing static to block the way: the route
+/// under way ends at the next step, not at the next check of the line of sight (0.5 s
+/// later at most), and no body escapes after it.
+#[test]
+fn a_route_ends_when_the_filter_leaves_the_walls_out() {
+    let mut world = scene("wall", 0).scenario.build().unwrap();
+    let routed = |world: &ScenarioWorld| world.guidance.report().escaping > 0;
+    while !routed(&world) {
+        assert!(world.guidance.report().time < 60.0, "no route was taken");
+        world.step();
+    }
+    // Half a check interval into the route, so that no check is due at the next step.
+    for _ in 0..15 {
+        world.step();
+    }
+    assert!(routed(&world), "the route ended by itself");
+    let walls = world.obstacle_colliders.clone();
+    world
+        .guidance
+        .set_filter(Some(Box::new(move |handle, _| !walls.contains(&handle))));
+    let switches = world.guidance.report().escape_switches;
+    world.step();
+    let report = world.guidance.report();
+    assert!(!routed(&world), "still escaping: {:?}", report.bodies[0]);
+    assert_eq!(report.bodies[0].sub_goal, None);
+    assert_eq!(report.escape_switches, switches + 1);
+}
+
 /// Whether the exact law leaves the bodies of `family`'s `seed` held more than 1 m from
 /// their goals at the deadline: a jam.
 fn jams(family: &str, seed: u64) -> bool {
