@@ -86,28 +86,38 @@ impl<'a> Partners<'a> {
     /// The velocity and braking of the first collider's partner, which is all a pair's
     /// motion needs: a guided partner's read in place, not copied out whole.
     pub fn motion_of_second(&self, pair: &CandidatePair) -> (Vec3, f32) {
-        match pair.guided2.and_then(|j| self.guided[j].as_ref()) {
+        match self.guided_of(pair, false) {
             Some(partner) => (partner.velocity, partner.braking),
             None => {
-                let partner = self.of(pair, false);
+                let partner = self.in_world(pair, false);
                 (partner.velocity, partner.braking)
             }
         }
     }
 
     /// The partner of a pair's end (`second`: of the pair's second collider, whose partner
-    /// is the first). Only a guided partner brakes.
-    pub fn of(&self, pair: &CandidatePair, second: bool) -> Partner {
+    /// is the first) if it is guided and was read, in place: a copy of it cost more than
+    /// most of what is read of it. Only a guided partner brakes.
+    pub fn guided_of(&self, pair: &CandidatePair, second: bool) -> Option<&'a Partner> {
         let guided = if second {
             Some(pair.guided1)
         } else {
             pair.guided2
         };
-        if let Some(partner) = guided.and_then(|j| self.guided[j].as_ref()) {
-            return *partner;
-        }
+        guided.and_then(|j| self.guided[j].as_ref())
+    }
+
+    /// The partner of a pair's end that [`Partners::guided_of`] does not give (an
+    /// unguided body, or a guided one that could not be read), from the world; at rest
+    /// without a body.
+    pub fn in_world(&self, pair: &CandidatePair, second: bool) -> Partner {
+        let other = if second {
+            pair.collider1
+        } else {
+            pair.collider2
+        };
         self.colliders
-            .get(pair.collider2)
+            .get(other)
             .and_then(Collider::parent)
             .and_then(|h| self.bodies.get(h).map(|b| (h, b)))
             .map_or(Partner::STILL, |(h, body)| {

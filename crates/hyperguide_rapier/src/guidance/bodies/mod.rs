@@ -83,10 +83,11 @@ impl Guidance {
                     priority: guided[i].settings.priority,
                 },
                 world.dt,
-                |k, second| partners.of(&neighbours.pairs[k], second),
+                |k, second| partners.guided_of(&neighbours.pairs[k], second),
+                |k, second| partners.in_world(&neighbours.pairs[k], second),
                 |k| neighbours.spheres(&neighbours.pairs[k]),
             );
-            slot.step = evaluate(&guided[i], snapshot, &push, &body_world);
+            slot.step = evaluate(&guided[i], snapshot, &mut push, &body_world);
             slot.has_inputs = may_be_quiet;
             if may_be_quiet {
                 let inputs = Inputs::of(&guided[i], snapshot);
@@ -213,7 +214,7 @@ pub(super) struct BodyWorld {
 /// One body's command from its state and its pairs' push: the corrected Eq. 15 toward its
 /// goal (or its escape's sub-goal), the actuator limits, the deflection within what the
 /// limits leave, the safety filter, and the report.
-fn evaluate(guided: &GuidedBody, snap: &Snapshot, push: &Push, world: &BodyWorld) -> BodyStep {
+fn evaluate(guided: &GuidedBody, snap: &Snapshot, push: &mut Push, world: &BodyWorld) -> BodyStep {
     let sub_goal = guided.escape.sub_goal();
     let command = command::command(guided, snap, push, world.gravity);
     let filtered = safety::filter(
@@ -310,7 +311,7 @@ mod tests {
             substep_dt: 1.0 / 240.0,
             tolerances: Tolerances::default(),
         };
-        let step = evaluate(&guided, &snap, &couple, &world);
+        let step = evaluate(&guided, &snap, &mut couple, &world);
         assert!(step.settled, "at its goal and at rest");
         assert!(step.pressed, "a pure couple presses on the body");
     }

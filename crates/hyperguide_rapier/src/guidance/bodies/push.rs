@@ -33,17 +33,26 @@ pub(super) struct Push {
     pub held_by_advancing: bool,
     /// Some pushing pair's partner is guided and escaping: it makes way for this one.
     pub given_way: bool,
-    /// The most urgent pairs' constraints, before this body's own bias.
-    pub safety: ArrayVec<Guarded, MAX_SAFETY_PAIRS>,
+    /// The most urgent pairs' constraints, without this body's own bias until the safety
+    /// filter adds it in place: the slice it is given, not a copy.
+    pub safety: ArrayVec<HalfSpace, MAX_SAFETY_PAIRS>,
+    /// Beside each constraint, what its bias needs.
+    pub witnesses: ArrayVec<Witness, MAX_SAFETY_PAIRS>,
     /// Pairs that asked for something but were left out for more urgent ones.
     pub unguarded: u32,
 }
 
 /// One pair the safety filter guards, as the body stage finishes it.
-#[derive(Clone, Copy, Debug, Default)]
-pub(super) struct Guarded {
+#[derive(Clone, Copy, Debug)]
+struct Guarded {
     /// Its constraint without the body's own bias.
-    pub constraint: HalfSpace,
+    constraint: HalfSpace,
+    witness: Witness,
+}
+
+/// What a guarded pair's bias needs besides the body.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Witness {
     /// This body's witness point, from its centre of mass.
     pub arm: Vec3,
     /// An unguided partner's acceleration toward this one, which the bias counts
@@ -55,18 +64,21 @@ impl Push {
     /// Keeps a pair's constraint if it is among the most urgent (least slack); a pair
     /// that is not, or that one pushes out, is counted as unguarded.
     fn keep(&mut self, guarded: Guarded) {
-        let Err(full) = self.safety.try_push(guarded) else {
+        if !self.safety.is_full() {
+            self.safety.push(guarded.constraint);
+            self.witnesses.push(guarded.witness);
             return;
-        };
-        let guarded = full.element();
+        }
         self.unguarded += 1;
-        if let Some(least_urgent) = self
+        if let Some((k, _)) = self
             .safety
-            .iter_mut()
-            .max_by(|a, b| a.constraint.slack.total_cmp(&b.constraint.slack))
-            .filter(|g| g.constraint.slack > guarded.constraint.slack)
+            .iter()
+            .enumerate()
+            .max_by(|(_, a), (_, b)| a.slack.total_cmp(&b.slack))
+            .filter(|(_, c)| c.slack > guarded.constraint.slack)
         {
-            *least_urgent = guarded;
+            self.safety[k] = guarded.constraint;
+            self.witnesses[k] = guarded.witness;
         }
     }
 }
@@ -138,10 +150,11 @@ impl Own {
 /// range (exact within `d0`, from the bounding spheres beyond; the pair stage computes
 /// them, once per pair); and its pairs for the safety filter, with their closing speeds
 /// at the witness points, ranked by urgency.
-/// `partner_of(k, second)` is pair `k`'s partner, and `spheres_of(k)` its colliders'
+/// `guided_partner_of(k, second)` is pair `k`'s partner if it is guided and was read,
+/// `partner_in_world(k, second)` the partner otherwise, and `spheres_of(k)` its colliders'
 /// bounding spheres (centre, radius), for the pass of an unguided partner.
 #[allow(clippy::too_many_arguments)]
-pub(super) fn obstacle_push(
+pub(super) fn obstacle_push<'p>(
     push: &mut Push,
     pairs: &[(usize, bool)],
     slots: &[PairSlot],
@@ -150,7 +163,8 @@ pub(super) fn obstacle_push(
     safety: &Safety,
     own: Own,
     dt: f32,
-    partner_of: impl Fn(usize, bool) -> Partner,
+    guided_partner_of: impl Fn(usize, bool) -> Option<&'p Partner>,
+    partner_in_world: impl Fn(usize, bool) -> Partner,
     spheres_of: impl Fn(usize) -> Option<Spheres>,
 ) {
     let guard = safety.enabled.then_some(Guard {
@@ -186,7 +200,14 @@ pub(super) fn obstacle_push(
         if !(pushing || deflection.enabled || guard.is_some()) {
             continue;
         }
-        let partner = partner_of(k, second);
+        let in_world;
+        let partner = match guided_partner_of(k, second) {
+            Some(partner) => partner,
+            None => {
+                in_world = partner_in_world(k, second);
+                &in_world
+            }
+        };
         if pushing && let Some((mine, theirs)) = seen.witnesses {
             push.wrench.add(sign * slot.force, mine, centre);
             push.stirring = push.stirring.max(partner.velocity_at(theirs).length());
@@ -197,16 +218,16 @@ pub(super) fn obstacle_push(
             // The pair stage's, from the first end: the same from this one.
             let turn = slot.turn;
             push.turn += match partner.priority {
-                Some(theirs) if theirs != own.priority => own.deflection_share(&partner) * turn,
+                Some(theirs) if theirs != own.priority => own.deflection_share(partner) * turn,
                 _ => turn,
             };
         }
         // An unguided partner passing by is guarded on its predicted passes: braking
         // along the normal could move the body into its path.
         let Some(guard) = &guard else { continue };
-        if let Some(passes) = guard.passes(&partner, || spheres_of(k)) {
+        if let Some(passes) = guard.passes(partner, || spheres_of(k)) {
             passes.into_iter().for_each(|guarded| push.keep(guarded));
-        } else if let Some(guarded) = guard.pair(&seen, &partner) {
+        } else if let Some(guarded) = guard.pair(&seen, partner) {
             push.keep(guarded);
         }
     }
@@ -252,8 +273,10 @@ impl Guard<'_> {
                 slack: slack / pass.time,
                 ..HalfSpace::default()
             },
-            arm: Vec3::ZERO,
-            partner_accel: Vec3::ZERO,
+            witness: Witness {
+                arm: Vec3::ZERO,
+                partner_accel: Vec3::ZERO,
+            },
         })
     }
 
@@ -315,8 +338,10 @@ impl Guard<'_> {
         // dynamic body resting on something does not fall).
         safety.constraint(&pair, self.dt).map(|constraint| Guarded {
             constraint,
-            arm,
-            partner_accel: toward * normal,
+            witness: Witness {
+                arm,
+                partner_accel: toward * normal,
+            },
         })
     }
 }

@@ -1,15 +1,12 @@
 //! The safety filter, last: it may override the command, force and torque, to keep every
 //! pair able to stop (SPEC §11).
 
-use arrayvec::ArrayVec;
 use glam::Vec3;
-use hyperguide_field::safety::HalfSpace;
 use hyperguide_field::{Safety, Wrench};
 
 use super::super::settings::BodySettings;
 use super::super::snapshot::Snapshot;
 use super::Push;
-use super::push::MAX_SAFETY_PAIRS;
 
 /// What the filter made of one body's command.
 pub(super) struct Filtered {
@@ -32,7 +29,7 @@ pub(super) struct Filtered {
 pub(super) fn filter(
     settings: &BodySettings,
     snap: &Snapshot,
-    push: &Push,
+    push: &mut Push,
     command: Wrench,
     gravity: Vec3,
 ) -> Filtered {
@@ -45,21 +42,15 @@ pub(super) fn filter(
     };
     let coasting = -(mass.world_inverse_inertia * gyroscopic);
     let fall = snap.gravity_scale * gravity;
-    let constraints: ArrayVec<HalfSpace, MAX_SAFETY_PAIRS> = push
-        .safety
-        .iter()
-        .map(|g| {
-            let bias = coasting.cross(g.arm) + w.cross(w.cross(g.arm)) + fall - g.partner_accel;
-            HalfSpace {
-                bound: g.constraint.bound - g.constraint.normal.dot(bias),
-                ..g.constraint
-            }
-        })
-        .collect();
+    for (c, witness) in push.safety.iter_mut().zip(&push.witnesses) {
+        let arm = witness.arm;
+        let bias = coasting.cross(arm) + w.cross(w.cross(arm)) + fall - witness.partner_accel;
+        c.bound -= c.normal.dot(bias);
+    }
     let filtered = Safety::filter(
         command.force / mass.mass,
         command.torque,
-        &constraints,
+        &push.safety,
         settings.limits.max_force / mass.mass,
         settings.limits.max_torque,
     );
