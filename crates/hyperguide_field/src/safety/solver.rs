@@ -20,8 +20,8 @@
 //!   of the two balls can meet. The body then misses them all by as little as it can:
 //!   the rows that can be relaxed ([`Problem::push`], not [`Problem::push_hard`]) are
 //!   lowered together by the least amount that makes the problem feasible (found by
-//!   bisection, each step solved as above), and the nearest point of that problem is the
-//!   command.
+//!   bisection, each step solved as above from the multipliers of the last step that could
+//!   be met), and the nearest point of that problem is the command.
 
 use arrayvec::ArrayVec;
 use glam::DVec3;
@@ -161,12 +161,13 @@ impl Problem {
     /// Solves the problem: the point and how it ended (see the module's doc).
     #[must_use]
     pub fn solve(&self) -> (DVec3, DVec3, Outcome) {
-        let (u, w, outcome) = self.nearest();
-        if outcome != Outcome::Infeasible {
-            return (u, w, outcome);
+        let first = self.nearest(&[0.0; MAX_ROWS]);
+        if first.outcome != Outcome::Infeasible {
+            return (first.u, first.w, first.outcome);
         }
-        // The least common relaxation of the soft rows that can be met: every unit row
-        // is met once lowered below -√2 (the least `p·u + q·w` can be in the balls).
+        // The least common relaxation of the soft rows that can be met, by bisection. The
+        // nominal point meets every row once the soft ones are lowered by the most it falls
+        // short of them (it meets the hard ones): that is where the search starts.
         let lowered = |by: f64| {
             let mut relaxed = self.clone();
             for row in relaxed.rows.iter_mut().filter(|r| !r.hard) {
@@ -174,15 +175,22 @@ impl Problem {
             }
             relaxed
         };
+        let (u0, w0) = (self.u0, self.w0);
         let (mut low, mut high) = (
             0.0,
-            2.0 + self.rows().iter().map(|r| r.b.abs()).fold(0.0, f64::max),
+            self.rows()
+                .iter()
+                .filter(|r| !r.hard)
+                .map(|r| r.b - r.p.dot(u0) - r.q.dot(w0))
+                .fold(0.0, f64::max),
         );
-        let mut best = lowered(high).nearest();
+        let mut best = lowered(high).nearest(&[0.0; MAX_ROWS]);
         for _ in 0..40 {
             let middle = 0.5 * (low + high);
-            let attempt = lowered(middle).nearest();
-            if attempt.2 == Outcome::Infeasible {
+            // From the multipliers of the last relaxation that could be met: one probe's
+            // rows are the last one's, moved a little, and Newton needs few steps from there.
+            let attempt = lowered(middle).nearest(&best.multipliers);
+            if attempt.outcome == Outcome::Infeasible {
                 low = middle;
             } else {
                 (high, best) = (middle, attempt);
@@ -191,21 +199,21 @@ impl Problem {
                 break;
             }
         }
-        (best.0, best.1, Outcome::Infeasible)
+        (best.u, best.w, Outcome::Infeasible)
     }
 
-    /// The nearest point that meets every row, or `Infeasible` (with the nominal point)
-    /// when there is none or it did not settle.
-    fn nearest(&self) -> (DVec3, DVec3, Outcome) {
+    /// The nearest point that meets every row, from the multipliers `start`, or
+    /// `Infeasible` (with the nominal point) when there is none or it did not settle.
+    fn nearest(&self, start: &[f64; MAX_ROWS]) -> Nearest {
         let n = self.rows.len();
         if self
             .rows()
             .iter()
             .all(|r| r.p.dot(self.u0) + r.q.dot(self.w0) >= r.b - TOLERANCE)
         {
-            return (self.u0, self.w0, Outcome::Untouched);
+            return Nearest::nominal(self, Outcome::Untouched, [0.0; MAX_ROWS]);
         }
-        let mut lambda = [0.0f64; MAX_ROWS];
+        let mut lambda = *start;
         // The dual's gradient is Lipschitz with at most the rows' count (unit rows, and
         // a projection's Jacobian is at most the identity): 1/n is an ascent step.
         let gradient_step = 1.0 / n as f64;
@@ -215,10 +223,15 @@ impl Problem {
                 shortfall[k] <= TOLERANCE && (lambda[k] == 0.0 || shortfall[k] >= -TOLERANCE)
             });
             if settled {
-                return (u, w, Outcome::Optimal);
+                return Nearest {
+                    u,
+                    w,
+                    outcome: Outcome::Optimal,
+                    multipliers: lambda,
+                };
             }
             if self.certifies_infeasible(&lambda[..n]) {
-                return (self.u0, self.w0, Outcome::Infeasible);
+                return Nearest::nominal(self, Outcome::Infeasible, lambda);
             }
             // Newton on the rows that are free to move: a positive multiplier, or a row
             // still short.
@@ -234,7 +247,7 @@ impl Problem {
             let base = self.dual(&lambda[..n]);
             let mut candidate = lambda;
             let mut accepted = false;
-            let mut t = 1.0;
+            let mut t = first_step(&direction[..m], &lambda[..n]);
             for _ in 0..30 {
                 for (j, &k) in free[..m].iter().enumerate() {
                     candidate[k] = (lambda[k] + t * direction[j]).max(0.0);
@@ -255,9 +268,49 @@ impl Problem {
             }
             lambda = candidate;
         }
-        (self.u0, self.w0, Outcome::Infeasible)
+        Nearest::nominal(self, Outcome::Infeasible, lambda)
     }
 }
+
+/// What [`Problem::nearest`] found, and the multipliers it ended with.
+struct Nearest {
+    u: DVec3,
+    w: DVec3,
+    outcome: Outcome,
+    multipliers: [f64; MAX_ROWS],
+}
+
+impl Nearest {
+    /// The problem's nominal point.
+    fn nominal(problem: &Problem, outcome: Outcome, multipliers: [f64; MAX_ROWS]) -> Self {
+        Self {
+            u: problem.u0,
+            w: problem.w0,
+            outcome,
+            multipliers,
+        }
+    }
+}
+
+/// The line search's first step along a Newton `direction`: the whole step, unless that
+/// would move a multiplier by more than [`REACH`] times the largest of them (at least 1).
+/// The Hessian is singular where more rows are free than the six dimensions, or where rows
+/// are nearly parallel, and its regularisation then makes the step some 1e7 to 1e10 long.
+/// From the whole of such a step, 30 halvings do not reach the region where the dual
+/// still rises: the search falls back to a gradient step, and the problem can run out of
+/// iterations unsettled.
+fn first_step(direction: &[f64], lambda: &[f64]) -> f64 {
+    let longest = direction.iter().fold(0.0f64, |a, d| a.max(d.abs()));
+    let reach = REACH * lambda.iter().fold(1.0f64, |a, &l| a.max(l));
+    if longest > reach {
+        reach / longest
+    } else {
+        1.0
+    }
+}
+
+/// How far one Newton step may move a multiplier, in units of the largest (at least 1).
+const REACH: f64 = 1e3;
 
 /// The Newton direction of the dual on the free rows: `H d = shortfall`, with `H` the
 /// (negated) Hessian `Pᵀ J_u P + Qᵀ J_w Q`, lightly regularised so that it can be solved
@@ -391,13 +444,15 @@ mod tests {
     }
 
     /// On 2,000 random problems: a point claimed optimal is feasible and within 1e-4 of
-    /// the reference projection (where that has settled); a problem claimed infeasible is one the reference cannot
-    /// meet either.
+    /// the reference projection (where that has settled); a problem claimed infeasible is
+    /// one the reference cannot meet either, and its point misses the rows by the least
+    /// that any point can, to 1e-3.
     #[test]
     fn agrees_with_alternating_projections() {
         let mut rng = StdRng::seed_from_u64(11);
         let (mut optimal, mut infeasible, mut unsettled) = (0, 0, 0);
         let mut largest_gap = 0.0f64;
+        let mut least_miss = f64::INFINITY;
         for case in 0..2_000 {
             let problem = random_problem(&mut rng);
             let (u, w, outcome) = problem.solve();
@@ -432,12 +487,27 @@ mod tests {
                         worst(ru, rw) > 1e-4,
                         "case {case}: the reference meets every row"
                     );
+                    // It misses every row by at most `by`, and no point misses them all
+                    // by 1e-3 less (all rows here are soft).
+                    let by = worst(u, w);
+                    assert!(u.length() <= 1.0 + 1e-9 && w.length() <= 1.0 + 1e-9);
+                    let mut less = problem.clone();
+                    less.rows.iter_mut().for_each(|r| r.b -= by - 1e-3);
+                    let (lu, lw) = reference(&less, 20_000);
+                    let short = less
+                        .rows()
+                        .iter()
+                        .map(|r| r.b - r.p.dot(lu) - r.q.dot(lw))
+                        .fold(lu.length().max(lw.length()) - 1.0, f64::max);
+                    assert!(short > 1e-5, "case {case}: missed by {by}, {short} less");
+                    least_miss = least_miss.min(short);
                 }
             }
         }
         eprintln!(
             "{optimal} optimal (largest gap {largest_gap:.1e}, reference unsettled on \
-             {unsettled}), {infeasible} infeasible"
+             {unsettled}), {infeasible} infeasible (each relaxed by the least, to 1e-3: \
+             the reference misses 1e-3 less by at least {least_miss:.1e})"
         );
         // Both kinds are exercised.
         assert!(
@@ -448,6 +518,35 @@ mod tests {
             unsettled * 50 < optimal,
             "the reference settled on {unsettled} of {optimal}"
         );
+    }
+
+    /// More rows than the force's three dimensions, none with a torque part (the
+    /// constraints of predicted passes, on the centre of mass): the Hessian is singular,
+    /// and its regularised Newton steps are some 1e9 long. On 1,000 such problems with a
+    /// point well inside every row, each is solved to its optimum, which agrees with the
+    /// reference; none is given up as infeasible.
+    #[test]
+    fn more_rows_than_dimensions_are_solved() {
+        let mut rng = StdRng::seed_from_u64(5);
+        let mut largest_gap = 0.0f64;
+        for case in 0..1_000 {
+            let inside = unit(&mut rng) * rng.random_range(0.0..0.8);
+            let mut problem = Problem::new(
+                unit(&mut rng) * rng.random_range(0.5..1.2),
+                unit(&mut rng) * rng.random_range(0.0..1.0),
+            );
+            for _ in 0..rng.random_range(4..=12) {
+                let p = unit(&mut rng);
+                problem.push(p, DVec3::ZERO, p.dot(inside) - rng.random_range(0.05..0.3));
+            }
+            let (u, w, outcome) = problem.solve();
+            assert_ne!(outcome, Outcome::Infeasible, "case {case}");
+            let (ru, rw) = reference(&problem, 20_000);
+            let gap = (u - ru).length() + (w - rw).length();
+            assert!(gap < 1e-4, "case {case}: {gap} from the reference");
+            largest_gap = largest_gap.max(gap);
+        }
+        eprintln!("largest gap {largest_gap:.1e}");
     }
 
     /// A degenerate row (no lever on either part) that asks for something is infeasible
