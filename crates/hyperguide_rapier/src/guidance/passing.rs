@@ -119,9 +119,11 @@ impl Approach {
         let at = |t: f32| x + v * t + 0.5 * a * t * t;
         let gap = |t: f32| at(t).length();
         let step = HORIZON / SAMPLES as f32;
+        // Each sample's gap once (a comparison of two samples measured both again).
         let nearest = (0..=SAMPLES)
-            .min_by(|&i, &j| gap(i as f32 * step).total_cmp(&gap(j as f32 * step)))
-            .unwrap_or(0);
+            .map(|i| (i, gap(i as f32 * step)))
+            .min_by(|(_, a), (_, b)| a.total_cmp(b))
+            .map_or(0, |(i, _)| i);
         if nearest == SAMPLES {
             return None;
         }
