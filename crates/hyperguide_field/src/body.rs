@@ -302,6 +302,32 @@ mod tests {
         }
     }
 
+    /// A goal given again is compared with the one kept as `with_unit_rotation` makes it
+    /// (the plugin's registration does): `validate` must return those bits exactly.
+    #[test]
+    fn a_valid_goal_is_its_unit_rotation_to_the_bit() {
+        let mut seed = 0x9e37_79b9_u32;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 17;
+            seed ^= seed << 5;
+            f32::from_bits(0x3f80_0000 | (seed >> 9)) - 1.5
+        };
+        for _ in 0..10_000 {
+            let q = Quat::from_xyzw(next(), next(), next(), next()).normalize();
+            // Off the unit norm by up to 1e-4, as a game's own arithmetic leaves it.
+            let goal = Goal::at(Vec3::new(next(), next(), next()), q * (1.0 + 2e-4 * next()));
+            let valid = goal.validate().unwrap();
+            let expected = goal.with_unit_rotation();
+            assert_eq!(
+                valid.rotation.to_array().map(f32::to_bits),
+                expected.rotation.to_array().map(f32::to_bits),
+                "{goal:?}"
+            );
+            assert_eq!(valid, expected);
+        }
+    }
+
     /// A point offset in a turning, accelerating goal frame moves as a point of a rigid
     /// body: its velocity and acceleration match central differences of its path.
     #[test]

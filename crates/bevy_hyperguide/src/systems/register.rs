@@ -1,7 +1,7 @@
 //! Registering guided entities: new and changed goals, gains, limits and gravity
 //! compensation go to the guidance; removed goals leave it.
 
-use bevy::ecs::entity::Entities;
+use bevy::ecs::entity::{Entities, EntityHashSet};
 use bevy::ecs::query::ROQueryItem;
 use bevy::ecs::system::SystemParam;
 use bevy::prelude::*;
@@ -38,8 +38,11 @@ type GoalQuery<'w, 's> = Query<'w, 's, GoalData>;
 /// One row of [`GoalQuery`].
 type GoalRow<'a> = ROQueryItem<'a, 'a, GoalData>;
 
-type ChangedGoals = Or<(
-    Changed<GuidanceGoal>,
+type ChangedGoals = Or<(Changed<GuidanceGoal>, ChangedSettings)>;
+
+/// A settings component given or changed, or a new rapier body: the entity registers
+/// afresh (its settings built from its components and compared).
+type ChangedSettings = Or<(
     Changed<GuidanceGains>,
     Changed<GuidanceLimits>,
     Changed<GuidancePriority>,
@@ -75,9 +78,15 @@ impl RegisterMessages<'_, '_> {
 pub(crate) struct GoalChanges<'w, 's> {
     goals: GoalQuery<'w, 's>,
     changed: Query<'w, 's, GoalData, (With<GuidanceGoal>, ChangedGoals)>,
+    changed_settings: Query<'w, 's, Entity, (With<GuidanceGoal>, ChangedSettings)>,
     removed_goals: RemovedComponents<'w, 's, GuidanceGoal>,
     /// A settings component removed: the entity goes back to the plugin's default.
     removed_settings: RemovedSettings<'w, 's>,
+    /// This run's entities whose settings may differ from those they were registered
+    /// with. Kept, as `removed` is, so that steady runs do not allocate.
+    resettled: Local<'s, EntityHashSet>,
+    /// This run's entities that lost a settings component.
+    removed: Local<'s, Vec<Entity>>,
 }
 
 /// The settings components removed since the last run.
@@ -134,17 +143,29 @@ pub(crate) fn register_goals(
             });
         }
     }
+    // An entity registered under its body keeps the settings it was registered with
+    // until a settings component is given, changed or removed: in a frame that changes
+    // only goals (the common one), its settings are neither rebuilt nor compared.
+    let (resettled, removed) = (&mut *changes.resettled, &mut *changes.removed);
+    removed.clear();
+    removed.extend(changes.removed_settings.read());
+    resettled.clear();
+    resettled.extend(&changes.changed_settings);
+    resettled.extend(removed.iter().copied());
     for row in &changes.changed {
-        register(state, book, &mut set.bodies, row, &mut messages);
+        let resettles = !resettled.is_empty() && resettled.contains(&row.0);
+        register(state, book, &mut set.bodies, row, resettles, &mut messages);
     }
-    for entity in changes.removed_settings.read() {
+    for &entity in removed.iter() {
         if let Ok(row) = changes.goals.get(entity) {
-            register(state, book, &mut set.bodies, row, &mut messages);
+            register(state, book, &mut set.bodies, row, true, &mut messages);
         }
     }
 }
 
-/// Registers one entity, gives it its new goal, or reports why it cannot be guided.
+/// Registers one entity, gives it its new goal, or reports why it cannot be guided. Its
+/// settings are built from its components and compared only if it `resettles` (see
+/// [`ChangedSettings`]) or is not yet registered under its body.
 fn register(
     state: &mut GuidanceState,
     book: &mut DockingBook,
@@ -152,6 +173,7 @@ fn register(
     (entity, goal, handle, gains, limits, priority, influence, compensation, follows, on_path): GoalRow<
         '_,
     >,
+    resettles: bool,
     messages: &mut RegisterMessages,
 ) {
     let Some(&RapierRigidBodyHandle(handle)) = handle else {
@@ -162,17 +184,17 @@ fn register(
     };
     // A goal that a target or a path moves moves on, without starting over.
     let follows = follows || on_path;
-    let defaults = state.guidance().config().default_settings;
-    let settings = BodySettings {
+    let settings = |defaults: &BodySettings| BodySettings {
         gains: gains.map_or(defaults.gains, |g| g.0),
         limits: limits.map_or(defaults.limits, |l| l.0),
         gravity_compensation: compensation,
         priority: priority.map_or(defaults.priority, |p| p.0),
         influence: influence.map_or(defaults.influence, |d| Some(d.0)),
     };
+    let defaults = &state.guidance().config().default_settings;
     // Only the goal changed: a followed goal moves on, one set by hand starts over.
     let goal_only = state.handle(entity) == Some(handle)
-        && state.guidance().settings(handle) == Some(&settings);
+        && (!resettles || state.guidance().settings(handle) == Some(&settings(defaults)));
     let guidance = state.guidance_mut();
     let mut unchanged = false;
     let outcome = match bodies.get(handle) {
@@ -188,7 +210,10 @@ fn register(
                 _ if unchanged => Ok(()),
                 (true, true) => guidance.move_goal(handle, goal),
                 (true, false) => guidance.set_goal(handle, goal),
-                (false, _) => guidance.register_with(bodies, handle, goal, settings),
+                (false, _) => {
+                    let settings = settings(&guidance.config().default_settings);
+                    guidance.register_with(bodies, handle, goal, settings)
+                }
             }
         }
     };
