@@ -52,6 +52,13 @@ struct Row {
     hard: bool,
 }
 
+impl Row {
+    /// How far `(u, w)` falls short of the row: `b - p·u - q·w`, positive where it misses.
+    fn shortfall(&self, u: DVec3, w: DVec3) -> f64 {
+        self.b - self.p.dot(u) - self.q.dot(w)
+    }
+}
+
 /// The problem: the nominal point, already within the two balls, and its rows.
 #[derive(Clone, Debug)]
 pub struct Problem {
@@ -130,7 +137,7 @@ impl Problem {
         let (u, w) = (project(yu), project(yw));
         let mut shortfall = [0.0; MAX_ROWS];
         for (s, row) in shortfall.iter_mut().zip(self.rows()) {
-            *s = row.b - row.p.dot(u) - row.q.dot(w);
+            *s = row.shortfall(u, w);
         }
         (yu, yw, u, w, shortfall)
     }
@@ -181,7 +188,7 @@ impl Problem {
             self.rows()
                 .iter()
                 .filter(|r| !r.hard)
-                .map(|r| r.b - r.p.dot(u0) - r.q.dot(w0))
+                .map(|r| r.shortfall(u0, w0))
                 .fold(0.0, f64::max),
         );
         let mut best = lowered(high).nearest(&[0.0; MAX_ROWS]);
@@ -206,6 +213,7 @@ impl Problem {
     /// `Infeasible` (with the nominal point) when there is none or it did not settle.
     fn nearest(&self, start: &[f64; MAX_ROWS]) -> Nearest {
         let n = self.rows.len();
+        // The nominal point's test in its own order (as a shortfall it rounds otherwise).
         if self
             .rows()
             .iter()
@@ -417,7 +425,7 @@ mod tests {
             for (k, row) in rows.iter().enumerate() {
                 let (cu, cw) = corrections[k];
                 let (yu, yw) = (u + cu, w + cw);
-                let short = row.b - row.p.dot(yu) - row.q.dot(yw);
+                let short = row.shortfall(yu, yw);
                 let scale = row.p.length_squared() + row.q.length_squared();
                 (u, w) = if short > 0.0 && scale > 0.0 {
                     (yu + row.p * (short / scale), yw + row.q * (short / scale))
@@ -462,7 +470,7 @@ mod tests {
                 problem
                     .rows()
                     .iter()
-                    .map(|r| r.b - r.p.dot(u) - r.q.dot(w))
+                    .map(|r| r.shortfall(u, w))
                     .fold(u.length().max(w.length()) - 1.0, f64::max)
             };
             match outcome {
@@ -497,7 +505,7 @@ mod tests {
                     let short = less
                         .rows()
                         .iter()
-                        .map(|r| r.b - r.p.dot(lu) - r.q.dot(lw))
+                        .map(|r| r.shortfall(lu, lw))
                         .fold(lu.length().max(lw.length()) - 1.0, f64::max);
                     assert!(short > 1e-5, "case {case}: missed by {by}, {short} less");
                     least_miss = least_miss.min(short);
