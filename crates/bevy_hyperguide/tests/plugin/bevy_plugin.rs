@@ -169,3 +169,50 @@ fn invalid_configuration_is_an_error_before_build() {
         "{error}"
     );
 }
+
+/// rapier gives a removed body's index to the next body made. An entity whose rigid body
+/// is removed, its goal kept, in the frame in which a new guided entity's body takes that
+/// index, is still reported dropped, and the new entity is guided under its own handle.
+#[test]
+fn a_body_removed_as_a_new_one_takes_its_index_is_still_reported() {
+    let mut app = app(Schedule::PostUpdate(TimestepMode::Fixed {
+        dt: 1.0 / 60.0,
+        substeps: 1,
+    }));
+    let ball = crate::guided_ball;
+    let first = ball(app.world_mut(), Vec3::ZERO, Vec3::new(2.0, 0.0, 0.0));
+    run(&mut app, 0.5);
+    let handle = |app: &App, entity| {
+        app.world()
+            .get::<RapierRigidBodyHandle>(entity)
+            .map(|h| h.0)
+    };
+    let old = handle(&app, first).unwrap();
+    app.world_mut().entity_mut(first).remove::<RigidBody>();
+    let second = ball(
+        app.world_mut(),
+        Vec3::new(0.0, 3.0, 0.0),
+        Vec3::new(2.0, 3.0, 0.0),
+    );
+    app.update();
+    let new = handle(&app, second).unwrap();
+    assert_eq!(
+        (new.0.into_raw_parts().0, handle(&app, first)),
+        (old.0.into_raw_parts().0, None),
+        "the new body did not take the removed one's index ({old:?}, {new:?})"
+    );
+    run(&mut app, 0.5);
+    let seen = app.world().resource::<Seen>();
+    assert_eq!(
+        seen.dropped,
+        vec![GuidanceDropped {
+            entity: first,
+            reason: DropReason::Removed
+        }]
+    );
+    let telemetry = app.world().resource::<GuidanceTelemetry>();
+    let state = app.world().resource::<bevy_hyperguide::GuidanceState>();
+    assert_eq!(state.entity(new), Some(second));
+    assert_eq!((state.handle(first), state.entity(old)), (None, None));
+    assert_eq!(telemetry.body(second).map(|b| b.handle), Some(new));
+}
