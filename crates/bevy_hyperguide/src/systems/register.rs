@@ -164,8 +164,8 @@ pub(crate) fn register_goals(
 }
 
 /// Registers one entity, gives it its new goal, or reports why it cannot be guided. Its
-/// settings are built from its components and compared only if it `resettles` (see
-/// [`ChangedSettings`]) or is not yet registered under its body.
+/// settings are built from its components only if it `resettles` (see
+/// [`ChangedSettings`]), to be compared with the guidance's, or if it registers afresh.
 fn register(
     state: &mut GuidanceState,
     book: &mut DockingBook,
