@@ -306,17 +306,13 @@ mod tests {
     /// (the plugin's registration does): `validate` must return those bits exactly.
     #[test]
     fn a_valid_goal_is_its_unit_rotation_to_the_bit() {
-        let mut seed = 0x9e37_79b9_u32;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 17;
-            seed ^= seed << 5;
-            f32::from_bits(0x3f80_0000 | (seed >> 9)) - 1.5
-        };
+        use crate::test_support::{random_rotation, random_vec};
+        use rand::{Rng, SeedableRng, rngs::StdRng};
+        let mut rng = StdRng::seed_from_u64(7);
         for _ in 0..10_000 {
-            let q = Quat::from_xyzw(next(), next(), next(), next()).normalize();
             // Off the unit norm by up to 1e-4, as a game's own arithmetic leaves it.
-            let goal = Goal::at(Vec3::new(next(), next(), next()), q * (1.0 + 2e-4 * next()));
+            let skew = 1.0 + rng.random_range(-1e-4..=1e-4);
+            let goal = Goal::at(random_vec(&mut rng, 0.5), random_rotation(&mut rng) * skew);
             let valid = goal.validate().unwrap();
             let expected = goal.with_unit_rotation();
             assert_eq!(
