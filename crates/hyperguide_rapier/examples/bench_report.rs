@@ -8,10 +8,10 @@
 //! `--quick` stops at N = 1,000 and times fewer steps. The full run goes to N = 100,000.
 //! `--parallel N` repeats the parallel table's row for N bodies five times, for a median
 //! on a noisy machine. `--profile N [--floor | --balls | --resting] [--goals |
-//! --moved-goals]` only steps the mixed lattice of N bodies (160 steps, or `--steps S`; on
-//! the floor, balls only, or at rest for 300 steps, if asked; its goals turned before every
-//! step and given anew with `--goals`, moved on with `--moved-goals`), for
-//! `valgrind --tool=callgrind`.
+//! --moved-goals] [--on-pool]` only steps the mixed lattice of N bodies (160 steps, or
+//! `--steps S`; on the floor, balls only, or at rest for 300 steps, if asked; its goals
+//! turned before every step and given anew with `--goals`, moved on with `--moved-goals`;
+//! on rayon's pool with `--on-pool`), for `valgrind --tool=callgrind` or `perf`.
 
 #[path = "../benches/support/mod.rs"]
 mod support;
@@ -88,6 +88,12 @@ fn profile(n: usize, args: &[String]) {
         LatticeShapes::Mixed
     };
     let mut world = support::scene(n, shapes);
+    if args.iter().any(|a| a == "--on-pool") {
+        world
+            .guidance
+            .set_parallel(true)
+            .expect("built with the `parallel` feature");
+    }
     // `--goals`: every goal turned and given anew before every step; `--moved-goals`: moved
     // on instead.
     let goals = args.iter().find_map(|a| match a.as_str() {

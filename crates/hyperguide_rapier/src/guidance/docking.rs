@@ -49,6 +49,7 @@ impl Guidance {
         let carriers = docking.colliders((handle, body), station, colliders)?;
         let guided = &mut self.bodies[i];
         guided.docking = Some(DockingState::new(docking, carriers));
+        self.maybe_docking = true;
         guided.escape.reset();
         // Its goal is a contact, by design.
         guided.goal_block = None;
@@ -75,11 +76,16 @@ impl Guidance {
     /// station that is gone leaves its body holding the last goal, at rest, reported as
     /// [`DockingPhase::StationLost`].
     pub(super) fn update_docking(&mut self, bodies: &RigidBodySet, dt: f32) {
+        if !self.maybe_docking {
+            return;
+        }
         let time = self.elapsed;
+        let mut docking = false;
         for guided in &mut self.bodies {
             let Some(state) = &mut guided.docking else {
                 continue;
             };
+            docking = true;
             if state.report.phase == DockingPhase::StationLost {
                 continue;
             }
@@ -114,12 +120,16 @@ impl Guidance {
                 guided.escape.reset();
             }
         }
+        self.maybe_docking = docking;
     }
 
     /// Marks the measured pair of the colliders that carry a docking body's face and its
     /// station's port, when its witness points lie on the two faces and the docking allows
     /// contact: nothing pushes, guards or turns it, and the report counts it apart.
     pub(super) fn exempt_docking_pairs(&mut self, bodies: &RigidBodySet) {
+        if !self.maybe_docking {
+            return;
+        }
         let (neighbours, slots) = (&self.neighbours, &mut self.pair_slots);
         for (i, guided) in self.bodies.iter().enumerate() {
             let Some(state) = &guided.docking else {

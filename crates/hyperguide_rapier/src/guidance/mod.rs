@@ -196,6 +196,10 @@ pub struct Guidance {
     last_dt: Option<f32>,
     /// When goals are next checked, and the trees kept between checks.
     goal_checks: GoalChecks,
+    /// Some body may be docking: set by [`Guidance::dock`], cleared by the docking stage
+    /// when it finds none. While it is clear, the docking stage and the docking pairs'
+    /// exemption do not walk the bodies.
+    maybe_docking: bool,
 }
 
 impl Guidance {
@@ -220,6 +224,7 @@ impl Guidance {
             elapsed: 0.0,
             last_dt: None,
             goal_checks: GoalChecks::default(),
+            maybe_docking: false,
         })
     }
 

@@ -29,18 +29,19 @@ pub(super) struct Movers {
 }
 
 impl Movers {
-    /// Reads every kinematic body that a listed pair has as its other body: its velocity
-    /// for the coming step (from its next pose, if it is moved by position) and the change
-    /// since the last step that read it, if that was the step before.
-    pub fn refresh(
+    /// Reads every kinematic body that a listed pair without a second guided body has as
+    /// its other body: its velocity for the coming step (from its next pose, if it is moved
+    /// by position) and the change since the last step that read it, if that was the step
+    /// before.
+    pub fn refresh<'p>(
         &mut self,
-        pairs: &[CandidatePair],
+        unguided_pairs: impl Iterator<Item = &'p CandidatePair>,
         colliders: &ColliderSet,
         bodies: &RigidBodySet,
         dt: f32,
     ) {
         self.step += 1;
-        for pair in pairs.iter().filter(|p| p.guided2.is_none()) {
+        for pair in unguided_pairs {
             let Some(handle) = colliders.get(pair.collider2).and_then(Collider::parent) else {
                 continue;
             };

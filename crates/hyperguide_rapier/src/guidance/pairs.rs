@@ -37,8 +37,9 @@ impl Guidance {
                 priority: Some(guided[i].settings.priority),
             })
         });
+        let unguided = self.neighbours.unguided_pairs();
         self.movers
-            .refresh(&self.neighbours.pairs, world.colliders, bodies, world.dt);
+            .refresh(unguided, world.colliders, bodies, world.dt);
         let context = PairContext {
             dispatcher: world.dispatcher,
             colliders: world.colliders,

@@ -121,6 +121,9 @@ pub(crate) struct Neighbours {
     /// own pushes, in parallel, in the order a serial pass over the list would.
     offsets: Vec<usize>,
     incidence: Vec<(usize, bool)>,
+    /// The pairs whose second collider is no guided body's, by number, in list order: the
+    /// only pairs that can meet a moving obstacle, walked without the whole list.
+    unguided: Vec<usize>,
     /// The pairs of each run of [`BODIES_PER_LIST`] guided bodies at the last rebuild,
     /// before they are joined into `pairs`.
     listed: Vec<Vec<CandidatePair>>,
@@ -251,7 +254,13 @@ impl Neighbours {
         &self.incidence[self.offsets[body]..self.offsets[body + 1]]
     }
 
-    /// Sorts the pairs' ends by body (a counting sort that keeps the list order).
+    /// The listed pairs whose second collider is no guided body's, in list order.
+    pub fn unguided_pairs(&self) -> impl Iterator<Item = &CandidatePair> {
+        self.unguided.iter().map(|&k| &self.pairs[k])
+    }
+
+    /// Sorts the pairs' ends by body (a counting sort that keeps the list order), and notes
+    /// the pairs without a second guided body.
     fn index_incidence(&mut self, body_count: usize) {
         self.offsets.clear();
         self.offsets.resize(body_count + 1, 0);
@@ -280,6 +289,13 @@ impl Neighbours {
             self.incidence[cursor[pair.guided1]] = (k, false);
         }
         self.offsets[body_count] = total;
+        self.unguided.clear();
+        let unguided = self
+            .pairs
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| p.guided2.is_none());
+        self.unguided.extend(unguided.map(|(k, _)| k));
     }
 
     /// The bounding spheres of a listed pair's two colliders, looked up once for the
