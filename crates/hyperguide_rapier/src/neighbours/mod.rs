@@ -17,6 +17,8 @@ mod ranges;
 mod rebuild;
 mod tracking;
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use glam::Vec3;
 use rapier3d::data::Coarena;
 use rapier3d::dynamics::{RigidBodyHandle, RigidBodySet};
@@ -25,6 +27,7 @@ use rapier3d::parry::partitioning::{Bvh, BvhBuildStrategy};
 use rapier3d::parry::query::QueryDispatcher;
 use rapier3d::pipeline::QueryFilter;
 
+use crate::parallel::for_each_zipped;
 pub(crate) use ranges::Ranges;
 use tracking::{Signature, Sphere, Tracked, displacement, scan_colliders};
 
@@ -171,7 +174,9 @@ impl Neighbours {
         parallel: bool,
     ) -> Update {
         let current = match search {
-            CandidateSearch::NeighbourList { skin } => self.refresh(world.colliders, skin),
+            CandidateSearch::NeighbourList { skin } => {
+                self.refresh(world.colliders, skin, parallel)
+            }
             CandidateSearch::AllPairs => false,
         };
         let mut update = Update {
@@ -225,27 +230,40 @@ impl Neighbours {
 
     /// Updates each collider's bounding sphere and returns whether the list still holds
     /// every pair within `d0`: nothing was added, removed or changed, and no collider moved
-    /// more than `skin / 2` since the build.
-    fn refresh(&mut self, colliders: &ColliderSet, skin: f32) -> bool {
-        let mut valid = self.valid && colliders.len() == self.tracked_count;
-        for (handle, collider) in colliders.iter() {
-            let i = index(handle);
-            let (Some(Some(tracked)), Some(Some(sphere))) =
-                (self.tracked.get_mut(i), self.spheres.get_mut(i))
-            else {
-                valid = false;
-                continue;
-            };
-            let pose = collider.position();
-            sphere.still = *pose == tracked.last_pose;
-            tracked.last_pose = *pose;
-            sphere.centre = pose * tracked.local_centre;
-            sphere.moved = displacement(&tracked.built_at, pose, tracked.radius);
-            valid = valid
-                && sphere.moved <= 0.5 * skin
-                && tracked.signature == Signature::of(handle, collider);
-        }
-        valid
+    /// more than `skin / 2` since the build. Each tracked collider on its own, on rayon's
+    /// pool if `parallel`: with as many colliders as were tracked, each tracked one still
+    /// there means none was added either.
+    fn refresh(&mut self, colliders: &ColliderSet, skin: f32, parallel: bool) -> bool {
+        let stale = AtomicBool::new(!self.valid || colliders.len() != self.tracked_count);
+        for_each_zipped(
+            parallel,
+            &mut self.tracked,
+            &mut self.spheres,
+            |i, tracked, sphere| {
+                let (tracked, sphere) = match (tracked, sphere) {
+                    (Some(tracked), Some(sphere)) => (tracked, sphere),
+                    (None, None) => return,
+                    _ => {
+                        stale.store(true, Ordering::Relaxed);
+                        return;
+                    }
+                };
+                let Some((collider, handle)) = colliders.get_unknown_gen(i as u32) else {
+                    stale.store(true, Ordering::Relaxed);
+                    return;
+                };
+                let pose = collider.position();
+                sphere.still = *pose == tracked.last_pose;
+                tracked.last_pose = *pose;
+                sphere.centre = pose * tracked.local_centre;
+                sphere.moved = displacement(&tracked.built_at, pose, tracked.radius);
+                if sphere.moved > 0.5 * skin || tracked.signature != Signature::of(handle, collider)
+                {
+                    stale.store(true, Ordering::Relaxed);
+                }
+            },
+        );
+        !stale.into_inner()
     }
 
     /// The pairs of guided body `body`, in list order, each with whether the body is the

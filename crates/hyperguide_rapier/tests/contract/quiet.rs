@@ -225,3 +225,49 @@ fn a_quiet_pair_is_measured_again_when_its_motion_changes() {
     );
     assert_eq!(report.quiet_pairs, 0, "the pair's motion changed");
 }
+
+/// The neighbour list sees the colliders change even where nothing moved: one added near
+/// a quiet body is listed the next step, and one removed as another is added where it was
+/// is unlisted while the new one is listed. The count is the same and nothing moved: only
+/// the removed one's slot tells (rapier gives its index to the new one, under a new
+/// generation).
+#[test]
+fn the_list_sees_a_collider_added_and_one_swapped_for_another() {
+    let mut world = free_space();
+    let body = ball(&mut world, Vec3::ZERO);
+    let (mut guidance, report) = settle(&mut world, &[(body, Vec3::ZERO)], 180);
+    assert_eq!(report.candidate_pairs, 0, "nothing near");
+    // A fixed wall 0.3 m from the ball (within d0 = 0.5 m), added between two steps.
+    let wall = |half_width: f32| {
+        ColliderBuilder::cuboid(half_width, 1.0, 1.0).translation(Vec3::new(0.65, 0.0, 0.0))
+    };
+    let first = world.colliders.insert(wall(0.1));
+    let report = guidance.step_world(&mut world).clone();
+    assert!(report.candidates_rebuilt, "a collider was added");
+    assert_eq!((report.candidate_pairs, report.pairs_evaluated), (1, 1));
+    assert_eq!(report.min_separation_pair.unwrap().collider2, first);
+    assert!(
+        (report.min_separation - 0.3).abs() < 1e-4,
+        "{}",
+        report.min_separation
+    );
+    // The wall removed, and a thicker one put where it was, in the same step.
+    world
+        .colliders
+        .remove(first, &mut world.islands, &mut world.bodies, false);
+    let second = world.colliders.insert(wall(0.2));
+    assert_eq!(
+        second.0.into_raw_parts().0,
+        first.0.into_raw_parts().0,
+        "the same index"
+    );
+    let report = guidance.step_world(&mut world).clone();
+    assert!(report.candidates_rebuilt, "the colliders changed");
+    assert_eq!(report.candidate_pairs, 1);
+    assert_eq!(report.min_separation_pair.unwrap().collider2, second);
+    assert!(
+        (report.min_separation - 0.2).abs() < 1e-4,
+        "{}",
+        report.min_separation
+    );
+}
