@@ -85,6 +85,8 @@ struct StepScratch {
     body_world: Option<BodyWorld>,
     /// The bounding spheres of the bodies sidestepping, for the escape stage.
     sidestepping: Vec<(Vec3, f32)>,
+    /// The pairs' figures, a run at a time, for the totals stage.
+    pair_runs: Vec<totals::PairRun>,
 }
 
 /// One guided body.

@@ -1,6 +1,7 @@
-//! The totals stage: each body's progress and stall judged (each on its own, so on
-//! rayon's pool if asked), then, serially and in a fixed order, each body's command
-//! applied and the report's figures added up over the pairs and the bodies.
+//! The totals stage: the pairs' figures added up a run at a time and each body's progress
+//! and stall judged (each on its own, so on rayon's pool if asked), then, serially and in
+//! a fixed order, each body's command applied and the report's figures joined over the
+//! pairs and the bodies.
 
 use rapier3d::dynamics::RigidBodySet;
 use rapier3d::geometry::{Collider, ColliderSet};
@@ -11,7 +12,7 @@ use super::settings::Tolerances;
 use super::snapshot::{leaves_unchanged, replace_applied};
 use super::{Guidance, GuidedBody};
 use crate::neighbours::Neighbours;
-use crate::parallel::for_each_zipped;
+use crate::parallel::{for_each_chunk, for_each_zipped};
 use crate::report::{ColliderPair, StallEvent, StallReason, StepReport, record_stall};
 
 impl Guidance {
@@ -23,6 +24,8 @@ impl Guidance {
             &mut self.report,
             &self.neighbours,
             &self.pair_slots,
+            &mut self.scratch.pair_runs,
+            self.config.parallel,
             colliders,
             |i| handles[i],
         );
@@ -40,49 +43,112 @@ impl Guidance {
     }
 }
 
-/// Adds up the pairs in list order: fills the report's pair figures (the closest pair,
-/// the counts) and returns `Σ φ(d)`.
+/// The listed pairs a [`PairRun`] adds up.
+const PAIRS_PER_RUN: usize = 1024;
+
+/// One run of [`PAIRS_PER_RUN`] listed pairs, added up on its own (on rayon's pool if
+/// asked); the runs are joined in list order. Kept from one step to the next, so that
+/// steady steps do not allocate.
+#[derive(Clone, Debug, Default)]
+pub(super) struct PairRun {
+    kept_apart: usize,
+    quiet: usize,
+    unsupported: usize,
+    docking: usize,
+    docking_contacts: usize,
+    evaluated: usize,
+    overlapping: usize,
+    /// The run's closest pair within range, the first of equals: (distance, pair number).
+    closest: Option<(f32, usize)>,
+    /// `φ(d)` of its pairs within range, in list order, for `W`'s sum in that order.
+    energies: Vec<f32>,
+}
+
+impl PairRun {
+    fn add_up(&mut self, first: usize, slots: &[PairSlot]) {
+        let energies = std::mem::take(&mut self.energies);
+        *self = Self {
+            energies,
+            ..Self::default()
+        };
+        self.energies.clear();
+        for (k, slot) in (first..).zip(slots) {
+            self.kept_apart += usize::from(slot.kept_apart);
+            self.quiet += usize::from(slot.quiet);
+            let distance = match slot.outcome {
+                PairOutcome::Apart | PairOutcome::Near { .. } => continue,
+                PairOutcome::Unsupported => {
+                    self.unsupported += 1;
+                    continue;
+                }
+                PairOutcome::Docking(distance) => {
+                    self.docking += 1;
+                    self.docking_contacts += usize::from(distance <= 0.0);
+                    continue;
+                }
+                PairOutcome::Within(separation) => separation.distance,
+            };
+            self.evaluated += 1;
+            self.overlapping += usize::from(distance <= 0.0);
+            if self.closest.is_none_or(|(closest, _)| distance < closest) {
+                self.closest = Some((distance, k));
+            }
+            self.energies.push(slot.energy);
+        }
+    }
+}
+
+/// Adds up the pairs: fills the report's pair figures (the closest pair, the counts) and
+/// returns `Σ φ(d)`, summed in list order whoever added up which run.
 fn pair_totals(
     report: &mut StepReport,
     neighbours: &Neighbours,
     slots: &[PairSlot],
+    runs: &mut Vec<PairRun>,
+    parallel: bool,
     colliders: &ColliderSet,
     body_handle: impl Fn(usize) -> rapier3d::dynamics::RigidBodyHandle,
 ) -> f64 {
     report.candidate_pairs = neighbours.pairs.len();
-    let mut pair_energy = 0.0f64;
-    for (pair, slot) in neighbours.pairs.iter().zip(slots) {
-        report.pairs_kept_apart += usize::from(slot.kept_apart);
-        report.quiet_pairs += usize::from(slot.quiet);
-        let separation = match slot.outcome {
-            PairOutcome::Apart | PairOutcome::Near { .. } => continue,
-            PairOutcome::Unsupported => {
-                report.unsupported_pairs += 1;
-                continue;
-            }
-            PairOutcome::Docking(distance) => {
-                report.docking_pairs += 1;
-                report.docking_contacts += usize::from(distance <= 0.0);
-                continue;
-            }
-            PairOutcome::Within(separation) => separation,
-        };
-        report.pairs_evaluated += 1;
-        if separation.distance <= 0.0 {
-            report.overlapping_pairs += 1;
+    runs.resize_with(slots.len().div_ceil(PAIRS_PER_RUN), PairRun::default);
+    for_each_chunk(parallel, runs, PAIRS_PER_RUN, |r, run| {
+        let first = r * PAIRS_PER_RUN;
+        run.add_up(
+            first,
+            &slots[first..(first + PAIRS_PER_RUN).min(slots.len())],
+        );
+    });
+    let (mut pair_energy, mut closest) = (0.0f64, None);
+    for run in runs.iter() {
+        report.pairs_kept_apart += run.kept_apart;
+        report.quiet_pairs += run.quiet;
+        report.unsupported_pairs += run.unsupported;
+        report.docking_pairs += run.docking;
+        report.docking_contacts += run.docking_contacts;
+        report.pairs_evaluated += run.evaluated;
+        report.overlapping_pairs += run.overlapping;
+        if let Some((distance, k)) = run.closest
+            && distance < report.min_separation
+        {
+            report.min_separation = distance;
+            closest = Some(k);
         }
-        if separation.distance < report.min_separation {
-            report.min_separation = separation.distance;
-            report.min_separation_pair = Some(ColliderPair {
-                collider1: pair.collider1,
-                collider2: pair.collider2,
-                body1: body_handle(pair.guided1),
-                body2: colliders.get(pair.collider2).and_then(Collider::parent),
-                witness1: separation.witness1,
-                witness2: separation.witness2,
-            });
+        for &energy in &run.energies {
+            pair_energy += f64::from(energy);
         }
-        pair_energy += f64::from(slot.energy);
+    }
+    if let Some(k) = closest
+        && let PairOutcome::Within(separation) = slots[k].outcome
+    {
+        let pair = &neighbours.pairs[k];
+        report.min_separation_pair = Some(ColliderPair {
+            collider1: pair.collider1,
+            collider2: pair.collider2,
+            body1: body_handle(pair.guided1),
+            body2: colliders.get(pair.collider2).and_then(Collider::parent),
+            witness1: separation.witness1,
+            witness2: separation.witness2,
+        });
     }
     pair_energy
 }
