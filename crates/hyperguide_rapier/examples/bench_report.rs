@@ -127,11 +127,15 @@ fn profile(n: usize, args: &[String]) {
         .filter(|pair| pair.has_any_active_contact())
         .count();
     println!(
-        "{n} bodies: {moving} moving, {asleep} asleep, {escaping} escaping, {stalled} stalled; {} candidate pairs, {} within d0, {} kept apart by their motion bound, closest {:.3} m; {contacts} rapier contact pairs; W {} (to the bit: {:#x})",
+        "{n} bodies: {moving} moving, {asleep} asleep, {escaping} escaping, {stalled} stalled; {} candidate pairs, {} within d0, {} kept apart by their motion bound, closest {:.3} m ({:?}); {contacts} rapier contact pairs; W {} (to the bit: {:#x})",
         report.candidate_pairs,
         report.pairs_evaluated,
         report.pairs_kept_apart,
         report.min_separation,
+        report.min_separation_pair.map(|pair| (
+            pair.collider1.into_raw_parts(),
+            pair.collider2.into_raw_parts()
+        )),
         report.w,
         report.w.to_bits()
     );

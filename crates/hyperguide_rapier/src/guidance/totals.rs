@@ -66,12 +66,12 @@ pub(super) struct PairRun {
 
 impl PairRun {
     fn add_up(&mut self, first: usize, slots: &[PairSlot]) {
-        let energies = std::mem::take(&mut self.energies);
+        let mut energies = std::mem::take(&mut self.energies);
+        energies.clear();
         *self = Self {
             energies,
             ..Self::default()
         };
-        self.energies.clear();
         for (k, slot) in (first..).zip(slots) {
             self.kept_apart += usize::from(slot.kept_apart);
             self.quiet += usize::from(slot.quiet);
@@ -90,7 +90,8 @@ impl PairRun {
             };
             self.evaluated += 1;
             self.overlapping += usize::from(distance <= 0.0);
-            if self.closest.is_none_or(|(closest, _)| distance < closest) {
+            // As the report compares, from +∞: a NaN or an infinite distance is no closest.
+            if distance < self.closest.map_or(f32::INFINITY, |(closest, _)| closest) {
                 self.closest = Some((distance, k));
             }
             self.energies.push(slot.energy);
