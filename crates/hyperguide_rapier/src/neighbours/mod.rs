@@ -282,10 +282,12 @@ impl Neighbours {
     fn index_incidence(&mut self, body_count: usize) {
         self.offsets.clear();
         self.offsets.resize(body_count + 1, 0);
-        for pair in &self.pairs {
+        self.unguided.clear();
+        for (k, pair) in self.pairs.iter().enumerate() {
             self.offsets[pair.guided1 + 1] += 1;
-            if let Some(j) = pair.guided2 {
-                self.offsets[j + 1] += 1;
+            match pair.guided2 {
+                Some(j) => self.offsets[j + 1] += 1,
+                None => self.unguided.push(k),
             }
         }
         for b in 0..body_count {
@@ -307,13 +309,6 @@ impl Neighbours {
             self.incidence[cursor[pair.guided1]] = (k, false);
         }
         self.offsets[body_count] = total;
-        self.unguided.clear();
-        let unguided = self
-            .pairs
-            .iter()
-            .enumerate()
-            .filter(|(_, p)| p.guided2.is_none());
-        self.unguided.extend(unguided.map(|(k, _)| k));
     }
 
     /// The bounding spheres of a listed pair's two colliders, looked up once for the
