@@ -7,7 +7,8 @@ use rapier3d::prelude::{ColliderHandle, RigidBodyHandle};
 pub enum DropReason {
     /// It is no longer in the `RigidBodySet`.
     Removed,
-    /// Its state became non-finite (rapier quarantines such bodies).
+    /// Its state, or a force or torque on it, became non-finite (rapier quarantines such
+    /// bodies).
     NonFinite,
     /// It is no longer dynamic, or lost its mass.
     NotGuidable,

@@ -67,6 +67,8 @@ struct StepWorld<'a> {
     gravity: Vec3,
     colliders: &'a ColliderSet,
     broad_phase: &'a BroadPhaseBvh,
+    /// rapier's contact graph: which unguided bodies are held by their contacts.
+    narrow_phase: &'a NarrowPhase,
     dispatcher: &'a dyn QueryDispatcher,
 }
 
@@ -560,6 +562,7 @@ impl Guidance {
             gravity,
             colliders,
             broad_phase,
+            narrow_phase,
             dispatcher: narrow_phase.query_dispatcher(),
         };
         self.report.start(self.elapsed);

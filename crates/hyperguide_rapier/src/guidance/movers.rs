@@ -1,16 +1,17 @@
 //! The unguided bodies near guided ones, as the safety filter sees them: a dynamic body's
-//! velocity and what gravity and the user's force do to it, a kinematic body's velocity
-//! for the coming step and how fast it changes (SPEC §11, "Moving obstacles").
+//! velocity and what gravity and the user's force do to it (or, held by its contacts, what
+//! they let it do), a kinematic body's velocity for the coming step and how fast it changes
+//! (SPEC §11, "Moving obstacles").
 
 use glam::Vec3;
 use rapier3d::data::Coarena;
 use rapier3d::dynamics::{RigidBody, RigidBodyHandle, RigidBodySet, RigidBodyType};
-use rapier3d::geometry::{Collider, ColliderSet};
+use rapier3d::geometry::{Collider, ColliderSet, NarrowPhase};
 use rapier3d::math::Pose;
 
 use crate::neighbours::CandidatePair;
 
-/// A kinematic body near a guided one, as a step read it.
+/// An unguided body near a guided one, as a step read it.
 #[derive(Clone, Copy, Debug, Default)]
 struct Mover {
     velocity: Vec3,
@@ -20,8 +21,8 @@ struct Mover {
     step: u64,
 }
 
-/// The kinematic bodies near guided ones, remembered from one step to the next so that
-/// their acceleration can be estimated.
+/// The kinematic and awake dynamic bodies near guided ones, remembered from one step to
+/// the next so that their acceleration can be estimated.
 #[derive(Default)]
 pub(super) struct Movers {
     seen: Coarena<Mover>,
@@ -29,23 +30,29 @@ pub(super) struct Movers {
 }
 
 impl Movers {
-    /// Reads every kinematic body that a listed pair without a second guided body has as
-    /// its other body: its velocity for the coming step (from its next pose, if it is moved
-    /// by position) and the change since the last step that read it, if that was the step
-    /// before.
+    /// Reads every kinematic or awake dynamic body that a listed pair without a second
+    /// guided body has as its other body, and estimates its acceleration:
+    ///
+    /// - a kinematic body's velocity for the coming step (from its next pose, if it is
+    ///   moved by position), and its change since the last step that read it, if that was
+    ///   the step before;
+    /// - a dynamic body's gravity and the user's force on it (its free fall) while none of
+    ///   its colliders touches anything; held by contacts, the change of its velocity
+    ///   over the last step (a crate resting on a shelf does not fall), no larger than its
+    ///   free fall: a contact's impulse in one step is no guide to the next.
     pub fn refresh<'p>(
         &mut self,
         unguided_pairs: impl Iterator<Item = &'p CandidatePair>,
-        colliders: &ColliderSet,
+        (colliders, narrow_phase): (&ColliderSet, &NarrowPhase),
         bodies: &RigidBodySet,
-        dt: f32,
+        (gravity, dt): (Vec3, f32),
     ) {
         self.step += 1;
         for pair in unguided_pairs {
             let Some(handle) = colliders.get(pair.collider2).and_then(Collider::parent) else {
                 continue;
             };
-            let Some(body) = bodies.get(handle).filter(|b| b.is_kinematic()) else {
+            let Some(body) = bodies.get(handle).filter(|b| tracked(b)) else {
                 continue;
             };
             let last = self.seen.get(handle.0).copied();
@@ -53,11 +60,20 @@ impl Movers {
                 continue;
             }
             let (velocity, angular_velocity) = coming_velocity(body, dt);
-            let accel = match last {
+            let change = match last {
                 Some(m) if m.step + 1 == self.step && velocity.is_finite() => {
-                    (velocity - m.velocity) / dt
+                    Some((velocity - m.velocity) / dt)
                 }
-                _ => Vec3::ZERO,
+                _ => None,
+            };
+            let accel = if body.is_kinematic() {
+                change.unwrap_or(Vec3::ZERO)
+            } else {
+                let free = free_fall(body, gravity);
+                match change.filter(|_| touches(body, narrow_phase)) {
+                    Some(change) => change.clamp_length_max(free.length()),
+                    None => free,
+                }
             };
             self.seen.insert(
                 handle.0,
@@ -72,25 +88,22 @@ impl Movers {
     }
 
     /// How an unguided body moves, as the filter sees it: (velocity, angular velocity,
-    /// acceleration). A dynamic one accelerates with gravity (unless it sleeps) and the
-    /// user's force, a kinematic one as [`Movers::refresh`] read it, a fixed one not at
-    /// all. `None` when that is not finite.
+    /// acceleration). A kinematic or awake dynamic one as [`Movers::refresh`] read it (a
+    /// dynamic one it did not read falls freely), a fixed or sleeping one not at all.
+    /// `None` when that is not finite.
     pub fn motion(
         &self,
         handle: RigidBodyHandle,
         body: &RigidBody,
         gravity: Vec3,
     ) -> Option<(Vec3, Vec3, Vec3)> {
-        let (velocity, angular_velocity, accel) = if body.is_kinematic() {
-            match self.seen.get(handle.0).filter(|m| m.step == self.step) {
-                Some(m) => (m.velocity, m.angular_velocity, m.accel),
-                None => (body.linvel(), body.angvel(), Vec3::ZERO),
+        let seen = self.seen.get(handle.0).filter(|m| m.step == self.step);
+        let (velocity, angular_velocity, accel) = match seen {
+            Some(m) if tracked(body) => (m.velocity, m.angular_velocity, m.accel),
+            _ if tracked(body) && body.is_dynamic() => {
+                (body.linvel(), body.angvel(), free_fall(body, gravity))
             }
-        } else if body.is_dynamic() && !body.is_sleeping() && body.mass() > 0.0 {
-            let pushed = body.gravity_scale() * gravity + body.user_force() / body.mass();
-            (body.linvel(), body.angvel(), pushed)
-        } else {
-            (body.linvel(), body.angvel(), Vec3::ZERO)
+            _ => (body.linvel(), body.angvel(), Vec3::ZERO),
         };
         (velocity.is_finite() && angular_velocity.is_finite() && accel.is_finite()).then_some((
             velocity,
@@ -98,6 +111,26 @@ impl Movers {
             accel,
         ))
     }
+}
+
+/// Whether [`Movers`] estimates how `body` accelerates: it is kinematic, or dynamic,
+/// awake and with a mass.
+fn tracked(body: &RigidBody) -> bool {
+    body.is_kinematic() || (body.is_dynamic() && !body.is_sleeping() && body.mass() > 0.0)
+}
+
+/// A dynamic body's acceleration with nothing holding it: its gravity and the user's force.
+fn free_fall(body: &RigidBody, gravity: Vec3) -> Vec3 {
+    body.gravity_scale() * gravity + body.user_force() / body.mass()
+}
+
+/// Whether some collider of `body` is in contact with something, in rapier's contact graph.
+fn touches(body: &RigidBody, narrow_phase: &NarrowPhase) -> bool {
+    body.colliders().iter().any(|&collider| {
+        narrow_phase
+            .contact_pairs_with(collider)
+            .any(|pair| pair.has_any_active_contact())
+    })
 }
 
 /// A kinematic body's velocity over the coming step: the one rapier will interpolate from

@@ -16,7 +16,7 @@ use crate::parallel::{fill, for_each_slot};
 use crate::separation::{Measured, ObstacleModel, Separation};
 
 impl Guidance {
-    /// The pair stage: each guided body as its partners see it, the kinematic bodies near
+    /// The pair stage: each guided body as its partners see it, the unguided bodies near
     /// guided ones, then every candidate pair measured; last, the docking faces allowed to
     /// touch.
     pub(super) fn measure_pairs(&mut self, world: &StepWorld<'_>, bodies: &RigidBodySet) {
@@ -38,8 +38,12 @@ impl Guidance {
             })
         });
         let unguided = self.neighbours.unguided_pairs();
-        self.movers
-            .refresh(unguided, world.colliders, bodies, world.dt);
+        self.movers.refresh(
+            unguided,
+            (world.colliders, world.narrow_phase),
+            bodies,
+            (world.gravity, world.dt),
+        );
         let context = PairContext {
             dispatcher: world.dispatcher,
             colliders: world.colliders,

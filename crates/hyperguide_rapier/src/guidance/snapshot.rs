@@ -8,7 +8,7 @@ use rapier3d::dynamics::{RigidBody, RigidBodySet};
 use rapier3d::geometry::ColliderSet;
 use rapier3d::parry::utils::SdpMatrix3;
 
-use super::Guidance;
+use super::{BodySettings, Guidance};
 
 use crate::parallel::{fill, for_each_zipped};
 use crate::report::{DropReason, DroppedBody, record_stall};
@@ -28,7 +28,10 @@ impl Guidance {
             self.config.parallel,
             &mut scratch.readings,
             &mut scratch.read_from,
-            |i, reading, from| reread(bodies.get(guided[i].handle), reading, from),
+            |i, reading, from| {
+                let guided = &guided[i];
+                reread(bodies.get(guided.handle), guided.applied, reading, from);
+            },
         );
         if self.scratch.readings.iter().any(Result::is_err) {
             self.drop_unguidable(bodies);
@@ -37,10 +40,9 @@ impl Guidance {
         let readings = &scratch.readings;
         scratch.brakings.resize(guided.len(), 0.0);
         fill(self.config.parallel, &mut scratch.brakings, |i| {
-            readings[i].as_ref().map_or(0.0, |snap| {
-                let g = (snap.gravity_scale * gravity).length();
-                guided[i].settings.braking(snap.mass.mass, g)
-            })
+            readings[i]
+                .as_ref()
+                .map_or(0.0, |snap| snap.braking(&guided[i].settings, gravity))
         });
     }
 
@@ -81,6 +83,59 @@ pub(super) struct Snapshot {
     pub mass: MassProperties,
     pub gyroscopic: bool,
     pub gravity_scale: f32,
+    pub loads: Loads,
+}
+
+/// See [`Snapshot::drift`].
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Drift {
+    pub linear: Vec3,
+    pub angular: Vec3,
+    pub linear_scale: f32,
+}
+
+/// What acts on a guided body besides the guidance, gravity and its contacts: the game's
+/// own force and torque on it, and rapier's damping of its velocities (SPEC §11, "The
+/// body's own motion").
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct Loads {
+    /// The user's force, N: the body's force accumulator less the guidance's part.
+    pub force: Vec3,
+    /// The user's torque, N·m.
+    pub torque: Vec3,
+    /// rapier's `linear_damping`, 1/s.
+    pub linear_damping: f32,
+    /// rapier's `angular_damping`, 1/s.
+    pub angular_damping: f32,
+}
+
+impl Snapshot {
+    /// What rapier's step of `dt` does to the body's velocities with no command (m/s²,
+    /// rad/s²): its gravity, the user's force and torque and the `gyroscopic` term it
+    /// adds (`-ω × Iω`, or zero), all damped as rapier damps the step's velocity, by
+    /// `1 / (1 + c dt)`; with `scale`, that factor on the linear part, which the command
+    /// gets too.
+    pub fn drift(&self, gravity: Vec3, gyroscopic: Vec3, dt: f32) -> Drift {
+        let (loads, state, mass) = (&self.loads, &self.state, &self.mass);
+        let scale = |c: f32| 1.0 / (1.0 + c * dt);
+        let linear_scale = scale(loads.linear_damping);
+        let pushed = self.gravity_scale * gravity + loads.force / mass.mass;
+        let turned = mass.world_inverse_inertia * (loads.torque - gyroscopic);
+        Drift {
+            linear: (pushed - loads.linear_damping * state.velocity) * linear_scale,
+            angular: (turned - loads.angular_damping * state.angular_velocity)
+                * scale(loads.angular_damping),
+            linear_scale,
+        }
+    }
+
+    /// What the body's actuators can brake with, m/s² (see [`BodySettings::braking`]),
+    /// less what the user's force takes of them in any direction.
+    pub fn braking(&self, settings: &BodySettings, gravity: Vec3) -> f32 {
+        let mass = self.mass.mass;
+        let held = (self.gravity_scale * gravity).length();
+        (settings.braking(mass, held) - self.loads.force.length() / mass).max(0.0)
+    }
 }
 
 /// A guided body as this step reads it: its snapshot, or why it can no longer be guided.
@@ -90,23 +145,26 @@ pub(super) type Reading = Result<Snapshot, DropReason>;
 /// bits change every step). SPEC §8 *Sleeping bodies not read again*.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct ReadFrom {
-    bits: [u32; 34],
+    bits: [u32; READ_BITS],
     /// `bits` are a sleeping body's, and its reading's.
     kept: bool,
     /// This step's reading is last step's: the body sleeps and its bits are as they were.
     pub again: bool,
 }
 
+/// The words of [`ReadFrom::of`].
+const READ_BITS: usize = 42;
+
 impl ReadFrom {
     pub const NONE: Self = Self {
-        bits: [0; 34],
+        bits: [0; READ_BITS],
         kept: false,
         again: false,
     };
 
     /// The bits of a body: its pose, velocities, mass properties, locked axes, type,
-    /// gyroscopic flag and gravity scale.
-    fn of(body: &RigidBody) -> [u32; 34] {
+    /// gyroscopic flag, gravity scale, force and torque accumulators and damping.
+    fn of(body: &RigidBody) -> [u32; READ_BITS] {
         let props = body.mass_properties();
         let (local, inverse) = (&props.local_mprops, &props.effective_world_inv_inertia);
         let (rotation, frame) = (*body.rotation(), local.principal_inertia_local_frame);
@@ -121,41 +179,48 @@ impl ReadFrom {
             [rotation.x, rotation.y, rotation.z],
             [rotation.w, frame.x, frame.y],
             [frame.z, frame.w, local.inv_mass],
+            body.user_force().to_array(),
+            body.user_torque().to_array(),
         ];
-        let mut bits = [0; 34];
+        let mut bits = [0; READ_BITS];
         for (out, float) in bits.iter_mut().zip(floats.as_flattened()) {
             *out = float.to_bits();
         }
-        bits[30] = body.gravity_scale().to_bits();
-        bits[31] = u32::from(props.flags.bits());
-        bits[32] = body.body_type() as u32;
-        bits[33] = u32::from(body.gyroscopic_forces_enabled());
+        bits[36] = body.gravity_scale().to_bits();
+        bits[37] = u32::from(props.flags.bits());
+        bits[38] = body.body_type() as u32;
+        bits[39] = u32::from(body.gyroscopic_forces_enabled());
+        bits[40] = body.linear_damping().to_bits();
+        bits[41] = body.angular_damping().to_bits();
         bits
     }
 }
 
-/// Reads a guided body into `reading`. A sleeping body whose bits are those its last
-/// reading came from keeps that reading: [`read`] is a function of them alone.
-fn reread(body: Option<&RigidBody>, reading: &mut Reading, from: &mut ReadFrom) {
+/// Reads a guided body into `reading`, given what the guidance `applied` to it last step.
+/// A sleeping body whose bits are those its last reading came from keeps that reading:
+/// [`read`] is a function of them alone (what the guidance applies is in its force
+/// accumulators, so it changes them).
+fn reread(body: Option<&RigidBody>, applied: Wrench, reading: &mut Reading, from: &mut ReadFrom) {
     let Some(sleeping) = body.filter(|b| b.is_sleeping()) else {
         (from.kept, from.again) = (false, false);
-        *reading = read(body);
+        *reading = read(body, applied);
         return;
     };
     let bits = ReadFrom::of(sleeping);
     from.again = from.kept && bits == from.bits;
     if !from.again {
-        *reading = read(body);
+        *reading = read(body, applied);
         (from.bits, from.kept) = (bits, reading.is_ok());
     }
 }
 
-/// Reads a guided body, if it is still in the set and can be guided.
-pub(super) fn read(body: Option<&RigidBody>) -> Reading {
+/// Reads a guided body, if it is still in the set and can be guided, given what the
+/// guidance `applied` to it last step.
+pub(super) fn read(body: Option<&RigidBody>, applied: Wrench) -> Reading {
     let body = body.ok_or(DropReason::Removed)?;
     match unguidable(body) {
         Some(reason) => Err(reason),
-        None => Ok(snapshot(body)),
+        None => Ok(snapshot(body, applied)),
     }
 }
 
@@ -179,9 +244,11 @@ fn is_finite(body: &RigidBody) -> bool {
         && body.rotation().is_finite()
         && body.linvel().is_finite()
         && body.angvel().is_finite()
+        && body.user_force().is_finite()
+        && body.user_torque().is_finite()
 }
 
-fn snapshot(body: &RigidBody) -> Snapshot {
+fn snapshot(body: &RigidBody, applied: Wrench) -> Snapshot {
     let props = body.mass_properties();
     let local = &props.local_mprops;
     Snapshot {
@@ -200,6 +267,12 @@ fn snapshot(body: &RigidBody) -> Snapshot {
         },
         gyroscopic: body.gyroscopic_forces_enabled(),
         gravity_scale: body.gravity_scale(),
+        loads: Loads {
+            force: body.user_force() - applied.force,
+            torque: body.user_torque() - applied.torque,
+            linear_damping: body.linear_damping(),
+            angular_damping: body.angular_damping(),
+        },
     }
 }
 
@@ -290,7 +363,7 @@ mod tests {
     /// its reading, and `reread` must give the fresh one.
     #[test]
     fn a_sleeping_body_keeps_its_reading_only_while_nothing_read_changed() {
-        let changes: [Change; 12] = [
+        let changes: [Change; 16] = [
             ("translation", |b| b.set_translation(Vec3::X, false)),
             ("rotation", |b| {
                 b.set_rotation(Quat::from_rotation_x(0.1), false)
@@ -315,6 +388,10 @@ mod tests {
             ("centre of mass", |b| {
                 give(b, Vec3::X, 2.0, MOMENTS, Quat::IDENTITY)
             }),
+            ("user force", |b| b.add_force(Vec3::X, false)),
+            ("user torque", |b| b.add_torque(Vec3::Y, false)),
+            ("linear damping", |b| b.set_linear_damping(0.5)),
+            ("angular damping", |b| b.set_angular_damping(0.5)),
         ];
         let mut body = RigidBodyBuilder::dynamic()
             .translation(Vec3::new(1.0, 2.0, 3.0))
@@ -322,20 +399,63 @@ mod tests {
             .build();
         give(&mut body, Vec3::ZERO, 2.0, MOMENTS, Quat::IDENTITY);
         let (mut reading, mut from) = (Err(DropReason::Removed), ReadFrom::NONE);
-        reread(Some(&body), &mut reading, &mut from);
+        reread(Some(&body), Wrench::default(), &mut reading, &mut from);
         let first = reading;
         assert!(first.is_ok() && from.kept && !from.again);
-        reread(Some(&body), &mut reading, &mut from);
+        reread(Some(&body), Wrench::default(), &mut reading, &mut from);
         assert!(from.again, "nothing changed");
         for (field, change) in changes {
             let mut changed = body.clone();
             change(&mut changed);
             assert!(changed.is_sleeping(), "{field}: woken");
-            let fresh = read(Some(&changed));
+            let fresh = read(Some(&changed), Wrench::default());
             assert_ne!(fresh, first, "{field}: the change must change the reading");
             let (mut kept, mut kept_from) = (first, from);
-            reread(Some(&changed), &mut kept, &mut kept_from);
+            reread(Some(&changed), Wrench::default(), &mut kept, &mut kept_from);
             assert_eq!(kept, fresh, "{field}: last step's reading kept");
         }
+    }
+
+    /// [`Snapshot::drift`] is what rapier's integrator does to a body with nothing but
+    /// gravity, a user's force and torque, and damping on it: the change of its velocities
+    /// over one step, to f32 rounding.
+    #[test]
+    fn the_drift_is_rapiers_own_step() {
+        use rapier3d::prelude::{ColliderBuilder, PhysicsWorld};
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vec3::new(0.0, -9.81, 0.0);
+        let dt = world.integration_parameters.dt;
+        let (handle, _) = world.insert(
+            RigidBodyBuilder::dynamic()
+                .linvel(Vec3::new(1.0, 2.0, -0.5))
+                .angvel(Vec3::new(0.0, 0.0, 3.0))
+                .linear_damping(1.5)
+                .angular_damping(0.8)
+                .gravity_scale(0.5),
+            ColliderBuilder::ball(0.3).density(2.0),
+        );
+        let body = &mut world.bodies[handle];
+        // About the ball's own axis: no gyroscopic term.
+        body.add_force(Vec3::new(0.3, 0.1, 0.2), false);
+        body.add_torque(Vec3::new(0.0, 0.0, 0.01), false);
+        let snap = read(Some(&world.bodies[handle]), Wrench::default()).unwrap();
+        let drift = snap.drift(world.gravity, Vec3::ZERO, dt);
+        world.step();
+        let body = &world.bodies[handle];
+        let stepped = (body.linvel() - snap.state.velocity) / dt;
+        let turned = (body.angvel() - snap.state.angular_velocity) / dt;
+        for (rapier, ours) in [(stepped, drift.linear), (turned, drift.angular)] {
+            assert!(rapier.distance(ours) < 1e-3, "{rapier} against {ours}");
+        }
+        // Without the damping the prediction is off by far more than that.
+        let undamped = Snapshot {
+            loads: Loads {
+                linear_damping: 0.0,
+                ..snap.loads
+            },
+            ..snap
+        };
+        let wrong = undamped.drift(world.gravity, Vec3::ZERO, dt).linear;
+        assert!(stepped.distance(wrong) > 1.0, "{stepped} against {wrong}");
     }
 }

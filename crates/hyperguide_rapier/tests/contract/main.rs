@@ -7,6 +7,7 @@ mod candidates;
 mod defects;
 mod docking;
 mod faults;
+mod game_scenes;
 mod guidance;
 mod influence;
 mod metrics;

@@ -40,6 +40,7 @@ impl Guidance {
         );
         let body_world = BodyWorld {
             gravity: world.gravity,
+            dt: world.dt,
             substep_dt: world.substep_dt,
             tolerances,
         };
@@ -87,7 +88,7 @@ impl Guidance {
                 |k, second| partners.in_world(&neighbours.pairs[k], second),
                 |k| neighbours.spheres(&neighbours.pairs[k]),
             );
-            slot.step = evaluate(&guided[i], snapshot, &mut push, &body_world);
+            slot.step = evaluate(&guided[i], snapshot, &mut push, brakings[i], &body_world);
             slot.has_inputs = may_be_quiet;
             if may_be_quiet {
                 let inputs = Inputs::of(&guided[i], snapshot);
@@ -207,14 +208,23 @@ impl BodyStep {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct BodyWorld {
     gravity: Vec3,
+    /// The step, s (the damping's part of the drift depends on it).
+    dt: f32,
     substep_dt: f32,
     tolerances: Tolerances,
 }
 
 /// One body's command from its state and its pairs' push: the corrected Eq. 15 toward its
 /// goal (or its escape's sub-goal), the actuator limits, the deflection within what the
-/// limits leave, the safety filter, and the report.
-fn evaluate(guided: &GuidedBody, snap: &Snapshot, push: &mut Push, world: &BodyWorld) -> BodyStep {
+/// limits leave, the safety filter (for a body that brakes with `braking` m/s²), and the
+/// report.
+fn evaluate(
+    guided: &GuidedBody,
+    snap: &Snapshot,
+    push: &mut Push,
+    braking: f32,
+    world: &BodyWorld,
+) -> BodyStep {
     let sub_goal = guided.escape.sub_goal();
     let command = command::command(guided, snap, push, world.gravity);
     let filtered = safety::filter(
@@ -222,7 +232,8 @@ fn evaluate(guided: &GuidedBody, snap: &Snapshot, push: &mut Push, world: &BodyW
         snap,
         push,
         command.actuation.wrench,
-        world.gravity,
+        braking,
+        (world.gravity, world.dt),
     );
     let mut wrench = command.actuation.wrench;
     if filtered.active {
@@ -283,6 +294,7 @@ mod tests {
     use rapier3d::dynamics::RigidBodyHandle;
 
     use super::super::settings::BodySettings;
+    use super::super::snapshot::Loads;
     use super::*;
 
     /// Two pairs pushing opposite ends of a body the opposite way add up to a couple: no
@@ -301,6 +313,7 @@ mod tests {
             mass: MassProperties::from_principal(1.0, Vec3::ONE, Quat::IDENTITY).unwrap(),
             gyroscopic: true,
             gravity_scale: 1.0,
+            loads: Loads::default(),
         };
         let mut couple = Push::default();
         couple.wrench.add(Vec3::Y, Vec3::X, Vec3::ZERO);
@@ -308,10 +321,11 @@ mod tests {
         assert_eq!(couple.wrench.force, Vec3::ZERO);
         let world = BodyWorld {
             gravity: Vec3::ZERO,
+            dt: 1.0 / 60.0,
             substep_dt: 1.0 / 240.0,
             tolerances: Tolerances::default(),
         };
-        let step = evaluate(&guided, &snap, &mut couple, &world);
+        let step = evaluate(&guided, &snap, &mut couple, f32::INFINITY, &world);
         assert!(step.settled, "at its goal and at rest");
         assert!(step.pressed, "a pure couple presses on the body");
     }

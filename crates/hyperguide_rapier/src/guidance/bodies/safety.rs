@@ -23,15 +23,18 @@ pub(super) struct Filtered {
     pub under_actuated: bool,
 }
 
-/// Filters a body's `command`. Each constraint's bias is what its witness point does with
-/// no command: the spin, the gyroscopic term (rapier adds `-ω × Iω` when the body
-/// integrates it), gravity, less an unguided partner's acceleration.
+/// Filters a body's `command`, for a body that brakes with `braking` m/s² (see
+/// [`Snapshot::braking`]). Each constraint's bias is what its witness point does with no
+/// command: the spin, the gyroscopic term (rapier adds `-ω × Iω` when the body integrates
+/// it), its drift (gravity, the user's force and torque, damping; [`Snapshot::drift`]),
+/// less an unguided partner's acceleration.
 pub(super) fn filter(
     settings: &BodySettings,
     snap: &Snapshot,
     push: &mut Push,
     command: Wrench,
-    gravity: Vec3,
+    braking: f32,
+    (gravity, dt): (Vec3, f32),
 ) -> Filtered {
     let (state, mass) = (&snap.state, &snap.mass);
     let w = state.angular_velocity;
@@ -40,12 +43,14 @@ pub(super) fn filter(
     } else {
         Vec3::ZERO
     };
-    let coasting = -(mass.world_inverse_inertia * gyroscopic);
-    let fall = snap.gravity_scale * gravity;
+    let drift = snap.drift(gravity, gyroscopic, dt);
     for (c, witness) in push.safety.iter_mut().zip(&push.witnesses) {
         let arm = witness.arm;
-        let bias = coasting.cross(arm) + w.cross(w.cross(arm)) + fall - witness.partner_accel;
-        c.bound -= c.normal.dot(bias);
+        let bias =
+            drift.angular.cross(arm) + w.cross(w.cross(arm)) + drift.linear - witness.partner_accel;
+        // The damping scales the command's acceleration as it does the drift's (the
+        // torque's part is taken at the linear scale).
+        c.bound = (c.bound - c.normal.dot(bias)) / drift.linear_scale;
     }
     let filtered = Safety::filter(
         command.force / mass.mass,
@@ -54,9 +59,8 @@ pub(super) fn filter(
         settings.limits.max_force / mass.mass,
         settings.limits.max_torque,
     );
-    // Its gains ask for more than its actuators give beyond holding it up, or they give
-    // nothing at all to brake with.
-    let braking = settings.braking(mass.mass, fall.length());
+    // Its gains ask for more than its actuators give beyond holding it up and against the
+    // user's force, or they give nothing at all to brake with.
     Filtered {
         wrench: if filtered.active {
             Wrench {
