@@ -122,6 +122,13 @@ pub struct GuidanceStatus {
     pub no_route: bool,
     /// It made its escape attempts without getting nearer its goal, and stopped trying.
     pub escape_exhausted: bool,
+    /// Some pair within its reach has shapes parry cannot measure (a heightfield, say):
+    /// nothing guards it there.
+    pub unmeasured: bool,
+    /// So far from the origin that f32 cannot resolve its safety margin well.
+    pub imprecise: bool,
+    /// Its command was not finite, and was not applied.
+    pub command_withheld: bool,
 }
 
 /// Where a guided body is on its way (see [`GuidanceStatus`]).
@@ -177,6 +184,9 @@ impl From<&BodyReport> for GuidanceStatus {
             saturated: report.saturated,
             no_route: report.no_route,
             escape_exhausted: report.stall_reason == Some(StallReason::EscapeExhausted),
+            unmeasured: report.unmeasured_pairs > 0,
+            imprecise: report.imprecise,
+            command_withheld: report.command_withheld,
         }
     }
 }

@@ -74,7 +74,7 @@ pub use hyperguide_field::{Deflection, Safety};
 pub use neighbours::{CandidateSearch, ObstacleFilter};
 pub use path::{PathFollower, PathHeading, PathStep};
 pub use report::{
-    BodyReport, ColliderPair, DropReason, DroppedBody, GoalBlock, StallEvent, StallReason,
+    BodyReport, ColliderPair, DropReason, DroppedBody, GoalBlock, Refusal, StallEvent, StallReason,
     StepReport,
 };
 pub use separation::ObstacleModel;

@@ -14,6 +14,18 @@ pub enum DropReason {
     NotGuidable,
 }
 
+/// Why [`Guidance::step`](crate::Guidance::step) stepped nothing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Refusal {
+    /// The step's `dt` was not finite and positive (a paused game gives 0): nothing was
+    /// computed, the forces on the bodies are as they were, and the clock did not move.
+    Timestep {
+        /// The `dt` given, s.
+        dt: f32,
+    },
+}
+
 /// A body that guidance dropped during the step, and why. It is never forgotten silently.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct DroppedBody {
@@ -134,6 +146,18 @@ pub struct BodyReport {
     pub under_actuated: bool,
     /// Its docking's figures, when it is docking (see [`Guidance::dock`](crate::Guidance::dock)).
     pub docking: Option<crate::DockingReport>,
+    /// Pairs within its reach whose shapes parry cannot measure (in parry 0.30, a
+    /// heightfield or voxels): nothing pushes, turns or guards it against them, and the
+    /// guarantee does not hold there. `StepReport::unsupported_pairs` counts each such
+    /// pair once.
+    pub unmeasured_pairs: u32,
+    /// It is so far from the origin that f32 cannot resolve a tenth of the safety margin
+    /// at its coordinates (the spacing of f32 there, `|x| · 2⁻²³`, is larger: beyond about
+    /// 42 km for the default 5 cm): its distances, and the guarantee, are that coarse.
+    pub imprecise: bool,
+    /// Its command this step was not finite (a fault: a state near f32's overflow, say),
+    /// so the guidance took its force and torque off the body instead of writing it.
+    pub command_withheld: bool,
 }
 
 /// A stretch of time during which a body was stalled.
@@ -202,6 +226,11 @@ pub struct StepReport {
     pub bodies: Vec<BodyReport>,
     /// Bodies dropped from guidance during this step.
     pub dropped: Vec<DroppedBody>,
+    /// Bodies whose command was not finite, and was not written (see
+    /// [`BodyReport::command_withheld`]).
+    pub withheld_commands: usize,
+    /// This call stepped nothing, and why; the rest of the report is the last step's.
+    pub refused: Option<Refusal>,
     /// The broad phase did not yet hold every collider (e.g. before the first physics
     /// step), so this step searched a freshly built tree instead.
     pub rebuilt_search_tree: bool,
@@ -276,6 +305,8 @@ impl Default for StepReport {
             docking_contacts: 0,
             bodies: Vec::new(),
             dropped: Vec::new(),
+            withheld_commands: 0,
+            refused: None,
             rebuilt_search_tree: false,
             candidates_rebuilt: false,
             candidate_pairs: 0,

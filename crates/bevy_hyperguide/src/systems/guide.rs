@@ -25,6 +25,11 @@ fn step_dt(mode: TimestepMode, time: &Time, behind: &SimulationToRenderTime) -> 
         // bevy_rapier runs one step of `dt · time_scale` (in substeps) for each `dt` of
         // the render time it is behind: zero, one or several per frame.
         TimestepMode::Interpolated { dt, time_scale, .. } => {
+            // A step that is not positive never uses up the time behind (bevy_rapier's own
+            // loop spins on it): the guidance refuses it, and its report says so.
+            if dt.is_nan() || dt <= 0.0 {
+                return Some(dt);
+            }
             let mut diff = behind.diff + time.delta_secs();
             let mut steps = 0u32;
             while diff > 0.0 {

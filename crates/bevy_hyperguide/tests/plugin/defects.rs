@@ -110,6 +110,49 @@ fn interpolated_timesteps_advance_the_guidance_by_the_simulated_time() {
     }
 }
 
+/// A paused game (a time scale of 0, so bevy_rapier steps by 0 s, or a fixed `dt` of 0)
+/// holds in every timestep mode: the guidance steps nothing, its report says why, and the
+/// body stays where it was. (`Interpolated` with a `dt` of 0 itself is left out:
+/// bevy_rapier's own loop over the steps it owes never ends on it.)
+#[test]
+fn a_paused_game_holds_and_the_report_says_why() {
+    let paused = [
+        TimestepMode::Variable {
+            max_dt: 1.0 / 60.0,
+            time_scale: 0.0,
+            substeps: 1,
+        },
+        TimestepMode::Interpolated {
+            dt: 1.0 / 60.0,
+            time_scale: 0.0,
+            substeps: 1,
+        },
+        TimestepMode::Fixed {
+            dt: 0.0,
+            substeps: 1,
+        },
+    ];
+    for mode in paused {
+        let mut app = app(mode, 1.0 / 60.0);
+        let ball = guided_ball(app.world_mut(), Vec3::ZERO, Vec3::new(1.0, 0.0, 0.0));
+        for _ in 0..30 {
+            app.update();
+        }
+        let telemetry = app.world().resource::<GuidanceTelemetry>();
+        assert!(
+            matches!(
+                telemetry.report.refused,
+                Some(hyperguide_rapier::Refusal::Timestep { dt }) if dt == 0.0
+            ),
+            "{mode:?}: {:?}",
+            telemetry.report.refused
+        );
+        assert_eq!(telemetry.report.time, 0.0, "{mode:?}");
+        let at = app.world().get::<Transform>(ball).unwrap().translation;
+        assert_eq!(at, Vec3::ZERO, "{mode:?}");
+    }
+}
+
 /// A scenario that cannot be built is refused before anything is spawned, and the error
 /// names the part.
 #[test]

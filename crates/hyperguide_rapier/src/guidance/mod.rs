@@ -43,7 +43,7 @@ use rapier3d::pipeline::PhysicsWorld;
 use crate::error::{GuidanceError, ParameterScope};
 use crate::escape::{Escape, EscapeState};
 use crate::neighbours::{CandidateSearch, Neighbours, ObstacleFilter};
-use crate::report::{GoalBlock, StallEvent, StepReport, record_stall};
+use crate::report::{GoalBlock, Refusal, StallEvent, StepReport, record_stall};
 use bodies::{BodySlot, BodyWorld};
 use goals::{GoalCheck, GoalChecks};
 use movers::Movers;
@@ -546,7 +546,9 @@ impl Guidance {
     /// # Returns
     /// The step report: `W`, the closest pair, the largest commands, saturation, and per
     /// body its errors, convergence and stall; bodies dropped because they were removed,
-    /// became non-finite, or stopped being dynamic are listed in `dropped`.
+    /// became non-finite, or stopped being dynamic are listed in `dropped`. A `dt` that is
+    /// not finite and positive steps nothing: the report is the last step's, with
+    /// [`StepReport::refused`] saying why.
     pub fn step(
         &mut self,
         params: &IntegrationParameters,
@@ -556,6 +558,10 @@ impl Guidance {
         broad_phase: &BroadPhaseBvh,
         narrow_phase: &NarrowPhase,
     ) -> &StepReport {
+        if !(params.dt.is_finite() && params.dt > 0.0) {
+            self.report.refused = Some(Refusal::Timestep { dt: params.dt });
+            return &self.report;
+        }
         let world = StepWorld {
             dt: params.dt,
             substep_dt: params.dt / params.num_solver_iterations.max(1) as f32,

@@ -3,6 +3,7 @@
 //! a fixed order, each body's command applied and the report's figures joined over the
 //! pairs and the bodies.
 
+use hyperguide_field::Wrench;
 use rapier3d::dynamics::RigidBodySet;
 use rapier3d::geometry::{Collider, ColliderSet};
 
@@ -211,6 +212,7 @@ fn apply_and_total(
         report.infeasible += usize::from(body_report.infeasible);
         report.blocked_goals += usize::from(body_report.goal_blocked.is_some());
         report.unguarded_pairs += body_report.unguarded_pairs as usize;
+        report.withheld_commands += usize::from(body_report.command_withheld);
         converged &= body_report.converged;
         stalled |= body_report.stalled;
         report.bodies.push(*body_report);
@@ -230,6 +232,11 @@ fn finish(
     dt: f32,
 ) {
     let step = &mut slot.step;
+    // Nothing that is not finite reaches rapier: the body is reported instead.
+    if !(step.applied.force.is_finite() && step.applied.torque.is_finite()) {
+        step.applied = Wrench::default();
+        step.report.command_withheld = true;
+    }
     let was_stalled = guided.progress.stalled;
     let stalled = guided.progress.judge(&step.report, step, tolerances, dt);
     let report = &mut step.report;

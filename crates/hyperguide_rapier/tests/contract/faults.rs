@@ -318,7 +318,8 @@ fn timestep_spikes_keep_forces_finite_and_limited() {
     }
 }
 
-/// Huge distances: a body 1e6 m from its goal gets a finite, bounded command.
+/// Huge distances: a body 1e6 m from its goal gets a finite, bounded command, and says
+/// that f32 no longer resolves its margin there (0.06 m spacing against 5 mm).
 #[test]
 fn body_a_million_metres_away_gets_a_bounded_command() {
     let mut world = free_space();
@@ -337,6 +338,7 @@ fn body_a_million_metres_away_gets_a_bounded_command() {
         let report = guidance.step_world(&mut world);
         assert!(report.max_accel.is_finite() && report.max_accel <= a_max * (1.0 + 1e-5));
         assert!(report.w.is_finite());
+        assert!(report.bodies[0].imprecise);
         world.step();
     }
 }
@@ -407,4 +409,64 @@ fn woken_and_re_goaled_sleepers_are_guided() {
     guidance.set_goal(body, goal(-1.0, 0.0, 0.0)).unwrap();
     run(&mut world, &mut guidance, 60 * 40);
     assert!(guidance.report().body(body).unwrap().position_error < 0.01);
+}
+
+/// A timestep that is not finite and positive (a paused game's 0, a negative or NaN one)
+/// steps nothing: the report says so, the forces on the body and the clock are as they
+/// were, and the next good step guides as before. Before, such a `dt` went into the
+/// filter's bounds and gave a body without a force limit a NaN force.
+#[test]
+fn a_timestep_that_is_not_positive_steps_nothing_and_says_so() {
+    let mut world = free_space();
+    let body = common::ball(&mut world, Vec3::ZERO);
+    let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
+    guidance
+        .register(&world.bodies, body, goal(2.0, 0.0, 0.0))
+        .unwrap();
+    common::run(&mut world, &mut guidance, 0.5);
+    let (force, time) = (world.bodies[body].user_force(), guidance.report().time);
+    let good = world.integration_parameters.dt;
+    for dt in [0.0, -1.0 / 60.0, f32::NAN, f32::INFINITY] {
+        world.integration_parameters.dt = dt;
+        let report = guidance.step_world(&mut world);
+        match report.refused {
+            Some(hyperguide_rapier::Refusal::Timestep { dt: given }) => {
+                assert_eq!(given.to_bits(), dt.to_bits());
+            }
+            other => panic!("dt = {dt}: {other:?}"),
+        }
+        assert_eq!(report.time, time, "dt = {dt}: the clock moved");
+        assert_eq!(world.bodies[body].user_force(), force, "dt = {dt}");
+    }
+    world.integration_parameters.dt = good;
+    let report = guidance.step_world(&mut world);
+    assert_eq!(report.refused, None);
+    assert!(report.time > time && report.bodies.len() == 1);
+    assert!(!report.bodies[0].imprecise, "at the origin");
+    assert!(all_forces_finite(&world));
+}
+
+/// A state so far out that the field's arithmetic overflows (a goal 6e38 m away) gives a
+/// command that is not finite: it never reaches rapier, and the body says so.
+#[test]
+fn a_command_that_is_not_finite_is_withheld_and_reported() {
+    let mut world = free_space();
+    let body = world
+        .insert(
+            RigidBodyBuilder::dynamic().translation(Vec3::new(3e38, 0.0, 0.0)),
+            ColliderBuilder::ball(0.25),
+        )
+        .0;
+    let mut guidance = Guidance::new(common::small_scene_config()).unwrap();
+    guidance
+        .register(&world.bodies, body, goal(-3e38, 0.0, 0.0))
+        .unwrap();
+    let report = guidance.step_world(&mut world);
+    assert_eq!(report.withheld_commands, 1);
+    assert!(report.bodies[0].command_withheld);
+    assert!(
+        all_forces_finite(&world),
+        "{}",
+        world.bodies[body].user_force()
+    );
 }

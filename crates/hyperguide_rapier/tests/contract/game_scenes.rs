@@ -69,6 +69,58 @@ fn a_game_force_toward_a_wall_does_not_push_the_body_into_it() {
     assert!((user - wind).length() < 1e-6, "{user} against {wind}");
 }
 
+/// Winds over many scenes: a wall, a ball 3–6 m from it, its goal 0.3–1 m in front of the
+/// wall, and a game's force of up to half the actuator limit, within 60° of straight at
+/// the wall. The full guidance keeps the margin in every seed; the law alone (no filter)
+/// is pushed into the wall in some, which the test counts, so that the scenes test
+/// something.
+#[test]
+fn winds_toward_walls_never_push_a_body_into_them() {
+    use hyperguide_field::Deflection;
+    use hyperguide_rapier::Escape;
+    use rand::{Rng, SeedableRng, rngs::StdRng};
+    let margin = Safety::default().margin;
+    let run = |seed: u64, full: bool| {
+        let mut rng = StdRng::seed_from_u64(seed);
+        let mut world = free_space();
+        world.insert(
+            RigidBodyBuilder::fixed(),
+            ColliderBuilder::cuboid(0.1, 3.0, 3.0),
+        );
+        let mut config = GuidanceConfig::default();
+        if !full {
+            (config.safety, config.deflection, config.escape) =
+                (Safety::OFF, Deflection::OFF, Escape::OFF);
+        }
+        let mut guidance = Guidance::new(config).unwrap();
+        let start = Vec3::new(rng.random_range(3.0..6.0), rng.random_range(-1.0..1.0), 0.0);
+        let (ball, settings) = limited_ball(&mut world, &guidance, start, 1.0);
+        let tilt = rng.random_range(-1.0..1.0f32) * 60f32.to_radians();
+        let strength = rng.random_range(0.0..0.5) * settings.limits.max_force;
+        let wind = strength * Vec3::new(-tilt.cos(), tilt.sin(), 0.0);
+        world.bodies[ball].add_force(wind, true);
+        let at = 0.1 + 0.25 + rng.random_range(0.3..1.0);
+        guidance
+            .register_with(&world.bodies, ball, goal(at, 0.0, 0.0), settings)
+            .unwrap();
+        closest_over(&mut world, &mut guidance, 40.0)
+    };
+    let seeds = 0..40;
+    let failing: Vec<_> = seeds
+        .clone()
+        .filter(|&seed| run(seed, true) < margin - 2e-3)
+        .collect();
+    let plain = seeds
+        .filter(|&seed| run(seed, false) < margin - 2e-3)
+        .count();
+    eprintln!("within the margin: full guidance {failing:?}; the law alone {plain} of 40");
+    assert!(failing.is_empty(), "seeds within the margin: {failing:?}");
+    assert!(
+        plain > 0,
+        "the scenes no longer push the law alone into the wall"
+    );
+}
+
 /// A drone hovers 0.2 m under a crate that rests, awake, on a thin shelf (the shelf left
 /// out of the guidance, as a game leaves out what it builds its level of). The crate does
 /// not fall: the shelf holds it. Before the filter judged an unguided body's acceleration
@@ -115,4 +167,31 @@ fn a_crate_resting_on_a_shelf_does_not_push_the_body_under_it() {
     common::run(&mut world, &mut guidance, 10.0);
     let sunk = hover.y - world.bodies[drone].translation().y;
     assert!(sunk.abs() < 0.01, "the drone sank {sunk} m");
+}
+
+/// A pair parry cannot measure (a ball over heightfield terrain: parry 0.30 has no
+/// distance query for a heightfield) is not guarded, so the guarantee does not hold there:
+/// the body says so, every step it is within reach, not only the step's count.
+#[test]
+fn a_pair_parry_cannot_measure_is_reported_on_the_body() {
+    let mut world = free_space();
+    let bumps = (0..64)
+        .map(|k| 0.1 * ((k % 8 + k / 8) % 3) as f32)
+        .collect();
+    let heights = rapier3d::parry::utils::Array2::new(8, 8, bumps);
+    world.insert(
+        RigidBodyBuilder::fixed(),
+        ColliderBuilder::heightfield(heights, Vec3::new(10.0, 1.0, 10.0)),
+    );
+    let mut guidance = Guidance::new(GuidanceConfig::default()).unwrap();
+    let ball = common::ball(&mut world, Vec3::new(0.0, 0.55, 0.0));
+    guidance
+        .register(&world.bodies, ball, goal(1.0, 0.55, 0.0))
+        .unwrap();
+    let report = guidance.step_world(&mut world);
+    assert!(report.unsupported_pairs > 0, "{report:?}");
+    assert_eq!(
+        report.bodies[0].unmeasured_pairs as usize,
+        report.unsupported_pairs
+    );
 }

@@ -39,6 +39,7 @@ impl Guidance {
             self.config.safety,
         );
         let body_world = BodyWorld {
+            resolution: 0.1 * safety.margin,
             gravity: world.gravity,
             dt: world.dt,
             substep_dt: world.substep_dt,
@@ -193,6 +194,9 @@ impl BodyStep {
                 unguarded_pairs: 0,
                 under_actuated: false,
                 docking: None,
+                unmeasured_pairs: 0,
+                imprecise: false,
+                command_withheld: false,
             },
             settled: false,
             pressed: false,
@@ -207,6 +211,9 @@ impl BodyStep {
 /// What every body of a step shares.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct BodyWorld {
+    /// The coarsest f32 spacing at a body's coordinates that still resolves its pairs'
+    /// margin, m (see [`BodyReport::imprecise`]).
+    resolution: f32,
     gravity: Vec3,
     /// The step, s (the damping's part of the drift depends on it).
     dt: f32,
@@ -274,6 +281,9 @@ fn evaluate(
             unguarded_pairs: push.unguarded,
             under_actuated: filtered.under_actuated,
             docking: guided.docking.as_ref().map(|d| d.report),
+            unmeasured_pairs: push.unmeasured,
+            imprecise: state.position.abs().max_element() * f32::EPSILON > world.resolution,
+            command_withheld: false,
         },
         settled: arrival.settled,
         held: obstacle.force,
@@ -320,6 +330,7 @@ mod tests {
         couple.wrench.add(-Vec3::Y, -Vec3::X, Vec3::ZERO);
         assert_eq!(couple.wrench.force, Vec3::ZERO);
         let world = BodyWorld {
+            resolution: 0.005,
             gravity: Vec3::ZERO,
             dt: 1.0 / 60.0,
             substep_dt: 1.0 / 240.0,

@@ -40,6 +40,8 @@ pub(super) struct Push {
     pub witnesses: ArrayVec<Witness, MAX_SAFETY_PAIRS>,
     /// Pairs that asked for something but were left out for more urgent ones.
     pub unguarded: u32,
+    /// Pairs within reach whose shapes parry cannot measure: nothing guards them.
+    pub unmeasured: u32,
 }
 
 /// One pair the safety filter guards, as the body stage finishes it.
@@ -194,7 +196,11 @@ pub(super) fn obstacle_push<'p>(
                 normal: sign * normal,
                 witnesses: None,
             },
-            PairOutcome::Apart | PairOutcome::Unsupported | PairOutcome::Docking(_) => continue,
+            PairOutcome::Unsupported => {
+                push.unmeasured += 1;
+                continue;
+            }
+            PairOutcome::Apart | PairOutcome::Docking(_) => continue,
         };
         let pushing = slot.force != Vec3::ZERO;
         if !(pushing || deflection.enabled || guard.is_some()) {

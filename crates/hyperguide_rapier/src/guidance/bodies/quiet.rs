@@ -31,7 +31,8 @@ pub(super) struct Inputs {
 }
 
 /// Whether a body may be quiet: exactly at rest (a moving body's inputs change every step,
-/// and are not worth keeping), and none of its `pairs` in range.
+/// and are not worth keeping), and none of its `pairs` in range (or unmeasurable, which
+/// its report counts).
 pub(super) fn may_be_quiet<'a>(
     snapshot: &Snapshot,
     mut pairs: impl Iterator<Item = &'a PairSlot>,
@@ -42,7 +43,7 @@ pub(super) fn may_be_quiet<'a>(
         && !pairs.any(|slot| {
             matches!(
                 slot.outcome,
-                PairOutcome::Within(_) | PairOutcome::Near { .. }
+                PairOutcome::Within(_) | PairOutcome::Near { .. } | PairOutcome::Unsupported
             )
         })
 }
