@@ -122,7 +122,7 @@ pub struct GuidanceStatus {
     pub no_route: bool,
     /// It made its escape attempts without getting nearer its goal, and stopped trying.
     pub escape_exhausted: bool,
-    /// Some pair within its reach has shapes parry cannot measure (a heightfield, say):
+    /// Some pair within its reach has shapes parry cannot measure (voxels, say):
     /// nothing guards it there.
     pub unmeasured: bool,
     /// So far from the origin that f32 cannot resolve its safety margin well.

@@ -146,8 +146,8 @@ pub struct BodyReport {
     pub under_actuated: bool,
     /// Its docking's figures, when it is docking (see [`Guidance::dock`](crate::Guidance::dock)).
     pub docking: Option<crate::DockingReport>,
-    /// Pairs within its reach whose shapes parry cannot measure (in parry 0.30, a
-    /// heightfield or voxels): nothing pushes, turns or guards it against them, and the
+    /// Pairs within its reach whose shapes parry cannot measure (in parry 0.30,
+    /// voxels): nothing pushes, turns or guards it against them, and the
     /// guarantee does not hold there. `StepReport::unsupported_pairs` counts each such
     /// pair once.
     pub unmeasured_pairs: u32,

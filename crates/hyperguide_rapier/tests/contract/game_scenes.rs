@@ -169,24 +169,23 @@ fn a_crate_resting_on_a_shelf_does_not_push_the_body_under_it() {
     assert!(sunk.abs() < 0.01, "the drone sank {sunk} m");
 }
 
-/// A pair parry cannot measure (a ball over heightfield terrain: parry 0.30 has no
-/// distance query for a heightfield) is not guarded, so the guarantee does not hold there:
-/// the body says so, every step it is within reach, not only the step's count.
+/// A pair parry cannot measure (a ball over voxel terrain: parry 0.30 has no distance
+/// query for voxels) is not guarded, so the guarantee does not hold there: the body says
+/// so, every step it is within reach, not only the step's count.
 #[test]
 fn a_pair_parry_cannot_measure_is_reported_on_the_body() {
     let mut world = free_space();
-    let bumps = (0..64)
-        .map(|k| 0.1 * ((k % 8 + k / 8) % 3) as f32)
+    let cells: Vec<_> = (-4..4)
+        .flat_map(|x| (-4..4).map(move |z| glam::IVec3::new(x, 0, z)))
         .collect();
-    let heights = rapier3d::parry::utils::Array2::new(8, 8, bumps);
     world.insert(
         RigidBodyBuilder::fixed(),
-        ColliderBuilder::heightfield(heights, Vec3::new(10.0, 1.0, 10.0)),
+        ColliderBuilder::voxels(Vec3::splat(0.5), &cells),
     );
     let mut guidance = Guidance::new(GuidanceConfig::default()).unwrap();
-    let ball = common::ball(&mut world, Vec3::new(0.0, 0.55, 0.0));
+    let ball = common::ball(&mut world, Vec3::new(0.0, 0.75, 0.0));
     guidance
-        .register(&world.bodies, ball, goal(1.0, 0.55, 0.0))
+        .register(&world.bodies, ball, goal(1.0, 0.75, 0.0))
         .unwrap();
     let report = guidance.step_world(&mut world);
     assert!(report.unsupported_pairs > 0, "{report:?}");
