@@ -97,13 +97,14 @@ impl Movers {
         body: &RigidBody,
         gravity: Vec3,
     ) -> Option<(Vec3, Vec3, Vec3)> {
+        // What this step's refresh read is of the same set, so it is still tracked.
         let seen = self.seen.get(handle.0).filter(|m| m.step == self.step);
         let (velocity, angular_velocity, accel) = match seen {
-            Some(m) if tracked(body) => (m.velocity, m.angular_velocity, m.accel),
-            _ if tracked(body) && body.is_dynamic() => {
+            Some(m) => (m.velocity, m.angular_velocity, m.accel),
+            None if tracked(body) && body.is_dynamic() => {
                 (body.linvel(), body.angvel(), free_fall(body, gravity))
             }
-            _ => (body.linvel(), body.angvel(), Vec3::ZERO),
+            None => (body.linvel(), body.angvel(), Vec3::ZERO),
         };
         (velocity.is_finite() && angular_velocity.is_finite() && accel.is_finite()).then_some((
             velocity,

@@ -86,11 +86,14 @@ pub(super) struct Snapshot {
     pub loads: Loads,
 }
 
-/// See [`Snapshot::drift`].
+/// What a body does with no command over a step (see [`Snapshot::drift`]).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Drift {
+    /// m/s².
     pub linear: Vec3,
+    /// rad/s².
     pub angular: Vec3,
+    /// `1 / (1 + c dt)` for the linear damping `c`.
     pub linear_scale: f32,
 }
 
@@ -113,8 +116,8 @@ impl Snapshot {
     /// What rapier's step of `dt` does to the body's velocities with no command (m/s²,
     /// rad/s²): its gravity, the user's force and torque and the `gyroscopic` term it
     /// adds (`-ω × Iω`, or zero), all damped as rapier damps the step's velocity, by
-    /// `1 / (1 + c dt)`; with `scale`, that factor on the linear part, which the command
-    /// gets too.
+    /// `1 / (1 + c dt)`; and that factor of the linear damping, which the command's
+    /// acceleration gets too.
     pub fn drift(&self, gravity: Vec3, gyroscopic: Vec3, dt: f32) -> Drift {
         let (loads, state, mass) = (&self.loads, &self.state, &self.mass);
         let scale = |c: f32| 1.0 / (1.0 + c * dt);

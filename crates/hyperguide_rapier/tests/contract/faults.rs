@@ -413,8 +413,8 @@ fn woken_and_re_goaled_sleepers_are_guided() {
 
 /// A timestep that is not finite and positive (a paused game's 0, a negative or NaN one)
 /// steps nothing: the report says so, the forces on the body and the clock are as they
-/// were, and the next good step guides as before. Before, such a `dt` went into the
-/// filter's bounds and gave a body without a force limit a NaN force.
+/// were, and the next good step guides as before. Before, such a `dt` was stepped like
+/// any other: the guidance's clock went back, or became NaN, and nothing said so.
 #[test]
 fn a_timestep_that_is_not_positive_steps_nothing_and_says_so() {
     let mut world = free_space();
@@ -447,7 +447,8 @@ fn a_timestep_that_is_not_positive_steps_nothing_and_says_so() {
 }
 
 /// A state so far out that the field's arithmetic overflows (a goal 6e38 m away) gives a
-/// command that is not finite: it never reaches rapier, and the body says so.
+/// command that is not finite: it never reaches rapier, and the body says so. Before, the
+/// body's force came out NaN.
 #[test]
 fn a_command_that_is_not_finite_is_withheld_and_reported() {
     let mut world = free_space();

@@ -59,8 +59,6 @@ pub(super) fn filter(
         settings.limits.max_force / mass.mass,
         settings.limits.max_torque,
     );
-    // Its gains ask for more than its actuators give beyond holding it up and against the
-    // user's force, or they give nothing at all to brake with.
     Filtered {
         wrench: if filtered.active {
             Wrench {
@@ -73,6 +71,8 @@ pub(super) fn filter(
         active: filtered.active,
         infeasible: filtered.infeasible,
         gyroscopic,
+        // Its gains ask for more than its actuators give beyond holding it up and against
+        // the user's force, or they give nothing at all to brake with.
         under_actuated: braking <= 0.0 || settings.gains.max_accel() > braking,
     }
 }
